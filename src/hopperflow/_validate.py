@@ -1,0 +1,62 @@
+"""Small input checks shared by the modules; each raises a one-line InputError."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError, SolverError
+
+
+def _show(value) -> str:
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return repr(value.item() if isinstance(value, np.generic) else value)
+    return f"an array with values in [{np.nanmin(arr):g}, {np.nanmax(arr):g}]"
+
+
+def as_finite(name: str, value) -> np.ndarray:
+    """Return ``value`` as a float array, refusing non-numbers, NaN and inf."""
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"{name} must be a finite number; got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a finite number; got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be a finite number; got {_show(value)}")
+    return arr
+
+
+def positive(name: str, value, unit: str = "") -> np.ndarray:
+    arr = as_finite(name, value)
+    if np.any(arr <= 0):
+        raise InputError(f"{name} must be > 0{unit}; got {_show(value)}")
+    return arr
+
+
+def in_open_interval(name: str, value, lo: float, hi: float, unit: str = "") -> np.ndarray:
+    arr = as_finite(name, value)
+    if np.any((arr <= lo) | (arr >= hi)):
+        raise InputError(f"{name} must lie in ({lo:g}, {hi:g}){unit}; got {_show(value)}")
+    return arr
+
+
+def choice(name: str, value, allowed) -> str:
+    if value not in allowed:
+        listed = ", ".join(repr(a) for a in allowed)
+        raise InputError(f"unknown {name} {value!r}; allowed: {listed}")
+    return value
+
+
+def finite_result(name: str, value) -> None:
+    """Refuse to hand back NaN or inf: raise SolverError instead."""
+    if not np.all(np.isfinite(value)):
+        raise SolverError(
+            f"{name} came out non-finite; the inputs lie outside the range the solver handles"
+        )
+
+
+def maybe_scalar(arr):
+    """A Python float for 0-d results, the array otherwise."""
+    arr = np.asarray(arr)
+    return float(arr) if arr.ndim == 0 else arr

@@ -1,0 +1,233 @@
+"""Material constants of the Sun & Sundaresan (2011) constitutive model.
+
+The constants that depend on the particle-particle friction coefficient
+``mu`` follow the fits of Sun & Sundaresan, J. Fluid Mech. 682 (2011)
+590-616, restated in arXiv:1207.1751:
+
+.. math::  x(\\mu) = x_1 \\exp(x_2 \\mu) + x_3
+
+The fits were made from DEM for ``0 <= mu <= 1``; outside that range
+:func:`material_parameters` warns with :class:`~hopperflow.ExtrapolationWarning`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _validate
+from .errors import ExtrapolationWarning, InputError
+
+#: Fit coefficients ``(x1, x2, x3)`` of ``x(mu) = x1*exp(x2*mu) + x3`` (spec §1 table).
+FRICTION_FITS: dict[str, tuple[float, float, float]] = {
+    "a3": (1.57, -4.5, -1.7),
+    "a4": (-6.0, -2.0, 6.0),
+    "b1": (-0.16, -6.0, 0.16),
+    "b2": (1.6, -6.0, -2.9),
+    "Zc": (1.85, -5.0, 4.15),
+    "phi_c": (0.058, -5.0, 0.582),
+}
+
+#: Constants independent of ``mu`` (spec §1).
+FIXED_CONSTANTS: dict[str, float] = {
+    "alpha": 2.0,
+    "a1": 0.0073,
+    "a2": -0.1,
+    "c1": -0.52,
+    "c2": -2.8,
+    "c3": 100.0,
+    "d1": -45.0,
+    "d2": 5.6,
+    "d3": -40.0,
+    "beta1": 7.5,
+    "beta2": 0.5,
+}
+
+#: Friction range of the DEM data behind the fits.
+MU_FIT_RANGE = (0.0, 1.0)
+
+
+def friction_fit(name: str, mu):
+    """Evaluate one friction-dependent constant, ``x1 exp(x2 mu) + x3``.
+
+    Parameters
+    ----------
+    name : str
+        One of ``a3, a4, b1, b2, Zc, phi_c``.
+    mu : float or array_like
+        Particle-particle friction coefficient [-].
+
+    Examples
+    --------
+    >>> round(friction_fit("b1", 0.3), 5)
+    0.13355
+    """
+    _validate.choice("friction-dependent constant", name, tuple(FRICTION_FITS))
+    x1, x2, x3 = FRICTION_FITS[name]
+    return _validate.maybe_scalar(x1 * np.exp(x2 * np.asarray(mu, dtype=float)) + x3)
+
+
+@dataclass(frozen=True)
+class MaterialParameters:
+    """The full constant set of the model at one friction coefficient (or an array of them).
+
+    Fields are floats, or arrays that broadcast together when ``mu`` is an
+    array. Build one with :func:`material_parameters`; change fields with
+    :meth:`replace`. Symbols follow spec §1: stress ``a1..a4``, friction
+    ``b1, b2``, fabric ``c1..c3``, coordination ``d1..d3``, the pressure
+    exponent ``alpha``, the jamming point ``Zc``, ``phi_c`` and
+    ``f(phi) = Zc + beta1 (phi - phi_c)**beta2``.
+    """
+
+    mu: float | np.ndarray
+    a1: float | np.ndarray
+    a2: float | np.ndarray
+    a3: float | np.ndarray
+    a4: float | np.ndarray
+    b1: float | np.ndarray
+    b2: float | np.ndarray
+    c1: float | np.ndarray
+    c2: float | np.ndarray
+    c3: float | np.ndarray
+    d1: float | np.ndarray
+    d2: float | np.ndarray
+    d3: float | np.ndarray
+    alpha: float | np.ndarray
+    beta1: float | np.ndarray
+    beta2: float | np.ndarray
+    Zc: float | np.ndarray
+    phi_c: float | np.ndarray
+
+    def replace(self, **changes) -> MaterialParameters:
+        """Return a copy with some fields changed (unknown names are refused)."""
+        _check_override_names(changes)
+        clean = {k: _validate.maybe_scalar(_validate.as_finite(f"parameter {k}", v))
+                 for k, v in changes.items()}
+        return dataclasses.replace(self, **clean)
+
+    def as_dict(self) -> dict:
+        """Fields as a plain dict (arrays turned into lists), for JSON output."""
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in dataclasses.asdict(self).items()}
+
+    @property
+    def chi(self):
+        """Steady simple-shear value of A:S/|S|, ``-(c2 + sqrt(c2^2 - 8 c1 c3)) / (2 c3)``."""
+        disc = np.asarray(self.c2) ** 2 - 8 * np.asarray(self.c1) * np.asarray(self.c3)
+        if np.any(disc < 0):
+            raise InputError("fabric constants give c2^2 - 8 c1 c3 < 0: the fabric equation "
+                             "has no real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3")
+        return _validate.maybe_scalar(-(self.c2 + np.sqrt(disc)) / (2 * self.c3))
+
+
+PARAMETER_NAMES = tuple(f.name for f in dataclasses.fields(MaterialParameters) if f.name != "mu")
+
+
+def _check_override_names(changes) -> None:
+    unknown = sorted(set(changes) - set(PARAMETER_NAMES))
+    if unknown:
+        raise InputError(f"unknown material parameter {unknown[0]!r}; allowed: "
+                         + ", ".join(PARAMETER_NAMES))
+
+
+def check_mu(mu) -> np.ndarray:
+    """Validate a friction coefficient: finite and >= 0; warn outside [0, 1]."""
+    arr = _validate.as_finite("mu (particle friction coefficient)", mu)
+    if np.any(arr < 0):
+        raise InputError(f"mu (particle friction coefficient) must be >= 0; got "
+                         f"{_validate._show(mu)}")
+    lo, hi = MU_FIT_RANGE
+    if np.any(arr > hi):
+        warnings.warn(f"mu = {float(np.max(arr)):g} lies outside the fitted range "
+                      f"[{lo:g}, {hi:g}]; the material constants are extrapolated",
+                      ExtrapolationWarning, stacklevel=3)
+    return arr
+
+
+def material_parameters(mu, **overrides) -> MaterialParameters:
+    """The model constants at friction coefficient ``mu``, with optional overrides.
+
+    Parameters
+    ----------
+    mu : float or array_like
+        Particle-particle friction coefficient [-], ``mu >= 0``. The fits are
+        from DEM for ``0 <= mu <= 1``; larger values are extrapolated with an
+        :class:`~hopperflow.ExtrapolationWarning`.
+    **overrides : float
+        Any field of :class:`MaterialParameters` (except ``mu``) to replace
+        the fitted or fixed value, e.g. ``c3=90``.
+
+    Returns
+    -------
+    MaterialParameters
+
+    Examples
+    --------
+    >>> p = material_parameters(0.3)
+    >>> round(p.a3, 4), round(p.b2, 4), round(p.phi_c, 4)
+    (-1.293, -2.6355, 0.5949)
+    >>> material_parameters(0.3, c3=90.0).c3
+    90.0
+    """
+    arr = check_mu(mu)
+    mu_val = _validate.maybe_scalar(arr)
+    fitted = {name: _validate.maybe_scalar(x1 * np.exp(x2 * arr) + x3)
+              for name, (x1, x2, x3) in FRICTION_FITS.items()}
+    base = MaterialParameters(mu=mu_val, **FIXED_CONSTANTS, **fitted)
+    return base.replace(**overrides) if overrides else base
+
+
+def load_parameter_file(path) -> dict[str, float]:
+    """Read parameter overrides from a TOML file.
+
+    The file holds ``name = value`` pairs at the top level, with names from
+    :data:`PARAMETER_NAMES`, for example::
+
+        # stiffer fabric response
+        c3 = 90.0
+        b1 = 0.12
+
+    Returns the overrides as a dict, to pass to :func:`material_parameters`
+    or as ``params=`` to :func:`hopperflow.solve`.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"params file {str(p)!r} does not exist; give a TOML file of "
+                         "name = value overrides") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"params file {str(p)!r} cannot be read ({exc.__class__.__name__}); "
+                         "give a readable UTF-8 TOML file") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"params file {str(p)!r} is not valid TOML: {exc}") from None
+    _check_override_names(data)
+    out = {}
+    for key, value in data.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"params file {str(p)!r}: {key} must be a finite number; "
+                             f"got {value!r}")
+        out[key] = float(value)
+    return out
+
+
+def resolve_parameters(mu, params=None) -> MaterialParameters:
+    """``params`` may be None, a MaterialParameters or a mapping of overrides at ``mu``."""
+    if params is None:
+        return material_parameters(mu)
+    if isinstance(params, MaterialParameters):
+        return params
+    try:
+        overrides = dict(params)
+    except (TypeError, ValueError):
+        raise InputError("params must be a MaterialParameters or a mapping of "
+                         f"overrides; got {type(params).__name__}") from None
+    return material_parameters(mu, **overrides)

@@ -1,0 +1,525 @@
+"""Radial (one-dimensional) flow in a conical hopper with the microstructural model.
+
+Spec §2 (Sun & Sundaresan, arXiv:1207.1751). Along the flow, measured by
+``s = ln(r1 / r)`` from the stress-free top ``s = 0`` down to the arch
+``s = L = ln r1``, the fabric obeys the Riccati equation
+
+.. math::  \\frac{dA_{rr}}{ds} = a A_{rr}^2 + b A_{rr} + c,
+           \\quad a = 3c_3,\\ b = \\sqrt3 c_2,\\ c = 2c_1,\\quad A_{rr}(0) = 0,
+
+solved in closed form around its stable root ``q``:
+``A = q + w0 E / (1 - w0 a (1 - E)/lam)``, ``E = exp(-lam s)``,
+``lam = sqrt(b^2 - 4ac)``, ``w0 = -q``. The stress ratio follows as
+``mu_b = sqrt3 (eta - a3 A)`` (``a3 = 0`` without NSD),
+``K = (1 + mu_b/3) / (1 - 2 mu_b/3)``, and ``K - 1`` integrates in closed form
+too. The linear momentum equation with ``sigma(1) = sigma(r1) = 0`` then gives,
+with the integrating factor ``G = exp(-2 int (K - 1) d ln r)``,
+
+.. math::  \\hat V^2 = \\int_1^{r_1} G\\,d\\hat r \\Big/ \\int_1^{r_1} 2 G \\hat r^{-5} d\\hat r,
+
+which :func:`flow_rate` evaluates by Gauss-Legendre panels laid on the fabric's
+boundary layer plus an exact exponential tail, vectorised over cases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate, hourglass
+from .errors import InputError
+from .material import MaterialParameters, resolve_parameters
+
+#: Default top-surface radius ``r1 / r0``. The paper does not state it; it is
+#: inferred from the published mu = 0.3 flow rates (see
+#: :func:`hopperflow.reproduce.infer_r1`): V_hat = 1.550 without NSD alone gives
+#: r1 = 10.04, V_hat = 1.867 with NSD alone gives r1 = 9.99, and the round value
+#: 10 reproduces both to within 0.001.
+R1_DEFAULT = 10.0
+
+#: Model names accepted by :func:`solve` and :func:`flow_rate`.
+MODELS = ("nsd", "no-nsd", "hgt")
+
+SQRT3 = np.sqrt(3.0)
+
+# Panel breaks in units of the fabric length 1/lam; past 40/lam, exp(-lam s) < 5e-18
+# and the integrands are exact exponentials, integrated in closed form.
+_BREAKS = np.array([0.5, 2.0, 6.0, 15.0, 40.0])
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+# --------------------------------------------------------------------------- fabric
+@dataclass(frozen=True)
+class _Fabric:
+    """Closed-form fabric solution and the quantities derived from it (internal)."""
+
+    a: np.ndarray
+    lam: np.ndarray
+    q: np.ndarray
+    w0: np.ndarray
+    L: np.ndarray
+
+    def E_phi(self, s):
+        E = np.exp(-self.lam * s)
+        lam_safe = np.where(self.lam == 0, 1.0, self.lam)
+        phi = np.where(self.lam == 0, s, -np.expm1(-self.lam * s) / lam_safe)
+        return E, phi
+
+    def expand(self) -> _Fabric:
+        """The same solution with a trailing axis, to evaluate at nodes ``(..., n)``."""
+        return _Fabric(*(np.asarray(v)[..., None] for v in (self.a, self.lam, self.q, self.w0,
+                                                               self.L)))
+
+    def A(self, s):
+        E, phi = self.E_phi(s)
+        return self.q + self.w0 * E / (1 - self.w0 * self.a * phi)
+
+
+def _fabric(params: MaterialParameters, r1) -> _Fabric:
+    a = 3 * np.asarray(params.c3, dtype=float)
+    b = SQRT3 * np.asarray(params.c2, dtype=float)
+    c = 2 * np.asarray(params.c1, dtype=float)
+    disc = b * b - 4 * a * c
+    if np.any(disc < 0) or np.any((a == 0) & (b == 0) & (c != 0)):
+        raise InputError("fabric constants give c2^2 < 8 c1 c3: the fabric equation has no "
+                         "real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3")
+    root = np.sqrt(disc)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # stable root q (where d/dA of the right-hand side is -lam <= 0), cancellation-free
+        q_neg_b = 2 * c / (root - b)  # b < 0
+        q_pos_b = np.where(a != 0, (-b - root) / (2 * a), -c / b)  # b >= 0
+    q = np.where(b < 0, q_neg_b, q_pos_b)
+    q = np.where((a == 0) & (b == 0), 0.0, q)
+    lam = np.where(a != 0, root, -b)
+    L = np.log(np.asarray(r1, dtype=float))
+    fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
+    _, phi_L = fab.E_phi(L)
+    if np.any(1 - fab.w0 * a * phi_L <= 0):
+        raise InputError("fabric constants make A_rr diverge inside the hopper (the top "
+                         "value A_rr = 0 lies beyond the unstable fixed point); change c1, c2, c3")
+    return fab
+
+
+def fabric_profile(r, r1=R1_DEFAULT, params: MaterialParameters | None = None, mu=None):
+    """Closed-form fabric ``A_rr(r_hat)`` of the radial flow.
+
+    Parameters
+    ----------
+    r : float or array_like
+        Radius over the arch radius, ``1 <= r <= r1`` [-].
+    r1 : float
+        Top-surface radius over the arch radius [-], ``> 1``.
+    params : MaterialParameters, optional
+        Model constants; only ``c1, c2, c3`` matter. Defaults to those at ``mu``.
+    mu : float, optional
+        Friction coefficient, used when ``params`` is not given (the fabric
+        constants do not depend on it).
+
+    Examples
+    --------
+    >>> round(fabric_profile(1.0), 5)   # close to the stable root at the outlet
+    -0.05135
+    """
+    r1 = hourglass._check_r1(r1)
+    params = resolve_parameters(0.3 if mu is None else mu, params)
+    r = _validate.positive("r", r)
+    if np.any(r > r1 * (1 + 1e-12)) or np.any(r < 1 - 1e-12):
+        raise InputError(f"r must lie in [1, r1] = [1, {float(np.max(r1)):g}]")
+    fab = _fabric(params, r1)
+    return _validate.maybe_scalar(fab.A(np.log(r1 / r)))
+
+
+def stress_ratio(A_rr, params: MaterialParameters, nsd: bool = True):
+    """Bulk friction, stress ratio from the fabric of the radial flow.
+
+    .. math::  \\eta = b_1 + \\sqrt3 b_2 A_{rr},\\quad
+               \\mu_b = \\sqrt3(\\eta - a_3 A_{rr}),\\quad
+               K = \\frac{1 + \\mu_b/3}{1 - 2\\mu_b/3}
+
+    Returns
+    -------
+    eta, mu_b, K : ndarray
+        Friction coefficient of the model, bulk friction, ``sigma_thth/sigma_rr``.
+    """
+    A = np.asarray(A_rr, dtype=float)
+    eta = params.b1 + SQRT3 * params.b2 * A
+    mu_b = SQRT3 * (eta - (params.a3 * A if nsd else 0.0))
+    K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+    return eta, mu_b, K
+
+
+def internal_friction(K):
+    """Internal friction of 2-D hopper DEM, ``f = (K - 1) / (2 sqrt(K))`` [-]."""
+    K = np.asarray(K, dtype=float)
+    return _validate.maybe_scalar((K - 1) / (2 * np.sqrt(K)))
+
+
+# ------------------------------------------------------------------ stress ratio in s
+@dataclass(frozen=True)
+class _RatioProfile:
+    """K(s) and its integral J(s) = int_0^s (K - 1) ds' in closed form (internal)."""
+
+    fab: _Fabric
+    mu_inf: np.ndarray
+    beta_inf: np.ndarray
+    k_inf: np.ndarray
+    nu: np.ndarray
+    m0: np.ndarray = field(repr=False)
+    m1: np.ndarray = field(repr=False)
+
+    def expand(self) -> _RatioProfile:
+        """The same profile with a trailing axis, to evaluate at nodes ``(..., n)``."""
+        return _RatioProfile(self.fab.expand(), *(v[..., None] for v in (
+            self.mu_inf, self.beta_inf, self.k_inf, self.nu, self.m0, self.m1)))
+
+    def mu_b(self, s):
+        return self.m0 + self.m1 * self.fab.A(s)
+
+    def K(self, s):
+        mu_b = self.mu_b(s)
+        return (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+
+    def J(self, s):
+        E, phi = self.fab.E_phi(s)
+        den = 1 - self.fab.w0 * self.fab.a * phi
+        Q = self.beta_inf * den - (2 * self.nu / 3) * E  # = (1 - 2 mu_b/3) * den > 0
+        z = (self.beta_inf * self.fab.w0 * self.fab.a * phi - (2 * self.nu / 3) * (1 - E)) / Q
+        small = np.abs(z) < 1e-8
+        z_safe = np.where(small, 1.0, z)
+        ell = np.where(small, 1 - z / 2, np.log1p(z_safe) / z_safe)
+        return self.k_inf * s + (self.nu / self.beta_inf) * (phi / Q) * ell
+
+
+def _ratio_profile(params: MaterialParameters, r1, nsd: bool) -> _RatioProfile:
+    fab = _fabric(params, r1)
+    m0 = SQRT3 * np.asarray(params.b1, dtype=float)
+    m1 = 3 * np.asarray(params.b2, dtype=float) - (SQRT3 * np.asarray(params.a3) if nsd else 0.0)
+    # mu_b is linear in A and A is monotone in s: its extremes are at the two ends.
+    for where, A in (("top", np.zeros_like(fab.q)), ("outlet", fab.A(fab.L))):
+        mb = m0 + m1 * A
+        if np.any(mb >= 1.5):
+            raise InputError(f"the parameter set gives bulk friction mu_b = {float(np.max(mb)):.4g} "
+                             f">= 3/2 at the {where}, where K diverges; allowed: mu_b < 3/2")
+        if np.any(mb <= -3):
+            raise InputError(f"the parameter set gives bulk friction mu_b = {float(np.min(mb)):.4g} "
+                             f"<= -3 at the {where}, where K <= 0; allowed: mu_b > -3")
+    # every case-level quantity gets the common broadcast shape of all the inputs
+    a, lam, q, L, m0, m1 = np.broadcast_arrays(fab.a, fab.lam, fab.q, fab.L, m0, m1)
+    fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
+    mu_inf = m0 + m1 * q
+    beta_inf = 1 - 2 * mu_inf / 3
+    return _RatioProfile(fab=fab, mu_inf=mu_inf, beta_inf=beta_inf, k_inf=mu_inf / beta_inf,
+                         nu=m1 * fab.w0, m0=m0, m1=m1)
+
+
+def _panels(prof: _RatioProfile):
+    """Gauss-Legendre nodes and weights in s over the fabric boundary layer.
+
+    Returns nodes ``s`` and weights ``w`` of shape ``case_shape + (P*n,)`` and
+    ``sb``, where the exact exponential tail starts.
+    """
+    lam = prof.fab.lam[..., None]
+    L = prof.fab.L[..., None]
+    with np.errstate(divide="ignore"):
+        scale = np.where(lam > 0, 1.0 / np.where(lam > 0, lam, 1.0), np.inf)
+    breaks = np.minimum(_BREAKS * scale, L)
+    edges = np.concatenate([np.zeros_like(breaks[..., :1]), breaks], axis=-1)
+    lo, hi = edges[..., :-1, None], edges[..., 1:, None]
+    half = 0.5 * (hi - lo)
+    s = (lo + hi) / 2 + half * _GL_X
+    w = half * _GL_W
+    shape = s.shape[:-2] + (-1,)
+    return s.reshape(shape), w.reshape(shape), edges[..., -1]
+
+
+def _flow_integrals(prof: _RatioProfile):
+    """V^2 and the mean of K over r, vectorised over cases."""
+    L = prof.fab.L
+    s, w, sb = _panels(prof)
+    at_nodes = prof.expand()
+    JL = prof.J(L)
+    Ls = L[..., None]
+    g = 2 * (at_nodes.J(s) - JL[..., None])
+    N = np.sum(w * np.exp(g + (Ls - s)), axis=-1)
+    D = np.sum(w * 2 * np.exp(g - 4 * (Ls - s)), axis=-1)
+    Kint = np.sum(w * at_nodes.K(s) * np.exp(Ls - s), axis=-1)
+    # Past sb the fabric sits at its fixed point: J = J(sb) + k_inf (s - sb) exactly.
+    T = L - sb
+    gb = 2 * (prof.J(sb) - JL)
+    N = N + np.exp(gb + T) * hourglass.expm1_ratio(2 * prof.k_inf - 1, T)
+    D = D + 2 * np.exp(gb - 4 * T) * hourglass.expm1_ratio(2 * prof.k_inf + 4, T)
+    Kint = Kint + (1 + prof.k_inf) * np.expm1(T)
+    return N / D, Kint / np.expm1(L)
+
+
+def _hgt_K(params, r1, hgt_K, hgt_delta):
+    """Constant K of the hour-glass theory and where it came from."""
+    if hgt_K is not None and hgt_delta is not None:
+        raise InputError("give at most one of hgt_K and hgt_delta")
+    if hgt_K is not None:
+        return hourglass.check_K(hgt_K), "given K"
+    if hgt_delta is not None:
+        return np.asarray(hourglass.K_from_friction_angle(hgt_delta)), "friction angle delta"
+    _, Kmean = _flow_integrals(_ratio_profile(params, r1, nsd=True))
+    return Kmean, "arithmetic mean over r of the NSD K profile"
+
+
+def _check_model(model):
+    return _validate.choice("model", model, MODELS)
+
+
+def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hgt_delta=None):
+    """Dimensionless discharge rate ``V_hat = V / sqrt(g r0**5)`` of the radial flow.
+
+    Vectorised: ``mu``, ``r1`` (and array-valued ``params`` fields) broadcast
+    together, with no Python loop over cases.
+
+    Parameters
+    ----------
+    mu : float or array_like
+        Particle friction coefficient [-], ``>= 0`` (fits valid on [0, 1]).
+    model : {'nsd', 'no-nsd', 'hgt'}
+        With normal-stress differences, without them, or the hour-glass theory.
+    r1 : float or array_like
+        Top-surface radius over the arch radius [-], ``> 1``. Default
+        :data:`R1_DEFAULT`.
+    params : MaterialParameters or mapping, optional
+        Constants to use, or overrides of those at ``mu``.
+    hgt_K, hgt_delta : float, optional
+        For ``model='hgt'``: constant K, or internal friction angle [deg]. By
+        default K is the arithmetic mean over ``r`` of the NSD profile.
+
+    Returns
+    -------
+    V_hat : float or ndarray
+
+    Notes
+    -----
+    The error against an independent shooting solution is below 1e-12
+    (relative) for ``mu`` in [0, 1] and ``r1`` in [1.5, 100] and stays there up
+    to ``r1 = 1e6``, because the part of the domain where the fabric has
+    relaxed is integrated exactly. Parameter overrides that make the fabric
+    length ``1/lam`` comparable with ``ln r1`` are integrated on one
+    24-point panel and lose accuracy gradually.
+
+    Examples
+    --------
+    >>> round(flow_rate(0.3, "no-nsd"), 4), round(flow_rate(0.3, "nsd"), 4)
+    (1.5494, 1.8678)
+    """
+    _check_model(model)
+    r1 = hourglass._check_r1(r1)
+    params = resolve_parameters(mu, params)
+    if model == "hgt":
+        K, _ = _hgt_K(params, r1, hgt_K, hgt_delta)
+        return hourglass.hgt_flow_rate(K, r1)
+    V2, _ = _flow_integrals(_ratio_profile(params, r1, nsd=(model == "nsd")))
+    V = np.sqrt(V2)
+    _validate.finite_result("V_hat", V)
+    return _validate.maybe_scalar(V)
+
+
+def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd"):
+    """Arithmetic mean over ``r_hat`` in [1, r1] of the K profile (the paper's HGT K)."""
+    _validate.choice("model", model, ("nsd", "no-nsd"))
+    r1 = hourglass._check_r1(r1)
+    params = resolve_parameters(mu, params)
+    _, Kmean = _flow_integrals(_ratio_profile(params, r1, nsd=(model == "nsd")))
+    return _validate.maybe_scalar(Kmean)
+
+
+# ------------------------------------------------------------------------ profiles
+def _freeze(arr):
+    if arr is None:
+        return None
+    arr = np.array(arr, dtype=float)
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class RadialSolution:
+    """Profiles of one radial solution, ordered by increasing ``r`` (outlet first).
+
+    Attributes
+    ----------
+    model : str
+        ``'nsd'``, ``'no-nsd'`` or ``'hgt'``.
+    mu, r1, phi : float
+        Friction coefficient, top radius ``r1/r0``, volume fraction used.
+    V_hat : float
+        Dimensionless flow rate ``V / sqrt(g r0**5)``.
+    r : ndarray
+        ``r / r0`` from 1 (arch) to ``r1`` (top).
+    A_rr, eta : ndarray or None
+        Fabric and model friction coefficient (None for HGT, which has no fabric).
+    mu_b, K, f : ndarray
+        Bulk friction, stress ratio ``sigma_thth/sigma_rr`` and 2-D internal friction.
+    sigma_rr : ndarray
+        Radial stress over ``rho g r0``.
+    hgt_K : float or None
+        The constant K of HGT, with ``hgt_K_source`` saying how it was chosen.
+    """
+
+    model: str
+    mu: float
+    r1: float
+    phi: float
+    V_hat: float
+    r: np.ndarray
+    A_rr: np.ndarray | None
+    eta: np.ndarray | None
+    mu_b: np.ndarray
+    K: np.ndarray
+    f: np.ndarray
+    sigma_rr: np.ndarray
+    params: MaterialParameters = field(repr=False)
+    hgt_K: float | None = None
+    hgt_K_source: str | None = None
+
+    @property
+    def K_top(self) -> float:
+        return float(self.K[-1])
+
+    @property
+    def K_bottom(self) -> float:
+        return float(self.K[0])
+
+    @property
+    def f_top(self) -> float:
+        return float(self.f[-1])
+
+    @property
+    def f_bottom(self) -> float:
+        return float(self.f[0])
+
+    @property
+    def A_rr_bottom(self) -> float | None:
+        return None if self.A_rr is None else float(self.A_rr[0])
+
+    def _peak(self):
+        i = int(np.argmax(self.sigma_rr))
+        if 0 < i < len(self.r) - 1:  # vertex of the parabola through the three points
+            x, y = self.r[i - 1:i + 2], self.sigma_rr[i - 1:i + 2]
+            c2, c1, c0 = np.polyfit(x - x[1], y, 2)
+            if c2 < 0:
+                dx = -c1 / (2 * c2)
+                return float(x[1] + dx), float(c0 - c1 * c1 / (4 * c2))
+        return float(self.r[i]), float(self.sigma_rr[i])
+
+    @property
+    def sigma_max(self) -> float:
+        return self._peak()[1]
+
+    @property
+    def r_at_sigma_max(self) -> float:
+        return self._peak()[0]
+
+    def summary(self) -> dict:
+        """Scalar results, as in ``hopperflow solve --json``."""
+        out = {"V_hat": self.V_hat, "K_top": self.K_top, "K_bottom": self.K_bottom,
+               "f_top": self.f_top, "f_bottom": self.f_bottom,
+               "A_rr_bottom": self.A_rr_bottom, "sigma_max": self.sigma_max,
+               "r_at_sigma_max": self.r_at_sigma_max}
+        if self.model == "hgt":
+            out["K"] = self.hgt_K
+            out["K_source"] = self.hgt_K_source
+        return out
+
+
+def _grid(r1: float, n: int) -> np.ndarray:
+    if not isinstance(n, (int, np.integer)) or n < 3:
+        raise InputError(f"n (profile points) must be an integer >= 3; got {n!r}")
+    return np.linspace(1.0, r1, n)
+
+
+def _sigma_profile(prof: _RatioProfile, r, V2, phi):
+    """sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr', by 8-point GL per grid cell."""
+    L = float(prof.fab.L)
+    s = L - np.log(r)  # descending from L (arch) to 0 (top)
+    x, wq = np.polynomial.legendre.leggauss(8)
+    lo, hi = s[1:], s[:-1]  # each cell [s_{i+1}, s_i]
+    half = 0.5 * (hi - lo)
+    nodes = ((lo + hi) / 2)[:, None] + half[:, None] * x
+    JL = prof.J(L)
+    integrand = np.exp(2 * (prof.J(nodes) - JL) + (L - nodes)) * (
+        2 * V2 * np.exp(-5 * (L - nodes)) - 1)
+    cells = np.sum(half[:, None] * wq * integrand, axis=-1)
+    cum = np.concatenate([[0.0], np.cumsum(cells)])
+    return phi * np.exp(2 * (JL - prof.J(s))) * cum
+
+
+def solve(mu, model: str = "nsd", r1=R1_DEFAULT, phi=None, params=None, hgt_K=None,
+          hgt_delta=None, n: int = 401) -> RadialSolution:
+    """Solve the radial conical-hopper flow for one case.
+
+    Parameters
+    ----------
+    mu : float
+        Particle friction coefficient [-], ``>= 0`` (fits valid on [0, 1]).
+    model : {'nsd', 'no-nsd', 'hgt'}
+        Microstructural model with or without normal-stress differences, or
+        the hour-glass theory with constant K.
+    r1 : float
+        Top-surface radius over the arch radius [-], ``> 1``; default
+        :data:`R1_DEFAULT` (inferred from the paper, see its note).
+    phi : float, optional
+        Solids volume fraction [-] in (0, 1); default ``phi_c(mu)``. It only
+        scales ``sigma_rr``.
+    params : MaterialParameters or mapping, optional
+        Constants, or overrides of those at ``mu``.
+    hgt_K, hgt_delta : float, optional
+        HGT's constant K, or internal friction angle [deg] giving
+        ``K = (1 + sin d)/(1 - sin d)``. Default: mean over ``r`` of the NSD K.
+    n : int
+        Number of profile points, uniform in ``r`` from 1 to ``r1``.
+
+    Returns
+    -------
+    RadialSolution
+
+    Examples
+    --------
+    >>> sol = solve(0.3, "nsd")
+    >>> round(sol.V_hat, 3), round(sol.K_bottom, 1), round(sol.f_bottom, 3)
+    (1.868, 1.8, 0.299)
+    """
+    _check_model(model)
+    if np.ndim(mu) or np.ndim(r1):
+        raise InputError("solve takes one case: mu and r1 must be scalars "
+                         "(use flow_rate for arrays)")
+    r1v = float(hourglass._check_r1(r1))
+    params = resolve_parameters(mu, params)
+    if phi is None:
+        phi = params.phi_c
+    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+    r = _grid(r1v, n)
+    common = dict(mu=float(params.mu), r1=r1v, phi=phi, r=_freeze(r), params=params)
+    if model == "hgt":
+        K, source = _hgt_K(params, r1v, hgt_K, hgt_delta)
+        K = float(K)
+        V = float(hourglass.hgt_flow_rate(K, r1v))
+        sig = hourglass.hgt_stress(r, K, r1v, phi, V)
+        Ks = np.full_like(r, K)
+        sol = RadialSolution(model=model, V_hat=V, A_rr=None, eta=None,
+                             mu_b=_freeze(np.full_like(r, 3 * (K - 1) / (2 * K + 1))),
+                             K=_freeze(Ks), f=_freeze(internal_friction(Ks)),
+                             sigma_rr=_freeze(sig), hgt_K=K, hgt_K_source=source, **common)
+    else:
+        if hgt_K is not None or hgt_delta is not None:
+            raise InputError(f"hgt_K and hgt_delta apply to model 'hgt' only, not {model!r}")
+        nsd = model == "nsd"
+        prof = _ratio_profile(params, r1v, nsd)
+        V2, _ = _flow_integrals(prof)
+        s = np.log(r1v / r)
+        A = prof.fab.A(s)
+        eta, mu_b, K = stress_ratio(A, params, nsd)
+        sol = RadialSolution(model=model, V_hat=float(np.sqrt(V2)), A_rr=_freeze(A),
+                             eta=_freeze(eta), mu_b=_freeze(mu_b), K=_freeze(K),
+                             f=_freeze(internal_friction(K)),
+                             sigma_rr=_freeze(_sigma_profile(prof, r, float(V2), phi)),
+                             **common)
+    for name in ("V_hat", "K", "f", "sigma_rr", "mu_b"):
+        _validate.finite_result(name, getattr(sol, name))
+    return sol
