@@ -16,8 +16,14 @@ SQRT3 = np.sqrt(3.0)
 
 def fits(mu):
     f = lambda x1, x2, x3: x1 * np.exp(x2 * mu) + x3  # noqa: E731
-    return {"a3": f(1.57, -4.5, -1.7), "b1": f(-0.16, -6, 0.16), "b2": f(1.6, -6, -2.9),
-            "c1": -0.52, "c2": -2.8, "c3": 100.0}
+    return {
+        "a3": f(1.57, -4.5, -1.7),
+        "b1": f(-0.16, -6, 0.16),
+        "b2": f(1.6, -6, -2.9),
+        "c1": -0.52,
+        "c2": -2.8,
+        "c3": 100.0,
+    }
 
 
 def K_of_A(A, c, nsd):
@@ -37,8 +43,9 @@ def rhs(r, y, V, c, nsd, phi):
 def shoot(V, mu, r1, nsd, phi=0.6):
     """sigma at r = 1 after integrating down from the free top surface."""
     c = fits(mu)
-    sol = solve_ivp(rhs, (r1, 1.0), [0.0, 0.0], args=(V, c, nsd, phi), method="DOP853",
-                    rtol=1e-13, atol=1e-15)
+    sol = solve_ivp(
+        rhs, (r1, 1.0), [0.0, 0.0], args=(V, c, nsd, phi), method="DOP853", rtol=1e-13, atol=1e-15
+    )
     return sol.y[1, -1]
 
 
@@ -50,21 +57,31 @@ def V_hat_shooting(mu, r1, nsd):
 
 def fabric_numerical(r, r1, mu=0.3):
     c = fits(mu)
-    sol = solve_ivp(lambda x, y: [rhs(x, [y[0], 0.0], 1.0, c, True, 0.5)[0]], (r1, 1.0), [0.0],
-                    method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True)
+    sol = solve_ivp(
+        lambda x, y: [rhs(x, [y[0], 0.0], 1.0, c, True, 0.5)[0]],
+        (r1, 1.0),
+        [0.0],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        dense_output=True,
+    )
     return sol.sol(r)[0]
 
 
 def hgt_numerical(K, r1, phi=0.6):
     """HGT flow rate and sigma profile by shooting on the constant-K momentum equation."""
+
     def f(r, y, V):
         return [2 * phi * V * V / r**5 + 2 * (K - 1) * y[0] / r - phi]
 
     def end(V):
-        return solve_ivp(f, (r1, 1.0), [0.0], args=(V,), method="DOP853", rtol=1e-13,
-                         atol=1e-15).y[0, -1]
+        return solve_ivp(f, (r1, 1.0), [0.0], args=(V,), method="DOP853", rtol=1e-13, atol=1e-15).y[
+            0, -1
+        ]
 
     V = brentq(end, 0.2, 20.0, xtol=1e-15)
-    sol = solve_ivp(f, (r1, 1.0), [0.0], args=(V,), method="DOP853", rtol=1e-13, atol=1e-15,
-                    dense_output=True)
+    sol = solve_ivp(
+        f, (r1, 1.0), [0.0], args=(V,), method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True
+    )
     return V, sol.sol

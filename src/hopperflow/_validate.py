@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .errors import InputError, SolverError
@@ -60,3 +62,15 @@ def maybe_scalar(arr):
     """A Python float for 0-d results, the array otherwise."""
     arr = np.asarray(arr)
     return float(arr) if arr.ndim == 0 else arr
+
+
+def underflow_to_zero(func):
+    """Let exponentials underflow to 0 silently: that limit is the right value wherever the
+    library takes exp of a large negative number (fabric relaxation, small-mu fits)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with np.errstate(under="ignore"):
+            return func(*args, **kwargs)
+
+    return wrapper

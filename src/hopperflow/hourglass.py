@@ -46,8 +46,10 @@ def K_from_friction_angle(delta_deg):
     """
     d = _validate.as_finite("hgt delta (internal friction angle)", delta_deg)
     if np.any((d < 0) | (d >= 90)):
-        raise InputError("hgt delta (internal friction angle) must lie in [0, 90) deg; "
-                         f"got {_validate._show(delta_deg)}")
+        raise InputError(
+            "hgt delta (internal friction angle) must lie in [0, 90) deg; "
+            f"got {_validate._show(delta_deg)}"
+        )
     s = np.sin(np.radians(d))
     return _validate.maybe_scalar((1 + s) / (1 - s))
 
@@ -55,11 +57,14 @@ def K_from_friction_angle(delta_deg):
 def check_K(K) -> np.ndarray:
     arr = _validate.as_finite("hgt K (constant stress ratio)", K)
     if np.any(arr < 1):
-        raise InputError("hgt K (constant stress ratio) must be >= 1 (K < 1 would make the "
-                         f"hoop stress smaller than the radial one); got {_validate._show(K)}")
+        raise InputError(
+            "hgt K (constant stress ratio) must be >= 1 (K < 1 would make the "
+            f"hoop stress smaller than the radial one); got {_validate._show(K)}"
+        )
     return arr
 
 
+@_validate.underflow_to_zero
 def hgt_flow_rate(K, r1):
     """Dimensionless flow rate ``V_hat`` of the hour-glass theory.
 
@@ -77,8 +82,8 @@ def hgt_flow_rate(K, r1):
 
     Examples
     --------
-    >>> round(hgt_flow_rate(1.5, 10.0), 10) == round((2.5*np.log(10)/(1-1e-5))**0.5, 10)
-    True
+    >>> round(hgt_flow_rate(1.5, 10.0), 6)   # sqrt(2.5 ln 10 / (1 - 10**-5))
+    2.399275
     """
     K = check_K(K)
     r1 = _check_r1(r1)
@@ -89,6 +94,7 @@ def hgt_flow_rate(K, r1):
     return _validate.maybe_scalar(V)
 
 
+@_validate.underflow_to_zero
 def hgt_stress(r, K, r1, phi, V_hat=None):
     """Radial stress profile ``sigma_rr / (rho g r0)`` of the hour-glass theory.
 
@@ -103,9 +109,18 @@ def hgt_stress(r, K, r1, phi, V_hat=None):
     phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
     r = _validate.positive("r", r)
     V = hgt_flow_rate(K, r1) if V_hat is None else _validate.positive("V_hat", V_hat)
-    x = np.log(r)
-    sig = phi * r ** (2 * K - 2) * (V**2 * -np.expm1(-(2 * K + 2) * x) / (K + 1)
-                                    - expm1_ratio(3 - 2 * K, x))
+    x, L = np.log(r), np.log(r1)
+    V2 = V**2
+    # integrated up from the arch, and (using that the whole integral vanishes) down from
+    # the top; each point takes the form whose terms are smaller, so the factor r^(2K-2)
+    # never multiplies a cancellation of large numbers
+    up_a = V2 * -np.expm1(-(2 * K + 2) * x) / (K + 1)
+    up_b = expm1_ratio(3 - 2 * K, x)
+    down_a = V2 * (np.exp(-(2 * K + 2) * x) - np.exp(-(2 * K + 2) * L)) / (K + 1)
+    down_b = np.exp((3 - 2 * K) * x) * expm1_ratio(3 - 2 * K, L - x)
+    from_top = np.abs(down_a) + np.abs(down_b) < np.abs(up_a) + np.abs(up_b)
+    bracket = np.where(from_top, down_b - down_a, up_a - up_b)
+    sig = phi * r ** (2 * K - 2) * bracket
     _validate.finite_result("sigma_rr", sig)
     return sig
 
@@ -113,6 +128,5 @@ def hgt_stress(r, K, r1, phi, V_hat=None):
 def _check_r1(r1) -> np.ndarray:
     arr = _validate.as_finite("r1 (top radius / arch radius)", r1)
     if np.any(arr <= 1):
-        raise InputError("r1 (top radius / arch radius) must be > 1; got "
-                         f"{_validate._show(r1)}")
+        raise InputError(f"r1 (top radius / arch radius) must be > 1; got {_validate._show(r1)}")
     return arr

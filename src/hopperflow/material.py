@@ -53,6 +53,7 @@ FIXED_CONSTANTS: dict[str, float] = {
 MU_FIT_RANGE = (0.0, 1.0)
 
 
+@_validate.underflow_to_zero
 def friction_fit(name: str, mu):
     """Evaluate one friction-dependent constant, ``x1 exp(x2 mu) + x3``.
 
@@ -107,22 +108,28 @@ class MaterialParameters:
     def replace(self, **changes) -> MaterialParameters:
         """Return a copy with some fields changed (unknown names are refused)."""
         _check_override_names(changes)
-        clean = {k: _validate.maybe_scalar(_validate.as_finite(f"parameter {k}", v))
-                 for k, v in changes.items()}
+        clean = {
+            k: _validate.maybe_scalar(_validate.as_finite(f"parameter {k}", v))
+            for k, v in changes.items()
+        }
         return dataclasses.replace(self, **clean)
 
     def as_dict(self) -> dict:
         """Fields as a plain dict (arrays turned into lists), for JSON output."""
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                for k, v in dataclasses.asdict(self).items()}
+        return {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in dataclasses.asdict(self).items()
+        }
 
     @property
     def chi(self):
         """Steady simple-shear value of A:S/|S|, ``-(c2 + sqrt(c2^2 - 8 c1 c3)) / (2 c3)``."""
         disc = np.asarray(self.c2) ** 2 - 8 * np.asarray(self.c1) * np.asarray(self.c3)
         if np.any(disc < 0):
-            raise InputError("fabric constants give c2^2 - 8 c1 c3 < 0: the fabric equation "
-                             "has no real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3")
+            raise InputError(
+                "fabric constants give c2^2 - 8 c1 c3 < 0: the fabric equation "
+                "has no real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3"
+            )
         return _validate.maybe_scalar(-(self.c2 + np.sqrt(disc)) / (2 * self.c3))
 
 
@@ -132,24 +139,30 @@ PARAMETER_NAMES = tuple(f.name for f in dataclasses.fields(MaterialParameters) i
 def _check_override_names(changes) -> None:
     unknown = sorted(set(changes) - set(PARAMETER_NAMES))
     if unknown:
-        raise InputError(f"unknown material parameter {unknown[0]!r}; allowed: "
-                         + ", ".join(PARAMETER_NAMES))
+        raise InputError(
+            f"unknown material parameter {unknown[0]!r}; allowed: " + ", ".join(PARAMETER_NAMES)
+        )
 
 
 def check_mu(mu) -> np.ndarray:
     """Validate a friction coefficient: finite and >= 0; warn outside [0, 1]."""
     arr = _validate.as_finite("mu (particle friction coefficient)", mu)
     if np.any(arr < 0):
-        raise InputError(f"mu (particle friction coefficient) must be >= 0; got "
-                         f"{_validate._show(mu)}")
+        raise InputError(
+            f"mu (particle friction coefficient) must be >= 0; got {_validate._show(mu)}"
+        )
     lo, hi = MU_FIT_RANGE
     if np.any(arr > hi):
-        warnings.warn(f"mu = {float(np.max(arr)):g} lies outside the fitted range "
-                      f"[{lo:g}, {hi:g}]; the material constants are extrapolated",
-                      ExtrapolationWarning, stacklevel=3)
+        warnings.warn(
+            f"mu = {float(np.max(arr)):g} lies outside the fitted range "
+            f"[{lo:g}, {hi:g}]; the material constants are extrapolated",
+            ExtrapolationWarning,
+            stacklevel=3,
+        )
     return arr
 
 
+@_validate.underflow_to_zero
 def material_parameters(mu, **overrides) -> MaterialParameters:
     """The model constants at friction coefficient ``mu``, with optional overrides.
 
@@ -177,8 +190,10 @@ def material_parameters(mu, **overrides) -> MaterialParameters:
     """
     arr = check_mu(mu)
     mu_val = _validate.maybe_scalar(arr)
-    fitted = {name: _validate.maybe_scalar(x1 * np.exp(x2 * arr) + x3)
-              for name, (x1, x2, x3) in FRICTION_FITS.items()}
+    fitted = {
+        name: _validate.maybe_scalar(x1 * np.exp(x2 * arr) + x3)
+        for name, (x1, x2, x3) in FRICTION_FITS.items()
+    }
     base = MaterialParameters(mu=mu_val, **FIXED_CONSTANTS, **fitted)
     return base.replace(**overrides) if overrides else base
 
@@ -200,11 +215,14 @@ def load_parameter_file(path) -> dict[str, float]:
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputError(f"params file {str(p)!r} does not exist; give a TOML file of "
-                         "name = value overrides") from None
+        raise InputError(
+            f"params file {str(p)!r} does not exist; give a TOML file of name = value overrides"
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"params file {str(p)!r} cannot be read ({exc.__class__.__name__}); "
-                         "give a readable UTF-8 TOML file") from None
+        raise InputError(
+            f"params file {str(p)!r} cannot be read ({exc.__class__.__name__}); "
+            "give a readable UTF-8 TOML file"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -212,9 +230,14 @@ def load_parameter_file(path) -> dict[str, float]:
     _check_override_names(data)
     out = {}
     for key, value in data.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(f"params file {str(p)!r}: {key} must be a finite number; "
-                             f"got {value!r}")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+        ):
+            raise InputError(
+                f"params file {str(p)!r}: {key} must be a finite number; got {value!r}"
+            )
         out[key] = float(value)
     return out
 
@@ -228,6 +251,8 @@ def resolve_parameters(mu, params=None) -> MaterialParameters:
     try:
         overrides = dict(params)
     except (TypeError, ValueError):
-        raise InputError("params must be a MaterialParameters or a mapping of "
-                         f"overrides; got {type(params).__name__}") from None
+        raise InputError(
+            "params must be a MaterialParameters or a mapping of "
+            f"overrides; got {type(params).__name__}"
+        ) from None
     return material_parameters(mu, **overrides)

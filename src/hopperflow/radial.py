@@ -34,8 +34,9 @@ from .material import MaterialParameters, resolve_parameters
 #: Default top-surface radius ``r1 / r0``. The paper does not state it; it is
 #: inferred from the published mu = 0.3 flow rates (see
 #: :func:`hopperflow.reproduce.infer_r1`): V_hat = 1.550 without NSD alone gives
-#: r1 = 10.04, V_hat = 1.867 with NSD alone gives r1 = 9.99, and the round value
-#: 10 reproduces both to within 0.001.
+#: r1 = 10.09, V_hat = 1.867 with NSD alone gives r1 = 9.96; both are met within
+#: their printed precision (+-0.002) for r1 in [9.85, 10.06], and 10 is the
+#: round value inside.
 R1_DEFAULT = 10.0
 
 #: Model names accepted by :func:`solve` and :func:`flow_rate`.
@@ -68,8 +69,9 @@ class _Fabric:
 
     def expand(self) -> _Fabric:
         """The same solution with a trailing axis, to evaluate at nodes ``(..., n)``."""
-        return _Fabric(*(np.asarray(v)[..., None] for v in (self.a, self.lam, self.q, self.w0,
-                                                               self.L)))
+        return _Fabric(
+            *(np.asarray(v)[..., None] for v in (self.a, self.lam, self.q, self.w0, self.L))
+        )
 
     def A(self, s):
         E, phi = self.E_phi(s)
@@ -82,8 +84,10 @@ def _fabric(params: MaterialParameters, r1) -> _Fabric:
     c = 2 * np.asarray(params.c1, dtype=float)
     disc = b * b - 4 * a * c
     if np.any(disc < 0) or np.any((a == 0) & (b == 0) & (c != 0)):
-        raise InputError("fabric constants give c2^2 < 8 c1 c3: the fabric equation has no "
-                         "real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3")
+        raise InputError(
+            "fabric constants give c2^2 < 8 c1 c3: the fabric equation has no "
+            "real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3"
+        )
     root = np.sqrt(disc)
     with np.errstate(divide="ignore", invalid="ignore"):
         # stable root q (where d/dA of the right-hand side is -lam <= 0), cancellation-free
@@ -96,11 +100,14 @@ def _fabric(params: MaterialParameters, r1) -> _Fabric:
     fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
     _, phi_L = fab.E_phi(L)
     if np.any(1 - fab.w0 * a * phi_L <= 0):
-        raise InputError("fabric constants make A_rr diverge inside the hopper (the top "
-                         "value A_rr = 0 lies beyond the unstable fixed point); change c1, c2, c3")
+        raise InputError(
+            "fabric constants make A_rr diverge inside the hopper (the top "
+            "value A_rr = 0 lies beyond the unstable fixed point); change c1, c2, c3"
+        )
     return fab
 
 
+@_validate.underflow_to_zero
 def fabric_profile(r, r1=R1_DEFAULT, params: MaterialParameters | None = None, mu=None):
     """Closed-form fabric ``A_rr(r_hat)`` of the radial flow.
 
@@ -170,8 +177,13 @@ class _RatioProfile:
 
     def expand(self) -> _RatioProfile:
         """The same profile with a trailing axis, to evaluate at nodes ``(..., n)``."""
-        return _RatioProfile(self.fab.expand(), *(v[..., None] for v in (
-            self.mu_inf, self.beta_inf, self.k_inf, self.nu, self.m0, self.m1)))
+        return _RatioProfile(
+            self.fab.expand(),
+            *(
+                v[..., None]
+                for v in (self.mu_inf, self.beta_inf, self.k_inf, self.nu, self.m0, self.m1)
+            ),
+        )
 
     def mu_b(self, s):
         return self.m0 + self.m1 * self.fab.A(s)
@@ -199,18 +211,29 @@ def _ratio_profile(params: MaterialParameters, r1, nsd: bool) -> _RatioProfile:
     for where, A in (("top", np.zeros_like(fab.q)), ("outlet", fab.A(fab.L))):
         mb = m0 + m1 * A
         if np.any(mb >= 1.5):
-            raise InputError(f"the parameter set gives bulk friction mu_b = {float(np.max(mb)):.4g} "
-                             f">= 3/2 at the {where}, where K diverges; allowed: mu_b < 3/2")
+            raise InputError(
+                f"the parameter set gives bulk friction mu_b = {float(np.max(mb)):.4g} "
+                f">= 3/2 at the {where}, where K diverges; allowed: mu_b < 3/2"
+            )
         if np.any(mb <= -3):
-            raise InputError(f"the parameter set gives bulk friction mu_b = {float(np.min(mb)):.4g} "
-                             f"<= -3 at the {where}, where K <= 0; allowed: mu_b > -3")
+            raise InputError(
+                f"the parameter set gives bulk friction mu_b = {float(np.min(mb)):.4g} "
+                f"<= -3 at the {where}, where K <= 0; allowed: mu_b > -3"
+            )
     # every case-level quantity gets the common broadcast shape of all the inputs
     a, lam, q, L, m0, m1 = np.broadcast_arrays(fab.a, fab.lam, fab.q, fab.L, m0, m1)
     fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
     mu_inf = m0 + m1 * q
     beta_inf = 1 - 2 * mu_inf / 3
-    return _RatioProfile(fab=fab, mu_inf=mu_inf, beta_inf=beta_inf, k_inf=mu_inf / beta_inf,
-                         nu=m1 * fab.w0, m0=m0, m1=m1)
+    return _RatioProfile(
+        fab=fab,
+        mu_inf=mu_inf,
+        beta_inf=beta_inf,
+        k_inf=mu_inf / beta_inf,
+        nu=m1 * fab.w0,
+        m0=m0,
+        m1=m1,
+    )
 
 
 def _panels(prof: _RatioProfile):
@@ -229,7 +252,7 @@ def _panels(prof: _RatioProfile):
     half = 0.5 * (hi - lo)
     s = (lo + hi) / 2 + half * _GL_X
     w = half * _GL_W
-    shape = s.shape[:-2] + (-1,)
+    shape = (*s.shape[:-2], -1)
     return s.reshape(shape), w.reshape(shape), edges[..., -1]
 
 
@@ -269,6 +292,7 @@ def _check_model(model):
     return _validate.choice("model", model, MODELS)
 
 
+@_validate.underflow_to_zero
 def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hgt_delta=None):
     """Dimensionless discharge rate ``V_hat = V / sqrt(g r0**5)`` of the radial flow.
 
@@ -320,6 +344,7 @@ def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hg
     return _validate.maybe_scalar(V)
 
 
+@_validate.underflow_to_zero
 def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd"):
     """Arithmetic mean over ``r_hat`` in [1, r1] of the K profile (the paper's HGT K)."""
     _validate.choice("model", model, ("nsd", "no-nsd"))
@@ -401,7 +426,7 @@ class RadialSolution:
     def _peak(self):
         i = int(np.argmax(self.sigma_rr))
         if 0 < i < len(self.r) - 1:  # vertex of the parabola through the three points
-            x, y = self.r[i - 1:i + 2], self.sigma_rr[i - 1:i + 2]
+            x, y = self.r[i - 1 : i + 2], self.sigma_rr[i - 1 : i + 2]
             c2, c1, c0 = np.polyfit(x - x[1], y, 2)
             if c2 < 0:
                 dx = -c1 / (2 * c2)
@@ -418,10 +443,16 @@ class RadialSolution:
 
     def summary(self) -> dict:
         """Scalar results, as in ``hopperflow solve --json``."""
-        out = {"V_hat": self.V_hat, "K_top": self.K_top, "K_bottom": self.K_bottom,
-               "f_top": self.f_top, "f_bottom": self.f_bottom,
-               "A_rr_bottom": self.A_rr_bottom, "sigma_max": self.sigma_max,
-               "r_at_sigma_max": self.r_at_sigma_max}
+        out = {
+            "V_hat": self.V_hat,
+            "K_top": self.K_top,
+            "K_bottom": self.K_bottom,
+            "f_top": self.f_top,
+            "f_bottom": self.f_bottom,
+            "A_rr_bottom": self.A_rr_bottom,
+            "sigma_max": self.sigma_max,
+            "r_at_sigma_max": self.r_at_sigma_max,
+        }
         if self.model == "hgt":
             out["K"] = self.hgt_K
             out["K_source"] = self.hgt_K_source
@@ -444,14 +475,31 @@ def _sigma_profile(prof: _RatioProfile, r, V2, phi):
     nodes = ((lo + hi) / 2)[:, None] + half[:, None] * x
     JL = prof.J(L)
     integrand = np.exp(2 * (prof.J(nodes) - JL) + (L - nodes)) * (
-        2 * V2 * np.exp(-5 * (L - nodes)) - 1)
+        2 * V2 * np.exp(-5 * (L - nodes)) - 1
+    )
     cells = np.sum(half[:, None] * wq * integrand, axis=-1)
-    cum = np.concatenate([[0.0], np.cumsum(cells)])
+    zero = np.zeros(1)
+    # accumulated from the arch and, since the whole integral vanishes, from the top; each
+    # point takes the sum with less magnitude behind it, so the top value is exact too
+    from_bottom = np.concatenate([zero, np.cumsum(cells)])
+    from_top = -np.concatenate([np.cumsum(cells[::-1])[::-1], zero])
+    mag_b = np.concatenate([zero, np.cumsum(np.abs(cells))])
+    mag_t = np.concatenate([np.cumsum(np.abs(cells[::-1]))[::-1], zero])
+    cum = np.where(mag_t < mag_b, from_top, from_bottom)
     return phi * np.exp(2 * (JL - prof.J(s))) * cum
 
 
-def solve(mu, model: str = "nsd", r1=R1_DEFAULT, phi=None, params=None, hgt_K=None,
-          hgt_delta=None, n: int = 401) -> RadialSolution:
+@_validate.underflow_to_zero
+def solve(
+    mu,
+    model: str = "nsd",
+    r1=R1_DEFAULT,
+    phi=None,
+    params=None,
+    hgt_K=None,
+    hgt_delta=None,
+    n: int = 401,
+) -> RadialSolution:
     """Solve the radial conical-hopper flow for one case.
 
     Parameters
@@ -487,8 +535,9 @@ def solve(mu, model: str = "nsd", r1=R1_DEFAULT, phi=None, params=None, hgt_K=No
     """
     _check_model(model)
     if np.ndim(mu) or np.ndim(r1):
-        raise InputError("solve takes one case: mu and r1 must be scalars "
-                         "(use flow_rate for arrays)")
+        raise InputError(
+            "solve takes one case: mu and r1 must be scalars (use flow_rate for arrays)"
+        )
     r1v = float(hourglass._check_r1(r1))
     params = resolve_parameters(mu, params)
     if phi is None:
@@ -502,10 +551,19 @@ def solve(mu, model: str = "nsd", r1=R1_DEFAULT, phi=None, params=None, hgt_K=No
         V = float(hourglass.hgt_flow_rate(K, r1v))
         sig = hourglass.hgt_stress(r, K, r1v, phi, V)
         Ks = np.full_like(r, K)
-        sol = RadialSolution(model=model, V_hat=V, A_rr=None, eta=None,
-                             mu_b=_freeze(np.full_like(r, 3 * (K - 1) / (2 * K + 1))),
-                             K=_freeze(Ks), f=_freeze(internal_friction(Ks)),
-                             sigma_rr=_freeze(sig), hgt_K=K, hgt_K_source=source, **common)
+        sol = RadialSolution(
+            model=model,
+            V_hat=V,
+            A_rr=None,
+            eta=None,
+            mu_b=_freeze(np.full_like(r, 3 * (K - 1) / (2 * K + 1))),
+            K=_freeze(Ks),
+            f=_freeze(internal_friction(Ks)),
+            sigma_rr=_freeze(sig),
+            hgt_K=K,
+            hgt_K_source=source,
+            **common,
+        )
     else:
         if hgt_K is not None or hgt_delta is not None:
             raise InputError(f"hgt_K and hgt_delta apply to model 'hgt' only, not {model!r}")
@@ -515,11 +573,17 @@ def solve(mu, model: str = "nsd", r1=R1_DEFAULT, phi=None, params=None, hgt_K=No
         s = np.log(r1v / r)
         A = prof.fab.A(s)
         eta, mu_b, K = stress_ratio(A, params, nsd)
-        sol = RadialSolution(model=model, V_hat=float(np.sqrt(V2)), A_rr=_freeze(A),
-                             eta=_freeze(eta), mu_b=_freeze(mu_b), K=_freeze(K),
-                             f=_freeze(internal_friction(K)),
-                             sigma_rr=_freeze(_sigma_profile(prof, r, float(V2), phi)),
-                             **common)
+        sol = RadialSolution(
+            model=model,
+            V_hat=float(np.sqrt(V2)),
+            A_rr=_freeze(A),
+            eta=_freeze(eta),
+            mu_b=_freeze(mu_b),
+            K=_freeze(K),
+            f=_freeze(internal_friction(K)),
+            sigma_rr=_freeze(_sigma_profile(prof, r, float(V2), phi)),
+            **common,
+        )
     for name in ("V_hat", "K", "f", "sigma_rr", "mu_b"):
         _validate.finite_result(name, getattr(sol, name))
     return sol

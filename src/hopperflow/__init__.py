@@ -1,0 +1,62 @@
+"""hopperflow: hopper discharge from a microstructural constitutive model.
+
+Sun & Sundaresan's model (J. Fluid Mech. 682, 2011) in the radial conical
+hopper analysis of arXiv:1207.1751, beside the hour-glass theory and the
+Beverloo correlation.
+
+Glossary: ``mu`` particle friction coefficient; ``r`` = r/r0 radius over the
+free-fall-arch radius; ``r1`` top-surface radius over r0; ``phi`` solids
+volume fraction; ``A_rr`` radial fabric component; ``eta`` model friction
+coefficient; ``mu_b`` bulk friction; ``K`` = sigma_thth/sigma_rr;
+``f`` = (K-1)/(2 sqrt K); ``sigma_rr`` radial stress over rho g r0;
+``V_hat`` = V/sqrt(g r0^5) with v_r = -V/r^2; ``alpha_deg`` hopper half-angle.
+"""
+
+from .discharge import arch_radius, beverloo_coefficient, beverloo_rate, discharge_rate
+from .errors import ExtrapolationWarning, InputError, SolverError
+from .hourglass import K_from_friction_angle, hgt_flow_rate, hgt_stress
+from .material import (
+    MaterialParameters,
+    friction_fit,
+    load_parameter_file,
+    material_parameters,
+)
+from .radial import (
+    MODELS,
+    R1_DEFAULT,
+    RadialSolution,
+    fabric_profile,
+    flow_rate,
+    internal_friction,
+    mean_K,
+    solve,
+    stress_ratio,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "MODELS",
+    "R1_DEFAULT",
+    "ExtrapolationWarning",
+    "InputError",
+    "K_from_friction_angle",
+    "MaterialParameters",
+    "RadialSolution",
+    "SolverError",
+    "arch_radius",
+    "beverloo_coefficient",
+    "beverloo_rate",
+    "discharge_rate",
+    "fabric_profile",
+    "flow_rate",
+    "friction_fit",
+    "hgt_flow_rate",
+    "hgt_stress",
+    "internal_friction",
+    "load_parameter_file",
+    "material_parameters",
+    "mean_K",
+    "solve",
+    "stress_ratio",
+]

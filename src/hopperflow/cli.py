@@ -1,0 +1,290 @@
+"""Command line: ``hopperflow solve | discharge | reproduce``.
+
+A thin layer over the library. Bad input prints one line on stderr and exits
+with status 2; a reproduction that misses a published number exits with 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+
+from .errors import InputError, SolverError
+
+MODEL_CHOICES = ("all", "nsd", "no-nsd", "hgt")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: error: {message}")
+
+
+def _models(arg: str) -> list[str]:
+    return ["nsd", "no-nsd", "hgt"] if arg == "all" else [arg]
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _add_case_options(p: argparse.ArgumentParser, with_model: bool = True) -> None:
+    from .radial import R1_DEFAULT
+
+    p.add_argument(
+        "--mu",
+        type=_float,
+        required=True,
+        help="particle friction coefficient (fits valid on 0..1)",
+    )
+    if with_model:
+        p.add_argument(
+            "--model",
+            default="all",
+            metavar="{all,nsd,no-nsd,hgt}",
+            help="model(s) to solve (default: all)",
+        )
+    p.add_argument(
+        "--r1",
+        type=_float,
+        default=R1_DEFAULT,
+        help=f"top radius / arch radius (default {R1_DEFAULT:g}, inferred from the paper)",
+    )
+    p.add_argument(
+        "--phi", type=_float, default=None, help="solids volume fraction (default phi_c(mu))"
+    )
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        default=None,
+        help="TOML file of material-constant overrides (name = value)",
+    )
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--hgt-k",
+        type=_float,
+        default=None,
+        dest="hgt_K",
+        help="HGT constant K (default: mean of the NSD K profile)",
+    )
+    g.add_argument(
+        "--hgt-delta",
+        type=_float,
+        default=None,
+        dest="hgt_delta",
+        help="HGT internal friction angle [deg], K = (1+sin d)/(1-sin d)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="hopperflow",
+        description="Radial hopper flow with the Sun & Sundaresan microstructural "
+        "model, the hour-glass theory and Beverloo.",
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"hopperflow {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("solve", help="radial solution: V_hat, K, f, A_rr, sigma_rr")
+    _add_case_options(p)
+
+    p = sub.add_parser("discharge", help="mass discharge rate and Beverloo coefficient")
+    _add_case_options(p)
+    p.add_argument("--alpha", type=_float, required=True, help="hopper half-angle [deg]")
+    p.add_argument("--outlet-diameter", type=_float, required=True, help="outlet diameter [m]")
+    p.add_argument("--density", type=_float, required=True, help="particle density [kg/m^3]")
+    p.add_argument("--g", type=_float, default=None, help="gravity [m/s^2] (default 9.80665)")
+    p.add_argument(
+        "--particle-diameter",
+        type=_float,
+        default=0.0,
+        help="particle diameter [m] for Beverloo's empty annulus (default 0)",
+    )
+    p.add_argument("--beverloo-k", type=_float, default=None, help="Beverloo k (default 1.5)")
+    p.add_argument("--beverloo-c", type=_float, default=None, help="Beverloo C (default 0.58)")
+
+    p = sub.add_parser("reproduce", help="the paper's mu = 0.3 results beside the published ones")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    return parser
+
+
+def _params(args):
+    if args.params is None:
+        return None
+    from .material import load_parameter_file
+
+    return load_parameter_file(args.params)
+
+
+def _solutions(args):
+    from .radial import solve
+
+    params = _params(args)
+    if args.model not in MODEL_CHOICES:
+        raise InputError(f"unknown model {args.model!r}; allowed: " + ", ".join(MODEL_CHOICES))
+    if args.model in ("nsd", "no-nsd") and (args.hgt_K is not None or args.hgt_delta is not None):
+        raise InputError(f"--hgt-k/--hgt-delta apply to model hgt, not {args.model!r}")
+    out = {}
+    for model in _models(args.model):
+        extra = {"hgt_K": args.hgt_K, "hgt_delta": args.hgt_delta} if model == "hgt" else {}
+        out[model] = solve(args.mu, model, r1=args.r1, phi=args.phi, params=params, **extra)
+    return out, params
+
+
+def _inputs(args, sols, params) -> dict:
+    any_sol = next(iter(sols.values()))
+    return {
+        "mu": args.mu,
+        "r1": any_sol.r1,
+        "phi": any_sol.phi,
+        "phi_source": "given" if args.phi is not None else "phi_c(mu)",
+        "params_file": args.params,
+        "overrides": params or {},
+        "hgt_K": args.hgt_K,
+        "hgt_delta": args.hgt_delta,
+    }
+
+
+def _fmt(x) -> str:
+    return "-" if x is None else f"{x:.4f}"
+
+
+def cmd_solve(args) -> int:
+    sols, params = _solutions(args)
+    if args.json:
+        _print_json(
+            {
+                "inputs": _inputs(args, sols, params),
+                "models": {k: s.summary() for k, s in sols.items()},
+            }
+        )
+        return 0
+    inp = _inputs(args, sols, params)
+    print(f"mu = {inp['mu']:g}, r1 = {inp['r1']:g}, phi = {inp['phi']:.4f} ({inp['phi_source']})")
+    cols = (
+        "V_hat",
+        "K_top",
+        "K_bottom",
+        "f_top",
+        "f_bottom",
+        "A_rr_bottom",
+        "sigma_max",
+        "r_at_sigma_max",
+    )
+    print(f"{'model':<8}" + "".join(f"{c:>15}" for c in cols))
+    for name, s in sols.items():
+        summ = s.summary()
+        print(f"{name:<8}" + "".join(f"{_fmt(summ[c]):>15}" for c in cols))
+    if "hgt" in sols:
+        h = sols["hgt"]
+        print(f"hgt: K = {h.hgt_K:.4f} ({h.hgt_K_source})")
+    return 0
+
+
+def cmd_discharge(args) -> int:
+    from . import discharge as dis
+
+    sols, params = _solutions(args)
+    g = dis.G_STANDARD if args.g is None else args.g
+    C_bev = dis.BEVERLOO_C if args.beverloo_c is None else args.beverloo_c
+    k_bev = dis.BEVERLOO_K if args.beverloo_k is None else args.beverloo_k
+    phi = next(iter(sols.values())).phi
+    r0 = dis.arch_radius(args.outlet_diameter, args.alpha)
+    models = {}
+    for name, s in sols.items():
+        models[name] = {
+            "V_hat": s.V_hat,
+            "W": dis.discharge_rate(
+                s.V_hat, args.density, phi, args.outlet_diameter, args.alpha, g
+            ),
+            "C_small_angle": dis.beverloo_coefficient(s.V_hat, args.alpha, "small-angle"),
+            "C_exact": dis.beverloo_coefficient(s.V_hat, args.alpha, "exact"),
+        }
+    bev = {
+        "C": C_bev,
+        "k": k_bev,
+        "particle_diameter": args.particle_diameter,
+        "W": dis.beverloo_rate(
+            args.density, phi, args.outlet_diameter, C_bev, args.particle_diameter, k_bev, g
+        ),
+    }
+    inputs = {
+        **_inputs(args, sols, params),
+        "alpha_deg": args.alpha,
+        "outlet_diameter": args.outlet_diameter,
+        "density": args.density,
+        "g": g,
+        "r0": r0,
+    }
+    if args.json:
+        _print_json({"inputs": inputs, "models": models, "beverloo": bev})
+        return 0
+    print(
+        f"mu = {args.mu:g}, alpha = {args.alpha:g} deg, D_o = {args.outlet_diameter:g} m, "
+        f"rho = {args.density:g} kg/m^3, phi = {phi:.4f}, r0 = {r0:.4g} m, r1 = {inputs['r1']:g}"
+    )
+    print(f"{'model':<10}{'V_hat':>10}{'W [kg/s]':>14}{'C_small_angle':>15}{'C_exact':>10}")
+    for name, m in models.items():
+        print(
+            f"{name:<10}{m['V_hat']:>10.4f}{m['W']:>14.5g}{m['C_small_angle']:>15.4f}"
+            f"{m['C_exact']:>10.4f}"
+        )
+    print(
+        f"{'Beverloo':<10}{'':>10}{bev['W']:>14.5g}{C_bev:>15.4f}{'':>10}"
+        f"   (C = {C_bev:g}, k = {k_bev:g}, d = {args.particle_diameter:g} m)"
+    )
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from . import reproduce
+
+    rep = reproduce.run()
+    if args.json:
+        _print_json(reproduce.to_dict(rep))
+    else:
+        print(reproduce.format_text(rep))
+    return 0 if rep.ok else 1
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=False))
+
+
+COMMANDS = {"solve": cmd_solve, "discharge": cmd_discharge, "reproduce": cmd_reproduce}
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``hopperflow`` command; returns the exit status."""
+
+    def one_line_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"hopperflow: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = one_line_warning
+        try:
+            args = build_parser().parse_args(argv)
+            return COMMANDS[args.command](args)
+        except InputError as exc:
+            msg = str(exc)
+            print(
+                msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}",
+                file=sys.stderr,
+            )
+            return 2
+        except SolverError as exc:
+            print(f"hopperflow: error: {exc}", file=sys.stderr)
+            return 3
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

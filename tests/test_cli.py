@@ -1,0 +1,226 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hopperflow.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_solve_table(capsys):
+    code, out, err = run(capsys, "solve", "--mu", "0.3")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0].startswith("mu = 0.3, r1 = 10")
+    assert any(line.startswith("nsd ") and "1.8678" in line for line in lines)
+    assert any(line.startswith("no-nsd ") and "1.5494" in line for line in lines)
+    assert any(line.startswith("hgt ") for line in lines)
+
+
+def test_solve_json(capsys):
+    code, out, _ = run(capsys, "solve", "--mu", "0.3", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) == {"inputs", "models"}
+    assert set(data["models"]) == {"nsd", "no-nsd", "hgt"}
+    keys = {
+        "V_hat",
+        "K_top",
+        "K_bottom",
+        "f_top",
+        "f_bottom",
+        "A_rr_bottom",
+        "sigma_max",
+        "r_at_sigma_max",
+    }
+    for m in data["models"].values():
+        assert keys <= set(m)
+    assert data["models"]["hgt"]["K"] == pytest.approx(1.778, abs=5e-4)
+    assert data["models"]["nsd"]["V_hat"] == pytest.approx(1.8678, abs=1e-4)
+    assert data["inputs"]["r1"] == 10 and data["inputs"]["mu"] == 0.3
+
+
+def test_solve_single_model_and_options(capsys, tmp_path):
+    params = tmp_path / "p.toml"
+    params.write_text("c3 = 90.0\n")
+    code, out, _ = run(
+        capsys, "solve", "--mu", "0.3", "--model", "hgt", "--hgt-delta", "30", "--json"
+    )
+    assert code == 0 and json.loads(out)["models"]["hgt"]["K"] == pytest.approx(3.0)
+    code, out, _ = run(
+        capsys,
+        "solve",
+        "--mu",
+        "0.3",
+        "--model",
+        "nsd",
+        "--params",
+        str(params),
+        "--r1",
+        "5",
+        "--phi",
+        "0.55",
+        "--json",
+    )
+    data = json.loads(out)
+    assert code == 0 and list(data["models"]) == ["nsd"]
+    assert data["inputs"]["overrides"] == {"c3": 90.0} and data["inputs"]["phi"] == 0.55
+
+
+def test_discharge_json(capsys):
+    code, out, _ = run(
+        capsys,
+        "discharge",
+        "--mu",
+        "0.3",
+        "--alpha",
+        "30",
+        "--outlet-diameter",
+        "0.1",
+        "--density",
+        "2500",
+        "--json",
+    )
+    assert code == 0
+    data = json.loads(out)
+    for m in ("nsd", "no-nsd", "hgt"):
+        assert {"W", "C_small_angle", "C_exact"} <= set(data["models"][m])
+    assert data["models"]["no-nsd"]["C_small_angle"] == pytest.approx(1.217, abs=1e-3)
+    assert data["beverloo"]["C"] == 0.58 and data["beverloo"]["W"] > 0
+
+
+def test_discharge_table(capsys):
+    code, out, _ = run(
+        capsys,
+        "discharge",
+        "--mu",
+        "0.3",
+        "--alpha",
+        "30",
+        "--outlet-diameter",
+        "0.1",
+        "--density",
+        "2500",
+    )
+    assert code == 0 and "Beverloo" in out and "W [kg/s]" in out
+
+
+def test_reproduce(capsys):
+    code, out, _ = run(capsys, "reproduce")
+    assert code == 0
+    assert "9/9 published numbers matched" in out and "FAIL" not in out and "MISS" not in out
+    code, out, _ = run(capsys, "reproduce", "--json")
+    assert code == 0 and json.loads(out)["ok"] is True
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["solve", "--mu", "-0.1"], "mu"),
+        (["solve", "--mu", "nan"], "mu"),
+        (["solve", "--mu", "abc"], "--mu"),
+        (["solve"], "--mu"),
+        (["solve", "--mu", "0.3", "--r1", "1"], "r1"),
+        (["solve", "--mu", "0.3", "--phi", "1.5"], "phi"),
+        (["solve", "--mu", "0.3", "--model", "mohr"], "unknown model 'mohr'"),
+        (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "hgt K"),
+        (["solve", "--mu", "0.3", "--hgt-delta", "90"], "delta"),
+        (["solve", "--mu", "0.3", "--hgt-k", "2", "--hgt-delta", "30"], "not allowed with"),
+        (["solve", "--mu", "0.3", "--model", "nsd", "--hgt-k", "2"], "apply to model hgt"),
+        (["solve", "--mu", "0.3", "--params", "/nonexistent.toml"], "does not exist"),
+        (
+            [
+                "discharge",
+                "--mu",
+                "0.3",
+                "--alpha",
+                "95",
+                "--outlet-diameter",
+                "0.1",
+                "--density",
+                "2500",
+            ],
+            "half-angle",
+        ),
+        (
+            [
+                "discharge",
+                "--mu",
+                "0.3",
+                "--alpha",
+                "30",
+                "--outlet-diameter",
+                "-0.1",
+                "--density",
+                "2500",
+            ],
+            "outlet diameter",
+        ),
+        (
+            [
+                "discharge",
+                "--mu",
+                "0.3",
+                "--alpha",
+                "30",
+                "--outlet-diameter",
+                "0.1",
+                "--density",
+                "0",
+            ],
+            "density",
+        ),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_one_line_exit_2(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("c3 = [", "not valid TOML"),
+        ("b1 = 0.9", "K diverges"),
+        ("c1 = 0.52", "no real fixed point"),
+    ],
+)
+def test_bad_params_file(capsys, tmp_path, text, needle):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    code, _, err = run(capsys, "solve", "--mu", "0.3", "--params", str(f))
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_extrapolation_warns_on_one_line(capsys):
+    code, out, err = run(capsys, "solve", "--mu", "1.5", "--model", "nsd")
+    assert code == 0 and out
+    assert err.strip().startswith("hopperflow: warning: mu = 1.5 lies outside")
+
+
+def _command():
+    script = Path(sys.executable).parent / "hopperflow"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "hopperflow"]
+
+
+def test_subprocess_smoke():
+    res = subprocess.run(
+        [*_command(), "solve", "--mu", "0.3", "--json"], capture_output=True, text=True, timeout=60
+    )
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["models"]["no-nsd"]["V_hat"] == pytest.approx(1.5494, abs=1e-4)
+    bad = subprocess.run(
+        [*_command(), "solve", "--mu", "-1"], capture_output=True, text=True, timeout=60
+    )
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr

@@ -1,0 +1,164 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import hopperflow as hf
+from hopperflow import InputError
+from hopperflow.radial import SQRT3
+from reference import V_hat_shooting, fabric_numerical
+
+
+# ---------------------------------------------------------------- eigenvalue V_hat
+@pytest.mark.parametrize("model", ["nsd", "no-nsd"])
+@pytest.mark.parametrize("mu", [0.0, 0.1, 0.3, 0.65, 1.0])
+@pytest.mark.parametrize("r1", [1.5, 3.0, 10.0, 35.0, 100.0])
+def test_V_hat_against_independent_shooting(model, mu, r1):
+    # reference: DOP853 (rtol 1e-13) on the fabric + momentum ODEs as written in spec §2,
+    # V^2 from two shots; no closed form or quadrature of hopperflow involved
+    ref = V_hat_shooting(mu, r1, nsd=(model == "nsd"))
+    assert hf.flow_rate(mu, model, r1=r1) == pytest.approx(ref, rel=1e-9)
+    assert hf.solve(mu, model, r1=r1).V_hat == pytest.approx(ref, rel=1e-9)
+
+
+def test_flow_rate_broadcasts_without_loss():
+    mu = np.linspace(0, 1, 6)
+    r1 = np.array([[1.5], [10.0], [80.0]])
+    V = hf.flow_rate(mu, "nsd", r1=r1)
+    assert V.shape == (3, 6)
+    loop = np.array([[hf.flow_rate(m, "nsd", r1=float(x)) for m in mu] for x in r1[:, 0]])
+    assert np.array_equal(V, loop)
+
+
+def test_large_r1_stays_accurate():
+    # the relaxed part of the domain is integrated exactly, so r1 = 1e4 is as good
+    ref = V_hat_shooting(0.3, 1e4, nsd=True)
+    assert hf.flow_rate(0.3, "nsd", r1=1e4) == pytest.approx(ref, rel=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(mu=st.floats(0, 1), r1=st.floats(1.01, 1e5), model=st.sampled_from(["nsd", "no-nsd"]))
+def test_flow_rate_is_finite_and_positive(mu, r1, model):
+    V = hf.flow_rate(mu, model, r1=r1)
+    assert np.isfinite(V) and V > 0
+
+
+# ----------------------------------------------------------------------- fabric
+@pytest.mark.parametrize("r1", [1.2, 10.0, 50.0])
+def test_closed_form_fabric_against_numerical_integration(r1):
+    r = np.linspace(1, r1, 200)
+    assert np.allclose(hf.fabric_profile(r, r1), fabric_numerical(r, r1), rtol=0, atol=1e-12)
+
+
+def test_fabric_tends_to_the_stable_root():
+    # dA/dln r = -(2c1 + sqrt3 c2 A + 3 c3 A^2): stable root (3c3 A^2 + sqrt3 c2 A + 2c1 = 0)
+    p = hf.material_parameters(0.3)
+    a, b, c = 3 * p.c3, SQRT3 * p.c2, 2 * p.c1
+    q = (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+    assert hf.fabric_profile(1.0, 100.0) == pytest.approx(q, rel=1e-14)
+    assert hf.fabric_profile(10.0, 10.0) == 0.0
+
+
+def test_linear_fabric_and_fixed_point_limits():
+    # c3 = 0: dA/ds = sqrt3 c2 A + 2 c1, so A = q (1 - exp(sqrt3 c2 s)), q = -2c1/(sqrt3 c2)
+    p = hf.material_parameters(0.3, c3=0.0)
+    r = np.array([1.0, 2.0, 5.0])
+    q = -2 * p.c1 / (SQRT3 * p.c2)
+    expected = q * (1 - np.exp(SQRT3 * p.c2 * np.log(5.0 / r)))
+    assert np.allclose(hf.fabric_profile(r, 5.0, params=p), expected, rtol=1e-13)
+    # c1 = 0: A = 0 is a fixed point, the fabric stays isotropic and K is constant
+    sol = hf.solve(0.3, "nsd", params={"c1": 0.0})
+    assert np.all(sol.A_rr == 0) and sol.K_bottom == pytest.approx(sol.K_top)
+    assert sol.V_hat == pytest.approx(hf.hgt_flow_rate(sol.K_top, 10.0), rel=1e-12)
+
+
+# ---------------------------------------------------------- stress and profiles
+def test_sigma_meets_both_boundary_conditions():
+    for model in hf.MODELS:
+        sol = hf.solve(0.3, model)
+        assert sol.sigma_rr[0] == 0.0
+        assert sol.sigma_rr[-1] == 0.0
+        assert np.all(sol.sigma_rr[1:-1] > 0)
+
+
+def test_V_hat_independent_of_phi_and_sigma_proportional():
+    a = hf.solve(0.3, "nsd", phi=0.3)
+    b = hf.solve(0.3, "nsd", phi=0.6)
+    assert a.V_hat == b.V_hat
+    assert np.allclose(b.sigma_rr, 2 * a.sigma_rr, rtol=1e-13, atol=0)
+    assert hf.solve(0.3).phi == pytest.approx(hf.material_parameters(0.3).phi_c)
+
+
+def test_sigma_profile_solves_the_momentum_equation():
+    # spectral check of d sigma/dr = 2 phi V^2 / r^5 + 2 (K-1) sigma / r - phi on a fine grid
+    sol = hf.solve(0.3, "nsd", n=4001)
+    r, s = sol.r, sol.sigma_rr
+    lhs = np.gradient(s, r, edge_order=2)
+    rhs = 2 * sol.phi * sol.V_hat**2 / r**5 + 2 * (sol.K - 1) * s / r - sol.phi
+    assert np.max(np.abs(lhs - rhs)[2:-2]) < 1e-4
+
+
+def test_profile_relations():
+    p = hf.material_parameters(0.3)
+    nsd = hf.solve(0.3, "nsd")
+    no = hf.solve(0.3, "no-nsd")
+    assert np.array_equal(nsd.A_rr, no.A_rr)  # the fabric does not see the stress model
+    assert np.allclose(no.mu_b, SQRT3 * no.eta, rtol=1e-15)
+    assert np.allclose(nsd.mu_b, SQRT3 * (nsd.eta - p.a3 * nsd.A_rr), rtol=1e-15)
+    assert np.allclose(nsd.K, (1 + nsd.mu_b / 3) / (1 - 2 * nsd.mu_b / 3), rtol=1e-15)
+    assert np.allclose(nsd.f, (nsd.K - 1) / (2 * np.sqrt(nsd.K)), rtol=1e-15)
+    # at the stress-free top the fabric is isotropic: K from b1 alone
+    mu_b = SQRT3 * p.b1
+    assert nsd.K_top == pytest.approx((1 + mu_b / 3) / (1 - 2 * mu_b / 3), rel=1e-15)
+    assert nsd.r[0] == 1.0 and nsd.r[-1] == 10.0
+    with pytest.raises(ValueError):
+        nsd.K[0] = 3.0  # results are read-only
+
+
+def test_mean_K_is_the_arithmetic_mean_over_r():
+    sol = hf.solve(0.3, "nsd", n=20001)
+    direct = np.trapezoid(sol.K, sol.r) / (sol.r1 - 1)
+    assert hf.mean_K(0.3) == pytest.approx(direct, rel=1e-8)
+    hgt = hf.solve(0.3, "hgt")
+    assert hgt.hgt_K == pytest.approx(hf.mean_K(0.3), rel=1e-15)
+    assert hgt.A_rr is None and hgt.eta is None
+
+
+def test_hgt_options():
+    assert hf.solve(0.3, "hgt", hgt_K=2.0).V_hat == pytest.approx(hf.hgt_flow_rate(2.0, 10.0))
+    assert hf.solve(0.3, "hgt", hgt_delta=30.0).hgt_K == pytest.approx(3.0)
+    with pytest.raises(InputError, match="at most one"):
+        hf.solve(0.3, "hgt", hgt_K=2.0, hgt_delta=30.0)
+    with pytest.raises(InputError, match=r"apply to model .hgt. only"):
+        hf.solve(0.3, "nsd", hgt_K=2.0)
+
+
+# -------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"mu": -0.1}, "mu"),
+        ({"mu": np.nan}, "mu"),
+        ({"mu": 0.3, "r1": 1.0}, "r1"),
+        ({"mu": 0.3, "r1": 0.5}, "r1"),
+        ({"mu": 0.3, "phi": 0.0}, "phi"),
+        ({"mu": 0.3, "phi": 1.0}, "phi"),
+        ({"mu": 0.3, "model": "mohr"}, "unknown model 'mohr'"),
+        ({"mu": 0.3, "model": "hgt", "hgt_K": 0.99}, "must be >= 1"),
+        ({"mu": 0.3, "model": "hgt", "hgt_delta": 95.0}, "delta"),
+        ({"mu": 0.3, "params": {"b1": 0.9}}, "mu_b = 1.559 >= 3/2 at the top"),
+        ({"mu": 0.3, "params": {"b2": -10.0}}, ">= 3/2 at the outlet"),
+        ({"mu": 0.3, "params": {"c1": 0.52}}, "no real fixed point"),
+        ({"mu": 0.3, "params": {"c1": 0.52, "c2": 25.0}}, "diverge"),
+    ],
+)
+def test_bad_input_is_refused(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        hf.solve(**kwargs)
+
+
+def test_flow_rate_bad_input():
+    with pytest.raises(InputError, match="r1"):
+        hf.flow_rate(0.3, r1=np.array([2.0, 1.0]))
+    with pytest.raises(InputError, match="one case"):
+        hf.solve(np.array([0.1, 0.2]))
