@@ -180,10 +180,12 @@ def cmd_solve(args) -> int:
         "sigma_max",
         "r_at_sigma_max",
     )
-    print(f"{'model':<8}" + "".join(f"{c:>15}" for c in cols))
+    widths = [max(len(c), 7) + 1 for c in cols]
+    print(f"{'model':<8}" + "".join(f"{c:>{w}}" for c, w in zip(cols, widths, strict=True)))
     for name, s in sols.items():
         summ = s.summary()
-        print(f"{name:<8}" + "".join(f"{_fmt(summ[c]):>15}" for c in cols))
+        cells = (f"{_fmt(summ[c]):>{w}}" for c, w in zip(cols, widths, strict=True))
+        print(f"{name:<8}" + "".join(cells))
     if "hgt" in sols:
         h = sols["hgt"]
         print(f"hgt: K = {h.hgt_K:.4f} ({h.hgt_K_source})")
