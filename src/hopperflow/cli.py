@@ -114,6 +114,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's mu = 0.3 results beside the published ones")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="also write the figures, report.md and a self-contained report.html",
+    )
+
+    p = sub.add_parser("figures", help="the paper's Figures 2 and 3 and the flow-rate figure")
+    p.add_argument("--out", metavar="DIR", default="figures", help="output directory")
+    p.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg")
     return parser
 
 
@@ -251,18 +261,56 @@ def cmd_reproduce(args) -> int:
     from . import reproduce
 
     rep = reproduce.run()
+    written = []
+    if args.out is not None:
+        from .report import write_report
+
+        written = write_report(rep, args.out)
     if args.json:
-        _print_json(reproduce.to_dict(rep))
+        _print_json({**reproduce.to_dict(rep), "written": [str(p) for p in written]})
     else:
         print(reproduce.format_text(rep))
+        if written:
+            print(
+                f"\nwrote {len(written)} files to {args.out}: " + ", ".join(p.name for p in written)
+            )
     return 0 if rep.ok else 1
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    from .plotting import FORMATS
+
+    fmts = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in fmts if f not in FORMATS]
+    if not fmts or bad:
+        raise InputError(f"--format must be a comma list of {', '.join(FORMATS)}; got {text!r}")
+    return fmts
+
+
+def cmd_figures(args) -> int:
+    from . import reproduce
+    from .report import build_figures, write_figures
+
+    fmts = _formats(args.format)
+    from ._io import output_dir
+
+    output_dir(args.out)  # refuse a bad path before the work
+    paths = write_figures(build_figures(reproduce.run()), args.out, fmts)
+    for p in paths:
+        print(p)
+    return 0
 
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, allow_nan=False))
 
 
-COMMANDS = {"solve": cmd_solve, "discharge": cmd_discharge, "reproduce": cmd_reproduce}
+COMMANDS = {
+    "solve": cmd_solve,
+    "discharge": cmd_discharge,
+    "reproduce": cmd_reproduce,
+    "figures": cmd_figures,
+}
 
 
 def main(argv=None) -> int:

@@ -29,20 +29,26 @@ class Published:
     model: str
     value: float
     tolerance: float
+    decimals: int
     note: str = ""
+
+    @property
+    def printed(self) -> str:
+        """The value as the paper prints it."""
+        return f"{self.value:.{self.decimals}f}"
 
 
 #: spec §3 table (arXiv:1207.1751, mu = 0.3, alpha_h = 30 deg).
 PUBLISHED = (
-    Published("V_hat", "no-nsd", 1.550, 0.002),
-    Published("V_hat", "nsd", 1.867, 0.002),
-    Published("K_bottom", "no-nsd", 2.1, 0.05),
-    Published("K_bottom", "nsd", 1.8, 0.05),
-    Published("f_top", "no-nsd", 0.121, 0.002),
-    Published("f_top", "nsd", 0.121, 0.002),
-    Published("f_bottom", "no-nsd", 0.382, 0.002),
-    Published("f_bottom", "nsd", 0.300, 0.002),
-    Published("C_small_angle", "no-nsd", 1.22, 0.005, "paper: C >= 1.22 from V_hat = 1.550"),
+    Published("V_hat", "no-nsd", 1.550, 0.002, 3),
+    Published("V_hat", "nsd", 1.867, 0.002, 3),
+    Published("K_bottom", "no-nsd", 2.1, 0.05, 1),
+    Published("K_bottom", "nsd", 1.8, 0.05, 1),
+    Published("f_top", "no-nsd", 0.121, 0.002, 3),
+    Published("f_top", "nsd", 0.121, 0.002, 3),
+    Published("f_bottom", "no-nsd", 0.382, 0.002, 3),
+    Published("f_bottom", "nsd", 0.300, 0.002, 3),
+    Published("C_small_angle", "no-nsd", 1.22, 0.005, 2, "paper: C >= 1.22 from V_hat = 1.550"),
 )
 
 
@@ -318,7 +324,7 @@ def format_text(rep: Reproduction) -> str:
     for r in rep.rows:
         p = r.published
         lines.append(
-            f"{p.quantity:<15}{p.model:<8}{p.value:>10.3f}{r.computed:>11.4f}"
+            f"{p.quantity:<15}{p.model:<8}{p.printed:>10}{r.computed:>11.4f}"
             f"{r.difference:>+10.4f}{p.tolerance:>8.3f}  {'ok' if r.ok else 'MISS'}"
         )
     hgt = rep.main["hgt"]

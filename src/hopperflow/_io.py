@@ -1,0 +1,51 @@
+"""Atomic file output: a reader never sees a half-written file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import InputError
+
+
+def write_atomic(target, write, mode: str = "wb") -> Path:
+    """Call ``write(file)`` on a temporary file beside ``target``, then rename it into place.
+
+    On any error the temporary file is removed and ``target`` is left as it was.
+    """
+    target = Path(target)
+    if not target.parent.is_dir():
+        raise InputError(f"output directory {str(target.parent)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+            write(fh)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_text_atomic(target, text: str) -> Path:
+    return write_atomic(target, lambda fh: fh.write(text), mode="w")
+
+
+def output_dir(path) -> Path:
+    """Create the output directory if needed; refuse a path that is a file."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"output path {str(p)!r} exists and is not a directory")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create output directory {str(p)!r}: {exc.strerror}") from None
+    return p
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -1,0 +1,206 @@
+"""Publication figures of the radial solution (matplotlib; imported only when plotting).
+
+Every function takes solution objects and returns a :class:`matplotlib.figure.Figure`
+so that users can restyle or compose. Figures are built without pyplot, so no
+display or interactive backend is ever needed. Profiles are drawn against ``r_hat`` on the
+vertical axis, the outlet at the bottom, as in the paper. Each model keeps one
+colour and line style in every figure (:data:`MODEL_STYLE`, Okabe-Ito colours).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib import rc_context
+from matplotlib.figure import Figure
+
+from ._io import write_atomic
+from .discharge import BEVERLOO_C
+from .errors import InputError
+from .radial import RadialSolution
+
+#: Colour, line style and legend label of each model, shared by every figure.
+MODEL_STYLE = {
+    "nsd": {"color": "#0072B2", "linestyle": "-", "label": "with NSD"},
+    "no-nsd": {"color": "#D55E00", "linestyle": "--", "label": "without NSD"},
+    "hgt": {"color": "#009E73", "linestyle": ":", "label": "HGT"},
+}
+
+#: Axis labels (symbol and unit) of the profile quantities.
+QUANTITY_LABEL = {
+    "K": r"$K = \sigma_{\theta\theta}/\sigma_{rr}$ [-]",
+    "A_rr": r"$A_{rr}$ [-]",
+    "f": r"$f = (K-1)/(2\sqrt{K})$ [-]",
+    "sigma_rr": r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho g r_0)$ [-]",
+    "mu_b": r"$\mu_b$ [-]",
+    "eta": r"$\eta$ [-]",
+}
+R_LABEL = r"$\hat r = r/r_0$ [-]"
+
+#: Range of f in DEM of a 30-degree hopper, polydisperse mu = 0.3 (Potapov & Campbell 1996).
+DEM_F_RANGE = (0.150, 0.389)
+
+FORMATS = ("png", "pdf", "svg")
+
+#: Column-width style: 3.5 in wide figures with 7-pt text stay legible in print.
+STYLE = {
+    "font.size": 7,
+    "axes.labelsize": 7,
+    "axes.titlesize": 7,
+    "legend.fontsize": 6,
+    "xtick.labelsize": 6,
+    "ytick.labelsize": 6,
+    "lines.linewidth": 1.2,
+    "axes.linewidth": 0.6,
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
+    "xtick.direction": "in",
+    "ytick.direction": "in",
+    "legend.frameon": False,
+    "savefig.dpi": 300,
+    "savefig.bbox": "tight",
+    "svg.hashsalt": "hopperflow",
+    "pdf.fonttype": 42,
+    "svg.fonttype": "path",
+}
+COLUMN_WIDTH = 3.5  # in
+
+
+def plot_profile(ax, solution: RadialSolution, quantity: str, **style):
+    """Draw one profile of one solution on ``ax`` (quantity horizontal, r vertical)."""
+    if quantity not in QUANTITY_LABEL:
+        raise InputError(f"unknown quantity {quantity!r}; allowed: " + ", ".join(QUANTITY_LABEL))
+    values = getattr(solution, quantity)
+    if values is None:
+        return None
+    kw = {**MODEL_STYLE.get(solution.model, {}), **style}
+    (line,) = ax.plot(values, solution.r, **kw)
+    ax.set_xlabel(QUANTITY_LABEL[quantity])
+    ax.set_ylabel(R_LABEL)
+    ax.set_ylim(1, solution.r1)
+    return line
+
+
+def _panel_letter(ax, letter: str, title: str = "") -> None:
+    ax.set_title(f"({letter}) {title}".strip(), loc="left")
+
+
+def plot_profiles(
+    solutions: Sequence[RadialSolution] | Mapping[str, RadialSolution],
+    quantities: Sequence[str] = ("K", "A_rr", "f", "sigma_rr"),
+    titles: Sequence[str] | None = None,
+    dem_f_range: tuple[float, float] | None = DEM_F_RANGE,
+) -> Figure:
+    """A 2-column grid with one panel per quantity, every solution in each panel."""
+    sols = list(solutions.values()) if isinstance(solutions, Mapping) else list(solutions)
+    n = len(quantities)
+    rows = (n + 1) // 2
+    with rc_context(STYLE):
+        fig = Figure(figsize=(COLUMN_WIDTH, 1.75 * rows + 0.45), layout="constrained")
+        axes = fig.subplots(rows, 2, sharey=True, squeeze=False).ravel()
+        for i, (ax, q) in enumerate(zip(axes, quantities, strict=False)):
+            for sol in sols:
+                plot_profile(ax, sol, q)
+            if q == "f" and dem_f_range is not None:
+                ax.axvspan(
+                    *dem_f_range, color="0.85", zorder=0, label="DEM (Potapov & Campbell 1996)"
+                )
+            _panel_letter(ax, "abcdefgh"[i], titles[i] if titles else "")
+            if i % 2:
+                ax.set_ylabel("")
+        for ax in axes[n:]:
+            ax.set_visible(False)
+        _shared_legend(fig, axes[:n])
+    return fig
+
+
+def _shared_legend(fig: Figure, axes) -> None:
+    handles, labels = {}, {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+            labels.setdefault(lab, lab)
+    order = [MODEL_STYLE[m]["label"] for m in MODEL_STYLE if MODEL_STYLE[m]["label"] in handles]
+    order += [lab for lab in handles if lab not in order]
+    fig.legend([handles[lab] for lab in order], order, loc="outside upper center", ncol=len(order))
+
+
+def figure2(solutions: Mapping[str, RadialSolution]) -> Figure:
+    """Paper's Fig. 2 (mu = 0.3): (a) K, (b) A_rr, (c) f with the DEM range, (d) sigma_rr."""
+    return plot_profiles(solutions, ("K", "A_rr", "f", "sigma_rr"))
+
+
+def figure3(by_mu: Mapping[float, Mapping[str, RadialSolution]], mus=(0.1, 1.0)) -> Figure:
+    """Paper's Fig. 3: K at two mu (a, b), sigma_rr at the same mu (c, d)."""
+    lo, hi = mus
+    with rc_context(STYLE):
+        fig = Figure(figsize=(COLUMN_WIDTH, 4.0), layout="constrained")
+        axes = fig.subplots(2, 2, sharey=True).ravel()
+        for ax, (mu, q), letter in zip(
+            axes, [(lo, "K"), (hi, "K"), (lo, "sigma_rr"), (hi, "sigma_rr")], "abcd", strict=True
+        ):
+            for sol in by_mu[mu].values():
+                plot_profile(ax, sol, q)
+            _panel_letter(ax, letter, rf"$\mu = {mu:g}$")
+        for ax in axes[1::2]:
+            ax.set_ylabel("")
+        _shared_legend(fig, axes)
+    return fig
+
+
+def flow_rate_figure(
+    mu: np.ndarray,
+    V_hat: Mapping[str, np.ndarray],
+    alpha_deg: float = 30.0,
+    measured_C: float = BEVERLOO_C,
+) -> Figure:
+    """V_hat against mu per model, with the Beverloo C (small-angle form) as a second axis."""
+    from .discharge import beverloo_coefficient
+
+    factor = float(beverloo_coefficient(1.0, alpha_deg, "small-angle"))  # C = factor * V_hat
+    with rc_context(STYLE):
+        fig = Figure(figsize=(COLUMN_WIDTH, 2.6), layout="constrained")
+        ax = fig.subplots()
+        for model, V in V_hat.items():
+            ax.plot(mu, V, **MODEL_STYLE[model])
+        V_meas = measured_C / factor
+        ax.axhline(
+            V_meas,
+            color="0.3",
+            linewidth=0.8,
+            linestyle="-.",
+            label=rf"measured $C \approx {measured_C:g}$ (Beverloo)",
+        )
+        ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
+        ax.set_ylabel(r"$\hat V = V/\sqrt{g r_0^5}$ [-]")
+        ax.set_xlim(float(np.min(mu)), float(np.max(mu)))
+        top = max(float(np.max(v)) for v in V_hat.values())
+        ax.set_ylim(0, 1.08 * top)
+        sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda c: c / factor))
+        sec.set_ylabel(
+            rf"$C = \pi\hat V / (4\sqrt{{2\sin\alpha}})$, $\alpha = {alpha_deg:g}^\circ$ [-]"
+        )
+        ax.legend(loc="upper right")
+    return fig
+
+
+def save_figure(fig: Figure, path, formats: Sequence[str] = ("png",)) -> list[Path]:
+    """Write ``fig`` as ``path.<fmt>`` for each format, each file atomically.
+
+    Output is deterministic: no creation dates in PDF or SVG, a fixed SVG hash salt.
+    """
+    out = []
+    base = Path(path)
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise InputError(f"unknown figure format {fmt!r}; allowed: " + ", ".join(FORMATS))
+        target = base.with_suffix(f".{fmt}")
+        metadata = {"pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}}.get(fmt)
+        with rc_context(STYLE):
+            write_atomic(
+                target, lambda fh, f=fmt, m=metadata: fig.savefig(fh, format=f, metadata=m)
+            )
+        out.append(target)
+    return out

@@ -1,0 +1,231 @@
+"""The paper's figures and a self-contained reproduction report (Markdown and HTML)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from ._io import output_dir, write_text_atomic
+from .radial import flow_rate
+from .reproduce import ALPHA_PAPER, HGT_V_HAT_PAPER, MU_PAPER, Reproduction, open_choices
+
+FIGURE_CAPTIONS = {
+    "figure2": (
+        f"Figure 2 (mu = {MU_PAPER}): (a) stress ratio K, (b) fabric A_rr, (c) internal "
+        "friction f with the DEM range 0.150-0.389 shaded, (d) radial stress, against height "
+        "(outlet at the bottom)."
+    ),
+    "figure3": "Figure 3: K for mu = 0.1 (a) and mu = 1.0 (b); radial stress for mu = 0.1 (c) "
+    "and mu = 1.0 (d).",
+    "flow_rate": f"Flow rate V_hat against particle friction, with the Beverloo coefficient "
+    f"(small-angle form, alpha = {ALPHA_PAPER:g} deg) on the right and the measured C = 0.58.",
+}
+
+
+def build_figures(rep: Reproduction, mu_grid=None, r1=None) -> dict:
+    """The three figures as matplotlib Figures, keyed ``figure2, figure3, flow_rate``."""
+    from . import plotting
+
+    mu = np.linspace(0.0, 1.0, 101) if mu_grid is None else np.asarray(mu_grid, dtype=float)
+    r1 = rep.main["nsd"].r1 if r1 is None else r1
+    params = rep.main["nsd"].params
+    overrides = None if params == _default_params() else _overrides(params)
+    V = {m: flow_rate(mu, m, r1=r1, params=overrides) for m in ("nsd", "no-nsd", "hgt")}
+    return {
+        "figure2": plotting.figure2(rep.main),
+        "figure3": plotting.figure3(rep.solutions),
+        "flow_rate": plotting.flow_rate_figure(mu, V, ALPHA_PAPER),
+    }
+
+
+def _default_params():
+    from .material import material_parameters
+
+    return material_parameters(MU_PAPER)
+
+
+def _overrides(params) -> dict:
+    base = _default_params().as_dict()
+    return {k: v for k, v in params.as_dict().items() if k != "mu" and v != base[k]}
+
+
+def write_figures(figures: dict, out, formats=("png", "pdf")) -> list[Path]:
+    from .plotting import save_figure
+
+    out = output_dir(out)
+    paths = []
+    for name, fig in figures.items():
+        paths += save_figure(fig, out / name, formats)
+    return paths
+
+
+def _png_bytes(fig) -> bytes:
+    from matplotlib import rc_context
+
+    from .plotting import STYLE
+
+    buf = io.BytesIO()
+    with rc_context(STYLE):
+        fig.savefig(buf, format="png", dpi=200, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def _rows(rep: Reproduction):
+    for r in rep.rows:
+        p = r.published
+        yield (
+            p.quantity,
+            p.model,
+            p.printed,
+            f"{r.computed:.4f}",
+            f"{r.difference:+.4f}",
+            f"{p.tolerance:g}",
+            "ok" if r.ok else "MISS",
+        )
+    hgt = rep.main["hgt"]
+    yield (
+        "V_hat",
+        "hgt",
+        f"{HGT_V_HAT_PAPER:g}",
+        f"{hgt.V_hat:.4f}",
+        f"{rep.hgt_gap:+.4f}",
+        "-",
+        "gap, not counted",
+    )
+
+
+HEADER = ("quantity", "model", "published", "computed", "difference", "tolerance", "status")
+
+
+def markdown(rep: Reproduction, figure_files: dict[str, str]) -> str:
+    """The report as Markdown; figures linked by relative file names."""
+    m = rep.main["nsd"]
+    lines = [
+        "# hopperflow reproduction report",
+        "",
+        f"Sun & Sundaresan, *Radial hopper flow prediction using a constitutive model with "
+        f"microstructure evolution* (arXiv:1207.1751): mu = {MU_PAPER}, conical hopper of "
+        f"half-angle {ALPHA_PAPER:g} deg, r1 = {m.r1:g}, phi = {m.phi:.4f}. "
+        f"Computed by hopperflow {__version__}.",
+        "",
+        "## Published and computed values",
+        "",
+        "| " + " | ".join(HEADER) + " |",
+        "|" + "---|" * len(HEADER),
+    ]
+    lines += ["| " + " | ".join(_md(x) for x in row) + " |" for row in _rows(rep)]
+    lines += ["", "## Qualitative findings", "", "| finding | result | detail |", "|---|---|---|"]
+    lines += [
+        f"| {_md(c.finding)} | {'pass' if c.passed else 'FAIL'} | {_md(c.detail)} |"
+        for c in rep.checks
+    ]
+    lines += ["", "## Choices the paper leaves open", "", "| choice | value used |", "|---|---|"]
+    lines += [f"| {_md(name)} | {_md(text)} |" for name, text in open_choices(rep)]
+    lines += ["", "## Figures", ""]
+    for name, file in figure_files.items():
+        lines += [f"![{name}]({file})", "", FIGURE_CAPTIONS[name], ""]
+    lines += [_verdict(rep), ""]
+    return "\n".join(lines)
+
+
+def _md(text: str) -> str:
+    """Escape a table cell for Markdown."""
+    return text.replace("|", "\\|")
+
+
+def _verdict(rep: Reproduction) -> str:
+    n_ok = sum(r.ok for r in rep.rows)
+    n_pass = sum(c.passed for c in rep.checks)
+    return (
+        f"**{n_ok}/{len(rep.rows)} published numbers matched, "
+        f"{n_pass}/{len(rep.checks)} qualitative findings pass.**"
+    )
+
+
+_CSS = """
+body { font-family: Georgia, serif; max-width: 52em; margin: 2em auto; padding: 0 1em;
+       color: #222; line-height: 1.45; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.92em; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+th { background: #eee; }
+td.num { text-align: right; font-family: monospace; }
+.ok, .pass { color: #1a7f37; font-weight: bold; }
+.miss, .fail { color: #c62828; font-weight: bold; }
+figure { margin: 1.5em 0; } figure img { max-width: 100%; }
+figcaption { font-size: 0.9em; color: #444; }
+"""
+
+
+def html_report(rep: Reproduction, figures: dict) -> str:
+    """The report as one self-contained HTML page: inline CSS, figures as data URIs."""
+    e = html.escape
+    m = rep.main["nsd"]
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        "<title>hopperflow reproduction report</title>",
+        f"<style>{_CSS}</style></head><body>",
+        "<h1>hopperflow reproduction report</h1>",
+        f"<p>Sun &amp; Sundaresan, <em>Radial hopper flow prediction using a constitutive model "
+        f"with microstructure evolution</em> (arXiv:1207.1751): &mu; = {MU_PAPER}, conical "
+        f"hopper of half-angle {ALPHA_PAPER:g}&deg;, r&#770;<sub>1</sub> = {m.r1:g}, "
+        f"&phi; = {m.phi:.4f}. Computed by hopperflow {e(__version__)}.</p>",
+        "<h2>Published and computed values</h2>",
+        '<table id="values"><thead><tr>'
+        + "".join(f"<th>{h}</th>" for h in HEADER)
+        + "</tr></thead><tbody>",
+    ]
+    for row in _rows(rep):
+        status = row[-1]
+        cls = "ok" if status == "ok" else ("miss" if status == "MISS" else "")
+        cells = [f"<td>{e(row[0])}</td>", f"<td>{e(row[1])}</td>"]
+        cells += [f'<td class="num">{e(x)}</td>' for x in row[2:6]]
+        cells.append(f'<td class="{cls}">{e(status)}</td>')
+        parts.append("<tr>" + "".join(cells) + "</tr>")
+    parts += [
+        "</tbody></table>",
+        "<h2>Qualitative findings</h2>",
+        '<table id="checks"><thead><tr><th>finding</th><th>result</th><th>detail</th>'
+        "</tr></thead><tbody>",
+    ]
+    for c in rep.checks:
+        res = "pass" if c.passed else "FAIL"
+        parts.append(
+            f'<tr><td>{e(c.finding)}</td><td class="{res.lower()}">{res}</td>'
+            f"<td>{e(c.detail)}</td></tr>"
+        )
+    parts += [
+        "</tbody></table>",
+        "<h2>Choices the paper leaves open</h2>",
+        '<table id="choices"><thead><tr><th>choice</th><th>value used</th></tr></thead><tbody>',
+    ]
+    parts += [f"<tr><td>{e(n)}</td><td>{e(t)}</td></tr>" for n, t in open_choices(rep)]
+    parts += ["</tbody></table>", "<h2>Figures</h2>"]
+    for name, fig in figures.items():
+        data = base64.b64encode(_png_bytes(fig)).decode("ascii")
+        parts.append(
+            f'<figure id="{name}"><img alt="{e(name)}" '
+            f'src="data:image/png;base64,{data}">'
+            f"<figcaption>{e(FIGURE_CAPTIONS[name])}</figcaption></figure>"
+        )
+    verdict = e(_verdict(rep).strip("*"))
+    parts += [f"<p><strong>{verdict}</strong></p>", "</body></html>", ""]
+    return "\n".join(parts)
+
+
+def write_report(rep: Reproduction, out, formats=("png", "pdf", "svg")) -> list[Path]:
+    """Write the figures, ``report.md`` and a self-contained ``report.html`` into ``out``."""
+    out = output_dir(out)
+    figures = build_figures(rep)
+    paths = write_figures(figures, out, formats)
+    fig_files = {
+        name: f"{name}.png" if "png" in formats else f"{name}.{formats[0]}" for name in figures
+    }
+    paths.append(write_text_atomic(out / "report.md", markdown(rep, fig_files)))
+    paths.append(write_text_atomic(out / "report.html", html_report(rep, figures)))
+    return paths
