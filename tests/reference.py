@@ -85,3 +85,35 @@ def hgt_numerical(K, r1, phi=0.6):
         f, (r1, 1.0), [0.0], args=(V,), method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True
     )
     return V, sol.sol
+
+
+def V_hat_mpmath(mu, r1, nsd, dps=20):
+    """V_hat to ~dps digits: mpmath's Taylor-series ODE solver on the fabric and the
+    integrating-factor integrals, V^2 = int G dr / int 2 G r^-5 dr, all in s = ln(r1/r)."""
+    import mpmath as mp
+
+    with mp.workdps(dps):
+        mu = mp.mpf(mu)
+
+        def fit(x1, x2, x3):
+            return mp.mpf(x1) * mp.exp(mp.mpf(x2) * mu) + mp.mpf(x3)
+
+        a3 = fit("1.57", "-4.5", "-1.7") if nsd else mp.mpf(0)
+        b1, b2 = fit("-0.16", "-6", "0.16"), fit("1.6", "-6", "-2.9")
+        c1, c2, c3 = mp.mpf("-0.52"), mp.mpf("-2.8"), mp.mpf(100)
+        s3 = mp.sqrt(3)
+        L = mp.log(mp.mpf(r1))
+
+        def F(s, y):
+            A, J, _, _ = y
+            mu_b = s3 * (b1 + s3 * b2 * A - a3 * A)
+            K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+            return [
+                2 * c1 + s3 * c2 * A + 3 * c3 * A * A,
+                K - 1,
+                mp.exp(2 * J + (L - s)),
+                2 * mp.exp(2 * J - 4 * (L - s)),
+            ]
+
+        y = mp.odefun(F, 0, [mp.mpf(0)] * 4)(L)
+        return float(mp.sqrt(y[2] / y[3]))

@@ -27,7 +27,8 @@ def test_flow_rate_broadcasts_without_loss():
     V = hf.flow_rate(mu, "nsd", r1=r1)
     assert V.shape == (3, 6)
     loop = np.array([[hf.flow_rate(m, "nsd", r1=float(x)) for m in mu] for x in r1[:, 0]])
-    assert np.array_equal(V, loop)
+    # the one-case path uses math, the array path numpy: equal to rounding
+    assert np.allclose(V, loop, rtol=1e-14, atol=0)
 
 
 def test_large_r1_stays_accurate():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -13,32 +14,38 @@ def _show(value) -> str:
     arr = np.asarray(value)
     if arr.ndim == 0:
         return repr(value.item() if isinstance(value, np.generic) else value)
+    if arr.size == 1:
+        return repr(arr.ravel()[0].item())
     return f"an array with values in [{np.nanmin(arr):g}, {np.nanmax(arr):g}]"
 
 
 def as_finite(name: str, value) -> np.ndarray:
     """Return ``value`` as a float array, refusing non-numbers, NaN and inf."""
+    if type(value) is float or type(value) is int:  # the common scalar case, fast
+        if math.isfinite(value):
+            return np.asarray(value, dtype=float)
+        raise InputError(f"{name} must be a finite number; got {value!r}")
     if isinstance(value, (str, bytes)):
         raise InputError(f"{name} must be a finite number; got {value!r}")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a finite number; got {value!r}") from None
-    if not np.all(np.isfinite(arr)):
+    if not (np.isfinite(arr)).all():
         raise InputError(f"{name} must be a finite number; got {_show(value)}")
     return arr
 
 
 def positive(name: str, value, unit: str = "") -> np.ndarray:
     arr = as_finite(name, value)
-    if np.any(arr <= 0):
+    if (arr <= 0).any():
         raise InputError(f"{name} must be > 0{unit}; got {_show(value)}")
     return arr
 
 
 def in_open_interval(name: str, value, lo: float, hi: float, unit: str = "") -> np.ndarray:
     arr = as_finite(name, value)
-    if np.any((arr <= lo) | (arr >= hi)):
+    if ((arr <= lo) | (arr >= hi)).any():
         raise InputError(f"{name} must lie in ({lo:g}, {hi:g}){unit}; got {_show(value)}")
     return arr
 
@@ -52,7 +59,7 @@ def choice(name: str, value, allowed) -> str:
 
 def finite_result(name: str, value) -> None:
     """Refuse to hand back NaN or inf: raise SolverError instead."""
-    if not np.all(np.isfinite(value)):
+    if not (np.isfinite(value)).all():
         raise SolverError(
             f"{name} came out non-finite; the inputs lie outside the range the solver handles"
         )

@@ -1,4 +1,4 @@
-"""Command line: ``hopperflow solve | discharge | reproduce``.
+"""Command line: ``hopperflow solve | discharge | reproduce | figures | sweep | fit``.
 
 A thin layer over the library. Bad input prints one line on stderr and exits
 with status 2; a reproduction that misses a published number exits with 1.
@@ -120,6 +120,47 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="also write the figures, report.md and a self-contained report.html",
     )
+
+    p = sub.add_parser("sweep", help="V_hat, K, f and C over ranges of mu and r1")
+    p.add_argument("--mu", required=True, help="start:stop:count or a comma list")
+    p.add_argument("--r1", default=None, help="start:stop:count or a comma list (default 10)")
+    p.add_argument("--model", default="all", metavar="{all,nsd,no-nsd,hgt}")
+    p.add_argument(
+        "--alpha",
+        type=_float,
+        default=30.0,
+        help="half-angle [deg] for the Beverloo coefficients (default 30)",
+    )
+    p.add_argument("--params", metavar="FILE", default=None)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--hgt-k", type=_float, default=None, dest="hgt_K")
+    g.add_argument("--hgt-delta", type=_float, default=None, dest="hgt_delta")
+    p.add_argument(
+        "--out", metavar="FILE", default=None, help="FILE.csv or FILE.json (default: CSV on stdout)"
+    )
+
+    p = sub.add_parser("fit", help="the mu (or r1) that a measured C or W needs")
+    m = p.add_mutually_exclusive_group(required=True)
+    m.add_argument("--C", type=_float, default=None, dest="C", help="measured Beverloo C")
+    m.add_argument("--W", type=_float, default=None, dest="W", help="measured W [kg/s]")
+    p.add_argument(
+        "--for", dest="unknown", default="mu", metavar="{mu,r1}", help="what to fit (default mu)"
+    )
+    p.add_argument(
+        "--form",
+        default="small-angle",
+        metavar="{small-angle,exact}",
+        help="form the measured C was reduced with (default small-angle)",
+    )
+    p.add_argument("--model", default="nsd", metavar="{nsd,no-nsd,hgt}")
+    p.add_argument("--mu", type=_float, default=0.3, help="friction when fitting r1 (0.3)")
+    p.add_argument("--r1", type=_float, default=None, help="top radius when fitting mu (10)")
+    p.add_argument("--alpha", type=_float, default=30.0, help="half-angle [deg] (default 30)")
+    p.add_argument("--outlet-diameter", type=_float, default=None, help="[m], with --W")
+    p.add_argument("--density", type=_float, default=None, help="[kg/m^3], with --W")
+    p.add_argument("--phi", type=_float, default=None, help="volume fraction (phi_c(mu))")
+    p.add_argument("--g", type=_float, default=None, help="gravity [m/s^2]")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = sub.add_parser("figures", help="the paper's Figures 2 and 3 and the flow-rate figure")
     p.add_argument("--out", metavar="DIR", default="figures", help="output directory")
@@ -287,6 +328,78 @@ def _formats(text: str) -> tuple[str, ...]:
     return fmts
 
 
+def cmd_sweep(args) -> int:
+    from . import sweep as sw
+    from .radial import R1_DEFAULT
+
+    if args.model not in MODEL_CHOICES:
+        raise InputError(f"unknown model {args.model!r}; allowed: " + ", ".join(MODEL_CHOICES))
+    if args.out is not None and not args.out.endswith((".csv", ".json")):
+        raise InputError(f"--out must end in .csv or .json; got {args.out!r}")
+    mu = sw.parse_values("mu", args.mu)
+    r1 = sw.parse_values("r1", args.r1) if args.r1 is not None else [R1_DEFAULT]
+    models = _models(args.model)
+    params = _params(args)
+    update, close = sw.progress_bar(len(mu) * len(r1) * len(models))
+    try:
+        cols = sw.sweep(
+            mu, r1, models, args.alpha, params, args.hgt_K, args.hgt_delta, progress=update
+        )
+    finally:
+        close()
+    inputs = {
+        "mu": args.mu,
+        "r1": args.r1 or str(R1_DEFAULT),
+        "models": models,
+        "alpha_deg": args.alpha,
+        "overrides": params or {},
+    }
+    if args.out is None:
+        sys.stdout.write(sw.to_csv(cols))
+    else:
+        sw.write(cols, args.out, inputs)
+        print(f"wrote {len(cols['mu'])} rows to {args.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_fit(args) -> int:
+    from dataclasses import asdict
+
+    from . import fit
+    from .radial import R1_DEFAULT
+
+    if args.unknown not in ("mu", "r1"):
+        raise InputError(f"--for must be mu or r1; got {args.unknown!r}")
+    common = {
+        "model": args.model,
+        "alpha_deg": args.alpha,
+        "form": args.form,
+        "density": args.density,
+        "outlet_diameter": args.outlet_diameter,
+        "phi": args.phi,
+        "g": args.g,
+    }
+    if args.unknown == "mu":
+        res = fit.fit_mu(args.C, args.W, r1=R1_DEFAULT if args.r1 is None else args.r1, **common)
+    else:
+        if args.r1 is not None:
+            raise InputError("--r1 is what --for r1 fits; leave it out")
+        res = fit.fit_r1(args.C, args.W, mu=args.mu, **common)
+    if args.json:
+        _print_json(asdict(res))
+    else:
+        other = f"r1 = {res.r1:g}" if res.parameter == "mu" else f"mu = {res.mu:g}"
+        print(
+            f"{res.parameter} = {res.value:.6g}  (model {res.model}, {other}, "
+            f"alpha = {args.alpha:g} deg)"
+        )
+        print(
+            f"{res.target}: measured {res.measured:.6g}, model {res.predicted:.6g}; "
+            f"V_hat = {res.V_hat:.6g}"
+        )
+    return 0
+
+
 def cmd_figures(args) -> int:
     from . import reproduce
     from .report import build_figures, write_figures
@@ -310,6 +423,8 @@ COMMANDS = {
     "discharge": cmd_discharge,
     "reproduce": cmd_reproduce,
     "figures": cmd_figures,
+    "sweep": cmd_sweep,
+    "fit": cmd_fit,
 }
 
 

@@ -17,6 +17,8 @@ through ``expm1`` so the limit is continuous.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _validate
@@ -25,6 +27,8 @@ from .errors import InputError
 
 def expm1_ratio(a, x):
     """``expm1(a x) / a``, continuous through ``a = 0`` where it equals ``x``."""
+    if isinstance(a, float) and isinstance(x, float):  # one case: skip the array machinery
+        return x if a == 0 else math.expm1(a * x) / a
     a = np.asarray(a, dtype=float)
     x = np.asarray(x, dtype=float)
     safe = np.where(a == 0, 1.0, a)
@@ -45,7 +49,7 @@ def K_from_friction_angle(delta_deg):
     3.0
     """
     d = _validate.as_finite("hgt delta (internal friction angle)", delta_deg)
-    if np.any((d < 0) | (d >= 90)):
+    if ((d < 0) | (d >= 90)).any():
         raise InputError(
             "hgt delta (internal friction angle) must lie in [0, 90) deg; "
             f"got {_validate._show(delta_deg)}"
@@ -56,7 +60,7 @@ def K_from_friction_angle(delta_deg):
 
 def check_K(K) -> np.ndarray:
     arr = _validate.as_finite("hgt K (constant stress ratio)", K)
-    if np.any(arr < 1):
+    if (arr < 1).any():
         raise InputError(
             "hgt K (constant stress ratio) must be >= 1 (K < 1 would make the "
             f"hoop stress smaller than the radial one); got {_validate._show(K)}"
@@ -127,6 +131,6 @@ def hgt_stress(r, K, r1, phi, V_hat=None):
 
 def _check_r1(r1) -> np.ndarray:
     arr = _validate.as_finite("r1 (top radius / arch radius)", r1)
-    if np.any(arr <= 1):
+    if (arr <= 1).any():
         raise InputError(f"r1 (top radius / arch radius) must be > 1; got {_validate._show(r1)}")
     return arr

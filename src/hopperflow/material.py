@@ -104,6 +104,16 @@ class MaterialParameters:
     beta2: float | np.ndarray
     Zc: float | np.ndarray
     phi_c: float | np.ndarray
+    is_scalar: bool = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        # one case (every field a float) takes the fast scalar paths of the solvers
+        scalar = all(
+            isinstance(getattr(self, f.name), float)
+            for f in dataclasses.fields(self)
+            if f.name != "is_scalar"
+        )
+        object.__setattr__(self, "is_scalar", scalar)
 
     def replace(self, **changes) -> MaterialParameters:
         """Return a copy with some fields changed (unknown names are refused)."""
@@ -117,15 +127,16 @@ class MaterialParameters:
     def as_dict(self) -> dict:
         """Fields as a plain dict (arrays turned into lists), for JSON output."""
         return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v)
-            for k, v in dataclasses.asdict(self).items()
+            f.name: (v.tolist() if isinstance(v := getattr(self, f.name), np.ndarray) else v)
+            for f in dataclasses.fields(self)
+            if f.init
         }
 
     @property
     def chi(self):
         """Steady simple-shear value of A:S/|S|, ``-(c2 + sqrt(c2^2 - 8 c1 c3)) / (2 c3)``."""
         disc = np.asarray(self.c2) ** 2 - 8 * np.asarray(self.c1) * np.asarray(self.c3)
-        if np.any(disc < 0):
+        if (disc < 0).any():
             raise InputError(
                 "fabric constants give c2^2 - 8 c1 c3 < 0: the fabric equation "
                 "has no real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3"
@@ -133,7 +144,9 @@ class MaterialParameters:
         return _validate.maybe_scalar(-(self.c2 + np.sqrt(disc)) / (2 * self.c3))
 
 
-PARAMETER_NAMES = tuple(f.name for f in dataclasses.fields(MaterialParameters) if f.name != "mu")
+PARAMETER_NAMES = tuple(
+    f.name for f in dataclasses.fields(MaterialParameters) if f.init and f.name != "mu"
+)
 
 
 def _check_override_names(changes) -> None:
@@ -147,12 +160,12 @@ def _check_override_names(changes) -> None:
 def check_mu(mu) -> np.ndarray:
     """Validate a friction coefficient: finite and >= 0; warn outside [0, 1]."""
     arr = _validate.as_finite("mu (particle friction coefficient)", mu)
-    if np.any(arr < 0):
+    if (arr < 0).any():
         raise InputError(
             f"mu (particle friction coefficient) must be >= 0; got {_validate._show(mu)}"
         )
     lo, hi = MU_FIT_RANGE
-    if np.any(arr > hi):
+    if (arr > hi).any():
         warnings.warn(
             f"mu = {float(np.max(arr)):g} lies outside the fitted range "
             f"[{lo:g}, {hi:g}]; the material constants are extrapolated",
@@ -189,11 +202,12 @@ def material_parameters(mu, **overrides) -> MaterialParameters:
     90.0
     """
     arr = check_mu(mu)
-    mu_val = _validate.maybe_scalar(arr)
-    fitted = {
-        name: _validate.maybe_scalar(x1 * np.exp(x2 * arr) + x3)
-        for name, (x1, x2, x3) in FRICTION_FITS.items()
-    }
+    if arr.ndim == 0:
+        mu_val = float(arr)
+        fitted = {n: x1 * math.exp(x2 * mu_val) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
+    else:
+        mu_val = arr
+        fitted = {n: x1 * np.exp(x2 * arr) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
     base = MaterialParameters(mu=mu_val, **FIXED_CONSTANTS, **fitted)
     return base.replace(**overrides) if overrides else base
 

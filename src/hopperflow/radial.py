@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _radial_core as _core
 from . import _validate, hourglass
 from .errors import InputError
 from .material import MaterialParameters, resolve_parameters
@@ -42,69 +43,7 @@ R1_DEFAULT = 10.0
 #: Model names accepted by :func:`solve` and :func:`flow_rate`.
 MODELS = ("nsd", "no-nsd", "hgt")
 
-SQRT3 = np.sqrt(3.0)
-
-# Panel breaks in units of the fabric length 1/lam; past 40/lam, exp(-lam s) < 5e-18
-# and the integrands are exact exponentials, integrated in closed form.
-_BREAKS = np.array([0.5, 2.0, 6.0, 15.0, 40.0])
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
-
-
-# --------------------------------------------------------------------------- fabric
-@dataclass(frozen=True)
-class _Fabric:
-    """Closed-form fabric solution and the quantities derived from it (internal)."""
-
-    a: np.ndarray
-    lam: np.ndarray
-    q: np.ndarray
-    w0: np.ndarray
-    L: np.ndarray
-
-    def E_phi(self, s):
-        E = np.exp(-self.lam * s)
-        lam_safe = np.where(self.lam == 0, 1.0, self.lam)
-        phi = np.where(self.lam == 0, s, -np.expm1(-self.lam * s) / lam_safe)
-        return E, phi
-
-    def expand(self) -> _Fabric:
-        """The same solution with a trailing axis, to evaluate at nodes ``(..., n)``."""
-        return _Fabric(
-            *(np.asarray(v)[..., None] for v in (self.a, self.lam, self.q, self.w0, self.L))
-        )
-
-    def A(self, s):
-        E, phi = self.E_phi(s)
-        return self.q + self.w0 * E / (1 - self.w0 * self.a * phi)
-
-
-def _fabric(params: MaterialParameters, r1) -> _Fabric:
-    a = 3 * np.asarray(params.c3, dtype=float)
-    b = SQRT3 * np.asarray(params.c2, dtype=float)
-    c = 2 * np.asarray(params.c1, dtype=float)
-    disc = b * b - 4 * a * c
-    if np.any(disc < 0) or np.any((a == 0) & (b == 0) & (c != 0)):
-        raise InputError(
-            "fabric constants give c2^2 < 8 c1 c3: the fabric equation has no "
-            "real fixed point; choose c1, c2, c3 with c2^2 >= 8 c1 c3"
-        )
-    root = np.sqrt(disc)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # stable root q (where d/dA of the right-hand side is -lam <= 0), cancellation-free
-        q_neg_b = 2 * c / (root - b)  # b < 0
-        q_pos_b = np.where(a != 0, (-b - root) / (2 * a), -c / b)  # b >= 0
-    q = np.where(b < 0, q_neg_b, q_pos_b)
-    q = np.where((a == 0) & (b == 0), 0.0, q)
-    lam = np.where(a != 0, root, -b)
-    L = np.log(np.asarray(r1, dtype=float))
-    fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
-    _, phi_L = fab.E_phi(L)
-    if np.any(1 - fab.w0 * a * phi_L <= 0):
-        raise InputError(
-            "fabric constants make A_rr diverge inside the hopper (the top "
-            "value A_rr = 0 lies beyond the unstable fixed point); change c1, c2, c3"
-        )
-    return fab
+SQRT3 = _core.SQRT3
 
 
 @_validate.underflow_to_zero
@@ -131,10 +70,10 @@ def fabric_profile(r, r1=R1_DEFAULT, params: MaterialParameters | None = None, m
     r1 = hourglass._check_r1(r1)
     params = resolve_parameters(0.3 if mu is None else mu, params)
     r = _validate.positive("r", r)
-    if np.any(r > r1 * (1 + 1e-12)) or np.any(r < 1 - 1e-12):
+    if (r > r1 * (1 + 1e-12)).any() or np.asarray(r < 1 - 1e-12).any():
         raise InputError(f"r must lie in [1, r1] = [1, {float(np.max(r1)):g}]")
-    fab = _fabric(params, r1)
-    return _validate.maybe_scalar(fab.A(np.log(r1 / r)))
+    case = _core.make_case(params, r1, nsd=True, check_stress=False)
+    return _validate.maybe_scalar(case.A(np.log(r1 / r)))
 
 
 def stress_ratio(A_rr, params: MaterialParameters, nsd: bool = True):
@@ -162,120 +101,6 @@ def internal_friction(K):
     return _validate.maybe_scalar((K - 1) / (2 * np.sqrt(K)))
 
 
-# ------------------------------------------------------------------ stress ratio in s
-@dataclass(frozen=True)
-class _RatioProfile:
-    """K(s) and its integral J(s) = int_0^s (K - 1) ds' in closed form (internal)."""
-
-    fab: _Fabric
-    mu_inf: np.ndarray
-    beta_inf: np.ndarray
-    k_inf: np.ndarray
-    nu: np.ndarray
-    m0: np.ndarray = field(repr=False)
-    m1: np.ndarray = field(repr=False)
-
-    def expand(self) -> _RatioProfile:
-        """The same profile with a trailing axis, to evaluate at nodes ``(..., n)``."""
-        return _RatioProfile(
-            self.fab.expand(),
-            *(
-                v[..., None]
-                for v in (self.mu_inf, self.beta_inf, self.k_inf, self.nu, self.m0, self.m1)
-            ),
-        )
-
-    def mu_b(self, s):
-        return self.m0 + self.m1 * self.fab.A(s)
-
-    def K(self, s):
-        mu_b = self.mu_b(s)
-        return (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
-
-    def J(self, s):
-        E, phi = self.fab.E_phi(s)
-        den = 1 - self.fab.w0 * self.fab.a * phi
-        Q = self.beta_inf * den - (2 * self.nu / 3) * E  # = (1 - 2 mu_b/3) * den > 0
-        z = (self.beta_inf * self.fab.w0 * self.fab.a * phi - (2 * self.nu / 3) * (1 - E)) / Q
-        small = np.abs(z) < 1e-8
-        z_safe = np.where(small, 1.0, z)
-        ell = np.where(small, 1 - z / 2, np.log1p(z_safe) / z_safe)
-        return self.k_inf * s + (self.nu / self.beta_inf) * (phi / Q) * ell
-
-
-def _ratio_profile(params: MaterialParameters, r1, nsd: bool) -> _RatioProfile:
-    fab = _fabric(params, r1)
-    m0 = SQRT3 * np.asarray(params.b1, dtype=float)
-    m1 = 3 * np.asarray(params.b2, dtype=float) - (SQRT3 * np.asarray(params.a3) if nsd else 0.0)
-    # mu_b is linear in A and A is monotone in s: its extremes are at the two ends.
-    for where, A in (("top", np.zeros_like(fab.q)), ("outlet", fab.A(fab.L))):
-        mb = m0 + m1 * A
-        if np.any(mb >= 1.5):
-            raise InputError(
-                f"the parameter set gives bulk friction mu_b = {float(np.max(mb)):.4g} "
-                f">= 3/2 at the {where}, where K diverges; allowed: mu_b < 3/2"
-            )
-        if np.any(mb <= -3):
-            raise InputError(
-                f"the parameter set gives bulk friction mu_b = {float(np.min(mb)):.4g} "
-                f"<= -3 at the {where}, where K <= 0; allowed: mu_b > -3"
-            )
-    # every case-level quantity gets the common broadcast shape of all the inputs
-    a, lam, q, L, m0, m1 = np.broadcast_arrays(fab.a, fab.lam, fab.q, fab.L, m0, m1)
-    fab = _Fabric(a=a, lam=lam, q=q, w0=-q, L=L)
-    mu_inf = m0 + m1 * q
-    beta_inf = 1 - 2 * mu_inf / 3
-    return _RatioProfile(
-        fab=fab,
-        mu_inf=mu_inf,
-        beta_inf=beta_inf,
-        k_inf=mu_inf / beta_inf,
-        nu=m1 * fab.w0,
-        m0=m0,
-        m1=m1,
-    )
-
-
-def _panels(prof: _RatioProfile):
-    """Gauss-Legendre nodes and weights in s over the fabric boundary layer.
-
-    Returns nodes ``s`` and weights ``w`` of shape ``case_shape + (P*n,)`` and
-    ``sb``, where the exact exponential tail starts.
-    """
-    lam = prof.fab.lam[..., None]
-    L = prof.fab.L[..., None]
-    with np.errstate(divide="ignore"):
-        scale = np.where(lam > 0, 1.0 / np.where(lam > 0, lam, 1.0), np.inf)
-    breaks = np.minimum(_BREAKS * scale, L)
-    edges = np.concatenate([np.zeros_like(breaks[..., :1]), breaks], axis=-1)
-    lo, hi = edges[..., :-1, None], edges[..., 1:, None]
-    half = 0.5 * (hi - lo)
-    s = (lo + hi) / 2 + half * _GL_X
-    w = half * _GL_W
-    shape = (*s.shape[:-2], -1)
-    return s.reshape(shape), w.reshape(shape), edges[..., -1]
-
-
-def _flow_integrals(prof: _RatioProfile):
-    """V^2 and the mean of K over r, vectorised over cases."""
-    L = prof.fab.L
-    s, w, sb = _panels(prof)
-    at_nodes = prof.expand()
-    JL = prof.J(L)
-    Ls = L[..., None]
-    g = 2 * (at_nodes.J(s) - JL[..., None])
-    N = np.sum(w * np.exp(g + (Ls - s)), axis=-1)
-    D = np.sum(w * 2 * np.exp(g - 4 * (Ls - s)), axis=-1)
-    Kint = np.sum(w * at_nodes.K(s) * np.exp(Ls - s), axis=-1)
-    # Past sb the fabric sits at its fixed point: J = J(sb) + k_inf (s - sb) exactly.
-    T = L - sb
-    gb = 2 * (prof.J(sb) - JL)
-    N = N + np.exp(gb + T) * hourglass.expm1_ratio(2 * prof.k_inf - 1, T)
-    D = D + 2 * np.exp(gb - 4 * T) * hourglass.expm1_ratio(2 * prof.k_inf + 4, T)
-    Kint = Kint + (1 + prof.k_inf) * np.expm1(T)
-    return N / D, Kint / np.expm1(L)
-
-
 def _hgt_K(params, r1, hgt_K, hgt_delta):
     """Constant K of the hour-glass theory and where it came from."""
     if hgt_K is not None and hgt_delta is not None:
@@ -284,8 +109,7 @@ def _hgt_K(params, r1, hgt_K, hgt_delta):
         return hourglass.check_K(hgt_K), "given K"
     if hgt_delta is not None:
         return np.asarray(hourglass.K_from_friction_angle(hgt_delta)), "friction angle delta"
-    _, Kmean = _flow_integrals(_ratio_profile(params, r1, nsd=True))
-    return Kmean, "arithmetic mean over r of the NSD K profile"
+    return _mean_K(params, r1, True), "arithmetic mean over r of the NSD K profile"
 
 
 def _check_model(model):
@@ -338,10 +162,22 @@ def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hg
     if model == "hgt":
         K, _ = _hgt_K(params, r1, hgt_K, hgt_delta)
         return hourglass.hgt_flow_rate(K, r1)
-    V2, _ = _flow_integrals(_ratio_profile(params, r1, nsd=(model == "nsd")))
-    V = np.sqrt(V2)
+    nsd = model == "nsd"
+    V = np.sqrt(
+        _core.by_blocks(
+            lambda p, x: _core.flow_integrals(_core.make_case(p, x, nsd))[0], params, r1
+        )
+    )
     _validate.finite_result("V_hat", V)
     return _validate.maybe_scalar(V)
+
+
+def _mean_K(params, r1, nsd: bool):
+    return _core.by_blocks(
+        lambda p, x: _core.flow_integrals(_core.make_case(p, x, nsd), True)[1],
+        params,
+        np.asarray(r1, dtype=float),
+    )
 
 
 @_validate.underflow_to_zero
@@ -350,15 +186,13 @@ def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd"):
     _validate.choice("model", model, ("nsd", "no-nsd"))
     r1 = hourglass._check_r1(r1)
     params = resolve_parameters(mu, params)
-    _, Kmean = _flow_integrals(_ratio_profile(params, r1, nsd=(model == "nsd")))
-    return _validate.maybe_scalar(Kmean)
+    return _validate.maybe_scalar(_mean_K(params, r1, model == "nsd"))
 
 
 # ------------------------------------------------------------------------ profiles
 def _freeze(arr):
-    if arr is None:
-        return None
-    arr = np.array(arr, dtype=float)
+    """Make a freshly computed result array read-only (no copy)."""
+    arr = np.asarray(arr, dtype=float)
     arr.flags.writeable = False
     return arr
 
@@ -465,30 +299,6 @@ def _grid(r1: float, n: int) -> np.ndarray:
     return np.linspace(1.0, r1, n)
 
 
-def _sigma_profile(prof: _RatioProfile, r, V2, phi):
-    """sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr', by 8-point GL per grid cell."""
-    L = float(prof.fab.L)
-    s = L - np.log(r)  # descending from L (arch) to 0 (top)
-    x, wq = np.polynomial.legendre.leggauss(8)
-    lo, hi = s[1:], s[:-1]  # each cell [s_{i+1}, s_i]
-    half = 0.5 * (hi - lo)
-    nodes = ((lo + hi) / 2)[:, None] + half[:, None] * x
-    JL = prof.J(L)
-    integrand = np.exp(2 * (prof.J(nodes) - JL) + (L - nodes)) * (
-        2 * V2 * np.exp(-5 * (L - nodes)) - 1
-    )
-    cells = np.sum(half[:, None] * wq * integrand, axis=-1)
-    zero = np.zeros(1)
-    # accumulated from the arch and, since the whole integral vanishes, from the top; each
-    # point takes the sum with less magnitude behind it, so the top value is exact too
-    from_bottom = np.concatenate([zero, np.cumsum(cells)])
-    from_top = -np.concatenate([np.cumsum(cells[::-1])[::-1], zero])
-    mag_b = np.concatenate([zero, np.cumsum(np.abs(cells))])
-    mag_t = np.concatenate([np.cumsum(np.abs(cells[::-1]))[::-1], zero])
-    cum = np.where(mag_t < mag_b, from_top, from_bottom)
-    return phi * np.exp(2 * (JL - prof.J(s))) * cum
-
-
 @_validate.underflow_to_zero
 def solve(
     mu,
@@ -544,7 +354,7 @@ def solve(
         phi = params.phi_c
     phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
     r = _grid(r1v, n)
-    common = dict(mu=float(params.mu), r1=r1v, phi=phi, r=_freeze(r), params=params)
+    common = {"mu": float(params.mu), "r1": r1v, "phi": phi, "r": _freeze(r), "params": params}
     if model == "hgt":
         K, source = _hgt_K(params, r1v, hgt_K, hgt_delta)
         K = float(K)
@@ -568,10 +378,10 @@ def solve(
         if hgt_K is not None or hgt_delta is not None:
             raise InputError(f"hgt_K and hgt_delta apply to model 'hgt' only, not {model!r}")
         nsd = model == "nsd"
-        prof = _ratio_profile(params, r1v, nsd)
-        V2, _ = _flow_integrals(prof)
+        case = _core.make_case(params, r1v, nsd)
+        V2, _ = _core.flow_integrals(case)
         s = np.log(r1v / r)
-        A = prof.fab.A(s)
+        A = case.A(s)
         eta, mu_b, K = stress_ratio(A, params, nsd)
         sol = RadialSolution(
             model=model,
@@ -581,9 +391,55 @@ def solve(
             mu_b=_freeze(mu_b),
             K=_freeze(K),
             f=_freeze(internal_friction(K)),
-            sigma_rr=_freeze(_sigma_profile(prof, r, float(V2), phi)),
+            sigma_rr=_freeze(_core.sigma_profile(case, r, float(V2), phi)),
             **common,
         )
-    for name in ("V_hat", "K", "f", "sigma_rr", "mu_b"):
+    # f and mu_b follow from K by bounded formulas: checking V_hat, K and sigma suffices
+    for name in ("V_hat", "K", "sigma_rr"):
         _validate.finite_result(name, getattr(sol, name))
     return sol
+
+
+@_validate.underflow_to_zero
+def end_values(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hgt_delta=None):
+    """``V_hat`` and the stress ratio at the top and at the outlet, vectorised.
+
+    The scalar results of :func:`solve` that a parameter sweep reports, for
+    arrays of ``mu`` and ``r1`` (broadcast together) without profiles.
+
+    Returns
+    -------
+    dict
+        ``V_hat``, ``K_top``, ``K_bottom``, ``f_top``, ``f_bottom`` (arrays or floats).
+
+    Examples
+    --------
+    >>> ends = end_values([0.1, 0.3], "no-nsd")
+    >>> [round(float(k), 3) for k in ends["K_bottom"]]
+    [1.616, 2.108]
+    """
+    _check_model(model)
+    r1 = hourglass._check_r1(r1)
+    params = resolve_parameters(mu, params)
+    if model == "hgt":
+        K, _ = _hgt_K(params, r1, hgt_K, hgt_delta)
+        V = np.asarray(hourglass.hgt_flow_rate(K, r1))
+        K_top = K_bottom = np.broadcast_to(K, V.shape)
+    else:
+        if hgt_K is not None or hgt_delta is not None:
+            raise InputError(f"hgt_K and hgt_delta apply to model 'hgt' only, not {model!r}")
+        nsd = model == "nsd"
+        V = np.asarray(flow_rate(mu, model, r1=r1, params=params))
+        case = _core.make_case(params, r1, nsd)
+        K_top = np.broadcast_to(case.K(np.zeros_like(case.L)), V.shape)
+        K_bottom = np.broadcast_to(case.K(case.L), V.shape)
+    out = {
+        "V_hat": V,
+        "K_top": K_top,
+        "K_bottom": K_bottom,
+        "f_top": internal_friction(K_top),
+        "f_bottom": internal_friction(K_bottom),
+    }
+    for name, value in out.items():
+        _validate.finite_result(name, value)
+    return {k: _validate.maybe_scalar(np.array(v)) for k, v in out.items()}

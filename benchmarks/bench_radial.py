@@ -1,0 +1,207 @@
+"""Speed and accuracy of the radial solver against a generic BVP solve, in one run.
+
+    python benchmarks/bench_radial.py [--cases 100000] [--json FILE]
+
+Times, on one core:
+  (a) baseline: scipy.integrate.solve_bvp on the boundary-value problem of spec §2,
+      states A_rr and sigma, V_hat an unknown parameter, tol 1e-8, a uniform 50-node
+      initial mesh with zero states and V_hat = 1 (no problem-specific guess);
+  (b) hopperflow.solve for the same case (V_hat plus all profiles on 401 points), and
+      hopperflow.flow_rate for it (V_hat alone);
+  (c) hopperflow.flow_rate over N random cases, mu in [0, 1], r1 in [1.5, 100].
+Checks every method against independent references: mpmath's Taylor-series ODE solver
+at 20 digits (the single case and a sample of (c)) and DOP853 shooting at rtol 1e-13
+(a larger sample of (c)). Prints the ratios and the maximum errors, and the same as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import timeit
+from pathlib import Path
+
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")  # one core
+
+import numpy as np  # noqa: E402
+import scipy  # noqa: E402
+from scipy.integrate import solve_bvp  # noqa: E402
+
+import hopperflow as hf  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from reference import V_hat_mpmath, V_hat_shooting  # noqa: E402
+
+SQRT3 = np.sqrt(3.0)
+MU, R1, MODEL = 0.3, 10.0, "nsd"
+
+
+def baseline(mu: float, r1: float, nsd: bool, phi: float = 0.6, tol: float = 1e-8):
+    """solve_bvp with y = (A_rr, sigma), p = (V_hat,), BCs A(r1) = sigma(1) = sigma(r1) = 0."""
+    p = hf.material_parameters(mu)
+    a3 = p.a3 if nsd else 0.0
+
+    def f(r, y, P):
+        A, sig = y
+        V = P[0]
+        mu_b = SQRT3 * (p.b1 + SQRT3 * p.b2 * A - a3 * A)
+        K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+        return np.vstack(
+            [
+                -(2 * p.c1 + SQRT3 * p.c2 * A + 3 * p.c3 * A * A) / r,
+                2 * phi * V * V / r**5 + 2 * (K - 1) * sig / r - phi,
+            ]
+        )
+
+    def bc(ya, yb, P):
+        return np.array([yb[0], ya[1], yb[1]])
+
+    r = np.linspace(1.0, r1, 50)
+    sol = solve_bvp(f, bc, r, np.zeros((2, r.size)), p=[1.0], tol=tol, max_nodes=100_000)
+    if not sol.success:
+        raise RuntimeError(f"solve_bvp failed: {sol.message}")
+    return float(sol.p[0])
+
+
+def best(func, number: int, repeat: int) -> float:
+    """Best time per call [s] over ``repeat`` rounds of ``number`` calls."""
+    return min(timeit.repeat(func, number=number, repeat=repeat)) / number
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores_available": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "hopperflow": hf.__version__,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=100_000)
+    ap.add_argument("--mp-sample", type=int, default=8, help="(c) cases checked with mpmath")
+    ap.add_argument("--ode-sample", type=int, default=500, help="(c) cases checked by DOP853")
+    ap.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE")
+    args = ap.parse_args(argv)
+    np.seterr(all="raise", under="ignore")
+    rng = np.random.default_rng(20121207)
+    nsd = MODEL == "nsd"
+
+    print("references ...", file=sys.stderr)
+    ref_one = V_hat_mpmath(MU, R1, nsd)
+    mu = rng.uniform(0.0, 1.0, args.cases)
+    r1 = rng.uniform(1.5, 100.0, args.cases)
+    corners = [int(np.argmin(mu)), int(np.argmax(mu)), int(np.argmin(r1)), int(np.argmax(r1))]
+    mp_idx = np.unique(np.r_[corners, rng.choice(args.cases, args.mp_sample, replace=False)])
+    ode_idx = rng.choice(args.cases, min(args.ode_sample, args.cases), replace=False)
+    ref_mp = np.array([V_hat_mpmath(mu[i], r1[i], nsd) for i in mp_idx])
+    ref_ode = np.array([V_hat_shooting(mu[i], r1[i], nsd) for i in ode_idx])
+
+    print("timing ...", file=sys.stderr)
+    V_a = baseline(MU, R1, nsd)
+    t_a = best(lambda: baseline(MU, R1, nsd), number=1, repeat=5)
+    V_b = hf.solve(MU, MODEL, r1=R1).V_hat
+    t_b = best(lambda: hf.solve(MU, MODEL, r1=R1), number=200, repeat=5)
+    V_b1 = hf.flow_rate(MU, MODEL, r1=R1)
+    t_b1 = best(lambda: hf.flow_rate(MU, MODEL, r1=R1), number=1000, repeat=5)
+    V_c = hf.flow_rate(mu, MODEL, r1=r1)
+    t_c = best(lambda: hf.flow_rate(mu, MODEL, r1=r1), number=1, repeat=3)
+
+    def rel(x, ref):
+        return float(np.max(np.abs(np.asarray(x) / ref - 1)))
+
+    res = {
+        "machine": machine(),
+        "case": {"mu": MU, "r1": R1, "model": MODEL},
+        "time_s": {
+            "baseline_solve_bvp": t_a,
+            "solve": t_b,
+            "flow_rate_one": t_b1,
+            "flow_rate_batch": t_c,
+        },
+        "speedup": {"solve_vs_baseline": t_a / t_b, "flow_rate_one_vs_baseline": t_a / t_b1},
+        "batch": {"cases": args.cases, "cases_per_second": args.cases / t_c},
+        "max_rel_error": {
+            "baseline_vs_mpmath": rel(V_a, ref_one),
+            "solve_vs_mpmath": rel(V_b, ref_one),
+            "flow_rate_one_vs_mpmath": rel(V_b1, ref_one),
+            "batch_vs_mpmath": rel(V_c[mp_idx], ref_mp),
+            "batch_vs_dop853": rel(V_c[ode_idx], ref_ode),
+        },
+        "checked": {"mpmath_cases": int(mp_idx.size), "dop853_cases": int(ode_idx.size)},
+    }
+    targets = {
+        "one case >= 100x faster than baseline (solve)": res["speedup"]["solve_vs_baseline"] >= 100,
+        "one case >= 100x faster than baseline (flow_rate)": res["speedup"][
+            "flow_rate_one_vs_baseline"
+        ]
+        >= 100,
+        "accuracy equal or better than baseline": max(
+            res["max_rel_error"]["solve_vs_mpmath"], res["max_rel_error"]["flow_rate_one_vs_mpmath"]
+        )
+        <= res["max_rel_error"]["baseline_vs_mpmath"],
+        ">= 1e5 cases per second": res["batch"]["cases_per_second"] >= 1e5,
+        "max relative error of hopperflow <= 1e-9": max(
+            v for k, v in res["max_rel_error"].items() if not k.startswith("baseline")
+        )
+        <= 1e-9,
+    }
+    res["targets"] = targets
+
+    m = res["machine"]
+    print(
+        f"machine: {m['cpu']}, {m['cores_available']} cores (one used), Python {m['python']}, "
+        f"numpy {m['numpy']}, scipy {m['scipy']}"
+    )
+    print(
+        f"case: mu = {MU}, r1 = {R1:g}, model {MODEL}; V_hat (mpmath, 20 digits) = {ref_one:.16f}"
+    )
+    print(f"{'method':<44}{'time':>12}{'ratio':>10}{'max rel error':>16}")
+    rows = [
+        ("(a) solve_bvp baseline, tol 1e-8", t_a, 1.0, res["max_rel_error"]["baseline_vs_mpmath"]),
+        (
+            "(b) hopperflow.solve (V_hat + 401-pt profiles)",
+            t_b,
+            t_a / t_b,
+            res["max_rel_error"]["solve_vs_mpmath"],
+        ),
+        (
+            "(b') hopperflow.flow_rate, one case",
+            t_b1,
+            t_a / t_b1,
+            res["max_rel_error"]["flow_rate_one_vs_mpmath"],
+        ),
+    ]
+    for name, t, ratio, err in rows:
+        print(f"{name:<44}{t * 1e6:>10.1f}us{ratio:>9.1f}x{err:>16.2e}")
+    print(
+        f"(c) hopperflow.flow_rate, {args.cases} cases: {t_c:.3f} s = "
+        f"{res['batch']['cases_per_second']:.3g} cases/s; max rel error "
+        f"{res['max_rel_error']['batch_vs_mpmath']:.2e} vs mpmath ({mp_idx.size} cases), "
+        f"{res['max_rel_error']['batch_vs_dop853']:.2e} vs DOP853 ({ode_idx.size} cases)"
+    )
+    for name, ok in targets.items():
+        print(f"  [{'met' if ok else 'NOT MET'}] {name}")
+    print(json.dumps(res, indent=2))
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,179 @@
+"""Inverse problems: the friction coefficient or top radius that a measured flow rate needs.
+
+The forward model's ``V_hat`` falls monotonically with ``mu`` and rises with
+``r1`` (see the flow-rate figure), so each inverse is a bracketed root search
+(Brent's method) on the forward model, with a clear error when the measured
+value lies outside what the model gives over the allowed range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate
+from .discharge import G_STANDARD, beverloo_coefficient, discharge_rate
+from .errors import InputError
+from .material import material_parameters
+from .radial import MODELS, R1_DEFAULT, flow_rate
+
+MU_BOUNDS = (0.0, 1.0)
+R1_BOUNDS = (1.0 + 1e-6, 1000.0)
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Fitted value and the forward model evaluated there."""
+
+    parameter: str  # "mu" or "r1"
+    value: float
+    model: str
+    target: str  # what was matched: "C_small_angle", "C_exact" or "W"
+    measured: float
+    predicted: float
+    V_hat: float
+    mu: float
+    r1: float
+
+
+def _measured(C, W, form, geometry):
+    if (C is None) == (W is None):
+        raise InputError("give exactly one of a measured Beverloo C or a measured W")
+    if C is not None:
+        _validate.choice("Beverloo form", form, ("small-angle", "exact"))
+        return "C_small_angle" if form == "small-angle" else "C_exact", float(
+            _validate.positive("measured C", C)
+        )
+    missing = [k for k in ("density", "outlet_diameter") if geometry.get(k) is None]
+    if missing:
+        raise InputError("a measured W needs " + " and ".join(missing).replace("_", " "))
+    return "W", float(_validate.positive("measured W", W, " kg/s"))
+
+
+def _solve(residual, lo, hi, name, measured, target, describe):
+    from scipy.optimize import brentq
+
+    f_lo, f_hi = residual(lo), residual(hi)
+    if f_lo == 0:
+        return lo
+    if f_hi == 0:
+        return hi
+    if np.sign(f_lo) == np.sign(f_hi):
+        a, b = sorted((f_lo + measured, f_hi + measured))
+        raise InputError(
+            f"no {name} in [{lo:g}, {hi:g}] fits {target} = {measured:g}: "
+            f"the model gives {target} from {a:.4g} to {b:.4g} there ({describe})"
+        )
+    return brentq(residual, lo, hi, xtol=1e-13, rtol=1e-13)
+
+
+def _predictor(model, alpha_deg, target, geometry, phi, hgt):
+    _validate.choice("model", model, MODELS)
+
+    def predict(mu, r1):
+        V = flow_rate(mu, model, r1=r1, **hgt)
+        if target == "W":
+            ph = material_parameters(mu).phi_c if phi is None else phi
+            return V, discharge_rate(
+                V,
+                geometry["density"],
+                ph,
+                geometry["outlet_diameter"],
+                alpha_deg,
+                geometry.get("g") or G_STANDARD,
+            )
+        form = "small-angle" if target == "C_small_angle" else "exact"
+        return V, beverloo_coefficient(V, alpha_deg, form)
+
+    return predict
+
+
+def fit_mu(
+    C=None,
+    W=None,
+    *,
+    model: str = "nsd",
+    r1=R1_DEFAULT,
+    alpha_deg: float = 30.0,
+    form: str = "small-angle",
+    density=None,
+    outlet_diameter=None,
+    phi=None,
+    g=None,
+    bounds=MU_BOUNDS,
+    hgt_K=None,
+    hgt_delta=None,
+) -> FitResult:
+    """The friction coefficient whose predicted discharge matches a measurement.
+
+    Give either a Beverloo coefficient ``C`` (in the ``form`` it was reduced with)
+    or a mass flow rate ``W`` [kg/s] with ``density`` [kg/m^3] and
+    ``outlet_diameter`` [m] (``phi`` defaults to ``phi_c(mu)``).
+
+    Examples
+    --------
+    >>> C = beverloo_coefficient(flow_rate(0.42, "nsd"), 30.0)
+    >>> round(fit_mu(C=C).value, 8)
+    0.42
+    """
+    geometry = {"density": density, "outlet_diameter": outlet_diameter, "g": g}
+    target, measured = _measured(C, W, form, geometry)
+    hgt = {"hgt_K": hgt_K, "hgt_delta": hgt_delta} if model == "hgt" else {}
+    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt)
+    r1 = float(_validate.as_finite("r1", r1))
+    lo, hi = (float(b) for b in bounds)
+    mu = _solve(
+        lambda m: float(predict(m, r1)[1]) - measured,
+        lo,
+        hi,
+        "mu",
+        measured,
+        target,
+        f"model {model}, r1 = {r1:g}, alpha = {alpha_deg:g} deg",
+    )
+    V, pred = predict(mu, r1)
+    return FitResult("mu", float(mu), model, target, measured, float(pred), float(V), float(mu), r1)
+
+
+def fit_r1(
+    C=None,
+    W=None,
+    *,
+    mu: float = 0.3,
+    model: str = "nsd",
+    alpha_deg: float = 30.0,
+    form: str = "small-angle",
+    density=None,
+    outlet_diameter=None,
+    phi=None,
+    g=None,
+    bounds=R1_BOUNDS,
+    hgt_K=None,
+    hgt_delta=None,
+) -> FitResult:
+    """The top radius r1 whose predicted discharge matches a measurement (see :func:`fit_mu`).
+
+    Examples
+    --------
+    >>> C = beverloo_coefficient(flow_rate(0.3, "no-nsd", r1=7.5), 30.0)
+    >>> round(fit_r1(C=C, model="no-nsd").value, 8)
+    7.5
+    """
+    geometry = {"density": density, "outlet_diameter": outlet_diameter, "g": g}
+    target, measured = _measured(C, W, form, geometry)
+    hgt = {"hgt_K": hgt_K, "hgt_delta": hgt_delta} if model == "hgt" else {}
+    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt)
+    mu = float(_validate.as_finite("mu", mu))
+    lo, hi = (float(b) for b in bounds)
+    r1 = _solve(
+        lambda x: float(predict(mu, x)[1]) - measured,
+        lo,
+        hi,
+        "r1",
+        measured,
+        target,
+        f"model {model}, mu = {mu:g}, alpha = {alpha_deg:g} deg",
+    )
+    V, pred = predict(mu, r1)
+    return FitResult("r1", float(r1), model, target, measured, float(pred), float(V), mu, float(r1))
