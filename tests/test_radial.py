@@ -163,3 +163,11 @@ def test_flow_rate_bad_input():
         hf.flow_rate(0.3, r1=np.array([2.0, 1.0]))
     with pytest.raises(InputError, match="one case"):
         hf.solve(np.array([0.1, 0.2]))
+
+
+def test_V_hat_against_20_digit_mpmath():
+    pytest.importorskip("mpmath")
+    from reference import V_hat_mpmath
+
+    # Taylor-series ODE solution at 20 digits: agreement to rounding, not just 1e-9
+    assert hf.flow_rate(0.3, "nsd") == pytest.approx(V_hat_mpmath(0.3, 10.0, True), rel=1e-14)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 
 import numpy as np
@@ -157,18 +158,22 @@ def progress_bar(total: int, file=None, delay: float = 1.0):
 
     Returns ``(update, close)``.
     """
+    from tqdm import tqdm
+
     file = sys.stderr if file is None else file
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return None, lambda: None
+    isatty = getattr(file, "isatty", lambda: False)
+    # the terminal size, falling back to 80x24 where a pty reports 0x0 (tqdm would then
+    # hide the bar as "below the screen")
+    size = shutil.get_terminal_size()
     bar = tqdm(
         total=total,
         unit="case",
         unit_scale=True,
-        delay=1.0,
-        file=sys.stderr,
-        disable=not sys.stderr.isatty(),
+        delay=delay,
+        file=file,
+        disable=not isatty(),
         leave=False,
+        ncols=size.columns,
+        nrows=size.lines,
     )
     return bar.update, bar.close
