@@ -204,3 +204,37 @@ def save_figure(fig: Figure, path, formats: Sequence[str] = ("png",)) -> list[Pa
             )
         out.append(target)
     return out
+
+
+def plot_point(result) -> Figure:
+    """Material-point run (:func:`hopperflow.point.simulate`): fabric, Z, friction and
+    normal-stress differences against strain, four panels."""
+    x = result.strain
+    with rc_context(STYLE):
+        fig = Figure(figsize=(COLUMN_WIDTH, 3.6), layout="constrained")
+        (a, b), (c, d) = fig.subplots(2, 2, sharex=True)
+        for (i, j), ls in zip(
+            [(0, 0), (1, 1), (2, 2), (0, 1)], ["-", "--", ":", "-."], strict=True
+        ):
+            a.plot(x, result.A[:, i, j], linestyle=ls, label=f"$A_{{{i + 1}{j + 1}}}$")
+        a.set_ylabel("fabric $A$ [-]")
+        a.legend(ncol=2)
+        b.plot(x, result.Z, color="k")
+        b.axhline(float(result.params.Zc), color="0.5", linewidth=0.8, linestyle=":", label="$Z_c$")
+        b.set_ylabel("coordination number $Z$ [-]")
+        b.legend()
+        c.plot(x, result.eta, label=r"$\eta$")
+        c.plot(x, result.mu_b, linestyle="--", label=r"$\mu_b = \tau/P$")
+        c.set_ylabel("friction [-]")
+        c.legend()
+        n1 = result._over_p(result.N1)
+        n2 = result._over_p(result.N2)
+        d.plot(x, n1, label="$N_1/p$")
+        d.plot(x, n2, linestyle="--", label="$N_2/p$")
+        d.set_ylabel("normal-stress differences [-]")
+        d.legend()
+        for ax, letter in zip((a, b, c, d), "abcd", strict=True):
+            _panel_letter(ax, letter)
+        for ax in (c, d):
+            ax.set_xlabel(f"strain ({result.flow}) [-]")
+    return fig

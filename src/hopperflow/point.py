@@ -1,0 +1,275 @@
+"""Material-point driver: the microstructure and stress under a prescribed deformation.
+
+Integrates the fabric ``A``, the coordination number ``Z`` and the volume fraction
+``phi`` of the general model (:mod:`hopperflow.constitutive`) under a velocity
+gradient ``L(t)`` (``L[i, j] = d v_i / d x_j``), with scipy's DOP853.
+
+Presets have unit rate of their natural strain, so time equals strain:
+
+==================  =====================================  =========================
+preset              velocity gradient L                    strain
+==================  =====================================  =========================
+``simple-shear``    ``L[0, 1] = 1`` (v_x = y)              shear strain gamma
+``conical-radial``  ``diag(1, -1/2, -1/2)``                extension e_rr; in a cone
+                                                           ``r/r1 = exp(-e_rr / 2)``
+``plane-radial``    ``diag(1, -1, 0)``                     extension e_rr (wedge)
+``compression``     ``diag(-1, 1/2, 1/2)``                 axial compression
+==================  =====================================  =========================
+
+Normal-stress differences are taken in the preset's frame: ``N1 = s_00 - s_11``,
+``N2 = s_11 - s_22`` of the compressive-positive stress (flow, gradient and vorticity
+directions in simple shear); rheology's tension-positive convention flips both signs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate
+from . import constitutive as cm
+from .errors import InputError, SolverError
+from .material import MaterialParameters, resolve_parameters
+
+PRESETS: dict[str, np.ndarray] = {
+    "simple-shear": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
+    "conical-radial": np.diag([1.0, -0.5, -0.5]),
+    "plane-radial": np.diag([1.0, -1.0, 0.0]),
+    "compression": np.diag([-1.0, 0.5, 0.5]),
+}
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """Time series of a material-point run (first axis: output points)."""
+
+    flow: str
+    mu: float
+    nsd: bool
+    norm: str
+    strain: np.ndarray  # integration time; the natural strain for presets
+    A: np.ndarray  # (n, 3, 3)
+    Z: np.ndarray
+    phi: np.ndarray
+    p: np.ndarray  # in units of k/d unless stiffness and diameter were given
+    sigma: np.ndarray  # (n, 3, 3), same units as p
+    eta: np.ndarray
+    mu_b: np.ndarray  # tau/P, see constitutive.bulk_friction
+    A_Shat: np.ndarray  # A : S_hat
+    stress_ratio: np.ndarray  # largest / smallest principal stress
+    N1: np.ndarray
+    N2: np.ndarray
+    params: MaterialParameters
+
+    def final(self) -> dict:
+        """The last state, as in ``hopperflow point --json``."""
+        return {
+            "A": self.A[-1].tolist(),
+            "A_Shat": float(self.A_Shat[-1]),
+            "Z": float(self.Z[-1]),
+            "phi": float(self.phi[-1]),
+            "eta": float(self.eta[-1]),
+            "mu_b": float(self.mu_b[-1]),
+            "p": float(self.p[-1]),
+            "N1": float(self.N1[-1]),
+            "N2": float(self.N2[-1]),
+            "N1_over_p": float(self._over_p(self.N1)[-1]),
+            "N2_over_p": float(self._over_p(self.N2)[-1]),
+            "stress_ratio": float(self.stress_ratio[-1]),
+            "strain": float(self.strain[-1]),
+        }
+
+    def _over_p(self, x):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.p > 0, x / np.where(self.p > 0, self.p, 1.0), 0.0)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat columns for CSV output."""
+        cols = {"strain": self.strain}
+        for i in range(3):
+            for j in range(i, 3):
+                cols[f"A_{i}{j}"] = self.A[:, i, j]
+        cols.update(Z=self.Z, phi=self.phi, p=self.p)
+        for i in range(3):
+            for j in range(i, 3):
+                cols[f"sigma_{i}{j}"] = self.sigma[:, i, j]
+        cols.update(
+            eta=self.eta,
+            mu_b=self.mu_b,
+            A_Shat=self.A_Shat,
+            stress_ratio=self.stress_ratio,
+            N1=self.N1,
+            N2=self.N2,
+        )
+        return cols
+
+
+def _velocity_gradient(flow):
+    """(name, callable t -> L) from a preset name, a constant 3x3 array or a callable."""
+    if isinstance(flow, str):
+        _validate.choice("flow", flow, tuple(PRESETS))
+        L = PRESETS[flow]
+        return flow, lambda t: L
+    if callable(flow):
+        return "custom", lambda t: _as_gradient(flow(t))
+    L = _as_gradient(flow)
+    return "custom", lambda t: L
+
+
+def _as_gradient(L) -> np.ndarray:
+    L = np.asarray(L, dtype=float)
+    if L.shape != (3, 3) or not np.all(np.isfinite(L)):
+        raise InputError("the velocity gradient must be a finite 3x3 array")
+    return L
+
+
+def simulate(
+    flow="simple-shear",
+    strain: float = 20.0,
+    mu: float = 0.3,
+    params=None,
+    nsd: bool = True,
+    A0=None,
+    Z0=None,
+    phi0=None,
+    stiffness=1.0,
+    diameter=1.0,
+    norm: str = "half",
+    n_out: int = 201,
+    rtol: float = 1e-10,
+) -> PointResult:
+    """Integrate a material point under a prescribed velocity gradient.
+
+    Parameters
+    ----------
+    flow : str, array_like (3, 3) or callable
+        A preset name (see the module notes), a constant velocity gradient
+        ``L[i, j] = d v_i/d x_j`` [1/s], or a function ``t -> L``.
+    strain : float
+        Integration time [s]; for presets (unit strain rate) the natural strain.
+    mu : float
+        Particle friction coefficient [-].
+    params : MaterialParameters or mapping, optional
+        Constants, or overrides of those at ``mu``.
+    nsd : bool
+        Keep the normal-stress-difference terms.
+    A0, Z0, phi0 : optional
+        Initial fabric (symmetric traceless, default 0), coordination number
+        (default ``f(phi0)``) and volume fraction (default ``phi_c + 0.005``, just
+        jammed).
+    stiffness, diameter : float
+        Particle normal stiffness ``k`` [N/m] and diameter ``d`` [m]; the default 1
+        reports ``p`` and ``sigma`` in units of ``k/d``.
+    norm : {'half', 'full'}
+        Norm for ``|A|`` and ``|S|`` (see :mod:`hopperflow.constitutive`).
+    n_out : int
+        Number of output points, uniform in time.
+
+    Returns
+    -------
+    PointResult
+    """
+    name, L_of_t = _velocity_gradient(flow)
+    _validate.choice("norm", norm, cm.NORMS)
+    strain = float(_validate.positive("strain", strain))
+    if not isinstance(n_out, (int, np.integer)) or n_out < 2:
+        raise InputError(f"n_out must be an integer >= 2; got {n_out!r}")
+    params = resolve_parameters(mu, params)
+    phi0 = params.phi_c + 0.005 if phi0 is None else phi0
+    phi0 = float(_validate.in_open_interval("phi (solids volume fraction)", phi0, 0, 1))
+    A0 = np.zeros((3, 3)) if A0 is None else _as_gradient(A0)
+    if not np.allclose(A0, A0.T, atol=1e-12) or abs(np.trace(A0)) > 1e-12:
+        raise InputError("the initial fabric A0 must be symmetric and traceless")
+    Z0 = (
+        float(cm.coordination_target(phi0, params))
+        if Z0 is None
+        else float(_validate.as_finite("Z0", Z0))
+    )
+
+    def rhs(t, y):
+        A = y[:9].reshape(3, 3)
+        L = L_of_t(t)
+        return np.concatenate(
+            [
+                cm.fabric_rate(A, L, params).ravel(),
+                [
+                    cm.coordination_rate(y[9], A, L, y[10], params, norm),
+                    cm.volume_fraction_rate(y[10], L),
+                ],
+            ]
+        )
+
+    from scipy.integrate import solve_ivp
+
+    t_out = np.linspace(0.0, strain, n_out)
+    y0 = np.concatenate([A0.ravel(), [Z0, phi0]])
+    with np.errstate(under="ignore"):
+        sol = solve_ivp(
+            rhs, (0.0, strain), y0, method="DOP853", t_eval=t_out, rtol=rtol, atol=1e-12
+        )
+    if not sol.success:
+        raise SolverError(f"material-point integration failed: {sol.message}")
+    y = sol.y.T
+    _validate.finite_result("material-point state", y)
+    A = y[:, :9].reshape(-1, 3, 3)
+    A = (A + np.swapaxes(A, 1, 2)) / 2  # symmetric to rounding already; make it exact
+    Z, phi = y[:, 9], y[:, 10]
+    if np.any(phi <= 0) or np.any(phi >= 1):
+        raise SolverError("the volume fraction left (0, 1) during the run")
+    Ls = np.stack([L_of_t(t) for t in t_out])
+    D, _, _ = cm.rate_parts(Ls)
+    s_over_p = cm.stress_over_p(A, D, params, nsd)
+    p = cm.pressure(Z, A, params, stiffness, diameter, norm)
+    sigma = p[:, None, None] * s_over_p
+    A_Shat = cm.ddot(A, cm.S_hat(D))
+    return PointResult(
+        flow=name,
+        mu=float(params.mu),
+        nsd=nsd,
+        norm=norm,
+        strain=t_out,
+        A=A,
+        Z=Z,
+        phi=phi,
+        p=p,
+        sigma=sigma,
+        eta=params.b1 + params.b2 * A_Shat,
+        mu_b=cm.bulk_friction(s_over_p),
+        A_Shat=A_Shat,
+        stress_ratio=cm.principal_stress_ratio(s_over_p),
+        N1=sigma[:, 0, 0] - sigma[:, 1, 1],
+        N2=sigma[:, 1, 1] - sigma[:, 2, 2],
+        params=params,
+    )
+
+
+def conical_radius(strain, r1: float):
+    """Radius ``r/r0`` reached after extension ``e_rr`` in a cone from the top ``r1``.
+
+    Along a radial path ``de_rr = 2 V / r^3 dt`` and ``dt = -r^2 dr / V``, so
+    ``e_rr = 2 ln(r1 / r)``.
+    """
+    return r1 * np.exp(-np.asarray(strain, dtype=float) / 2)
+
+
+def steady_simple_shear(
+    mu: float = 0.3, params=None, nsd: bool = True, norm: str = "half", strain: float = 60.0
+) -> dict:
+    """Steady simple shear: A:S_hat, eta, mu_b and the normal-stress differences over p,
+    with chi of spec §1 for comparison (the source states A:S_hat = chi there)."""
+    res = simulate("simple-shear", strain, mu, params, nsd=nsd, norm=norm, n_out=3)
+    drift = abs(res.A_Shat[-1] - res.A_Shat[-2])
+    chi = float(res.params.chi)
+    p = res.p[-1] if res.p[-1] > 0 else 1.0
+    return {
+        "A_Shat": float(res.A_Shat[-1]),
+        "chi": chi,
+        "A_Shat_minus_chi": float(res.A_Shat[-1] - chi),
+        "eta": float(res.eta[-1]),
+        "mu_b": float(res.mu_b[-1]),
+        "N1_over_p": float(res.N1[-1] / p),
+        "N2_over_p": float(res.N2[-1] / p),
+        "steady_drift": float(drift),
+        "A": res.A[-1].tolist(),
+    }
