@@ -86,6 +86,10 @@ def test_steady_simple_shear_fabric_by_root_finding():
     a, b = fsolve(res, [-0.01, -0.04], xtol=1e-12)
     A = np.array(point.steady_simple_shear(0.3)["A"])
     assert A[0, 0] == pytest.approx(a, abs=1e-10) and A[0, 1] == pytest.approx(b, abs=1e-10)
+    # by hand: a = -b/g and c1/2 + b g + b/g = 0 with g = c2/2 + c3 b; chi drops b/g
+    g = P.c2 / 2 + P.c3 * b
+    assert a == pytest.approx(-b / g, rel=1e-9)
+    assert P.c1 / 2 + b * g + b / g == pytest.approx(0, abs=1e-12)
 
 
 def test_unjammed_state_has_zero_pressure():
