@@ -108,11 +108,7 @@ class MaterialParameters:
 
     def __post_init__(self):
         # one case (every field a float) takes the fast scalar paths of the solvers
-        scalar = all(
-            isinstance(getattr(self, f.name), float)
-            for f in dataclasses.fields(self)
-            if f.name != "is_scalar"
-        )
+        scalar = all(type(v) is float for v in self.__dict__.values())
         object.__setattr__(self, "is_scalar", scalar)
 
     def replace(self, **changes) -> MaterialParameters:
@@ -159,6 +155,8 @@ def _check_override_names(changes) -> None:
 
 def check_mu(mu) -> np.ndarray:
     """Validate a friction coefficient: finite and >= 0; warn outside [0, 1]."""
+    if type(mu) is float and MU_FIT_RANGE[0] <= mu <= MU_FIT_RANGE[1]:
+        return np.asarray(mu)  # the common case, without the array checks
     arr = _validate.as_finite("mu (particle friction coefficient)", mu)
     if (arr < 0).any():
         raise InputError(
