@@ -117,23 +117,22 @@ def fit_mu(
     >>> round(fit_mu(C=C).value, 8)
     0.42
     """
-    geometry = {"density": density, "outlet_diameter": outlet_diameter, "g": g}
-    target, measured = _measured(C, W, form, geometry)
-    hgt = {"hgt_K": hgt_K, "hgt_delta": hgt_delta} if model == "hgt" else {}
-    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt)
-    r1 = float(_validate.as_finite("r1", r1))
-    lo, hi = (float(b) for b in bounds)
-    mu = _solve(
-        lambda m: float(predict(m, r1)[1]) - measured,
-        lo,
-        hi,
+    return _fit(
         "mu",
-        measured,
-        target,
-        f"model {model}, r1 = {r1:g}, alpha = {alpha_deg:g} deg",
+        C,
+        W,
+        mu=None,
+        r1=r1,
+        model=model,
+        alpha_deg=alpha_deg,
+        form=form,
+        density=density,
+        outlet_diameter=outlet_diameter,
+        phi=phi,
+        g=g,
+        bounds=bounds,
+        hgt={"hgt_K": hgt_K, "hgt_delta": hgt_delta},
     )
-    V, pred = predict(mu, r1)
-    return FitResult("mu", float(mu), model, target, measured, float(pred), float(V), float(mu), r1)
 
 
 def fit_r1(
@@ -160,20 +159,59 @@ def fit_r1(
     >>> round(fit_r1(C=C, model="no-nsd").value, 8)
     7.5
     """
+    return _fit(
+        "r1",
+        C,
+        W,
+        mu=mu,
+        r1=None,
+        model=model,
+        alpha_deg=alpha_deg,
+        form=form,
+        density=density,
+        outlet_diameter=outlet_diameter,
+        phi=phi,
+        g=g,
+        bounds=bounds,
+        hgt={"hgt_K": hgt_K, "hgt_delta": hgt_delta},
+    )
+
+
+def _fit(
+    unknown, C, W, *, mu, r1, model, alpha_deg, form, density, outlet_diameter, phi, g, bounds, hgt
+) -> FitResult:
+    """Shared body of fit_mu and fit_r1: the unknown is ``mu`` or ``r1``, the other fixed."""
     geometry = {"density": density, "outlet_diameter": outlet_diameter, "g": g}
     target, measured = _measured(C, W, form, geometry)
-    hgt = {"hgt_K": hgt_K, "hgt_delta": hgt_delta} if model == "hgt" else {}
-    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt)
-    mu = float(_validate.as_finite("mu", mu))
+    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt if model == "hgt" else {})
+    if unknown == "mu":
+        fixed = float(_validate.as_finite("r1", r1))
+        case = lambda x: (x, fixed)  # noqa: E731
+        describe = f"model {model}, r1 = {fixed:g}, alpha = {alpha_deg:g} deg"
+    else:
+        fixed = float(_validate.as_finite("mu", mu))
+        case = lambda x: (fixed, x)  # noqa: E731
+        describe = f"model {model}, mu = {fixed:g}, alpha = {alpha_deg:g} deg"
     lo, hi = (float(b) for b in bounds)
-    r1 = _solve(
-        lambda x: float(predict(mu, x)[1]) - measured,
+    x = _solve(
+        lambda x: float(predict(*case(x))[1]) - measured,
         lo,
         hi,
-        "r1",
+        unknown,
         measured,
         target,
-        f"model {model}, mu = {mu:g}, alpha = {alpha_deg:g} deg",
+        describe,
     )
-    V, pred = predict(mu, r1)
-    return FitResult("r1", float(r1), model, target, measured, float(pred), float(V), mu, float(r1))
+    mu_fit, r1_fit = case(x)
+    V, pred = predict(mu_fit, r1_fit)
+    return FitResult(
+        unknown,
+        float(x),
+        model,
+        target,
+        measured,
+        float(pred),
+        float(V),
+        float(mu_fit),
+        float(r1_fit),
+    )
