@@ -171,3 +171,17 @@ def test_V_hat_against_20_digit_mpmath():
 
     # Taylor-series ODE solution at 20 digits: agreement to rounding, not just 1e-9
     assert hf.flow_rate(0.3, "nsd") == pytest.approx(V_hat_mpmath(0.3, 10.0, True), rel=1e-14)
+
+
+@pytest.mark.parametrize("r1", [1.5, 10.0, 1e3, 1e6])
+@pytest.mark.parametrize("n", [5, 401])
+def test_sigma_profile_exact_for_constant_K_on_any_grid(r1, n):
+    # c1 = 0 keeps the fabric isotropic, so K is constant and HGT's closed form is exact
+    sol = hf.solve(0.3, "nsd", r1=r1, n=n, params={"c1": 0.0})
+    exact = hf.hgt_stress(sol.r, sol.K_top, r1, sol.phi)
+    assert np.allclose(sol.sigma_rr, exact, rtol=0, atol=1e-13 * exact.max())
+
+
+def test_r1_range_is_bounded():
+    with pytest.raises(InputError, match=r"must lie in \(1, 1e\+06\]"):
+        hf.flow_rate(0.3, r1=1e7)

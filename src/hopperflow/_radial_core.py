@@ -34,6 +34,8 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 # Gauss-Legendre rule for each cell of a profile grid (cells are far finer than the
 # fabric length, so 4 points integrate them to rounding).
 _GL_CELL_X, _GL_CELL_W = np.polynomial.legendre.leggauss(4)
+# Longest profile cell in s integrated as one; the integrand varies like exp(8 s) at most.
+_MAX_CELL = 0.05
 # Cases are evaluated in blocks: node arrays of a block stay in cache, and fresh
 # allocations of large temporaries (page faults) would cost more than the arithmetic.
 BLOCK = 1024
@@ -261,18 +263,33 @@ def by_blocks(func, params: MaterialParameters, r1):
 
 
 def sigma_profile(case: Case, r: np.ndarray, V2: float, phi: float) -> np.ndarray:
-    """``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'`` by 4-point GL per grid cell."""
+    """``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'`` by 4-point GL per grid cell.
+
+    Grid cells longer than ``_MAX_CELL`` in s (coarse grids, large r1) are split into
+    equal sub-cells first, so the accuracy does not depend on the output grid.
+    """
     L = case.L
     s = L - np.log(r)  # descending from L (arch) to 0 (top)
     lo, hi = s[1:], s[:-1]  # cell i is [s_{i+1}, s_i]
-    half = 0.5 * (hi - lo)
-    nodes = (((lo + hi) / 2)[:, None] + half[:, None] * _GL_CELL_X).ravel()
+    width = hi - lo
+    split = None
+    if width.max() > _MAX_CELL:
+        m = np.ceil(width / _MAX_CELL).astype(int)
+        split = np.concatenate([[0], np.cumsum(m)[:-1]])  # first sub-cell of each cell
+        cell = np.repeat(np.arange(width.size), m)
+        k = np.arange(cell.size) - split[cell]
+        width = (width / m)[cell]
+        lo = lo[cell] + k * width
+    half = 0.5 * width
+    nodes = ((lo + half)[:, None] + half[:, None] * _GL_CELL_X).ravel()
     J = case.J(np.concatenate([nodes, s]))  # one pass: cell nodes, then grid (s[0] = L)
     Jn, Js = J[: nodes.size].reshape(-1, _GL_CELL_X.size), J[nodes.size :]
     JL = Js[0]
     u = np.exp(nodes.reshape(Jn.shape) - L)
     integrand = np.exp(2 * (Jn - JL)) * (2 * V2 * u**4 - 1 / u)
     cells = half * (integrand @ _GL_CELL_W)
+    if split is not None:
+        cells = np.add.reduceat(cells, split)
     # accumulated from the arch and, since the whole integral vanishes, from the top; each
     # point takes the sum with less magnitude behind it, so the top value is exact too
     cum = np.empty(s.size)

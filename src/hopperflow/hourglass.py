@@ -28,7 +28,12 @@ from .errors import InputError
 def expm1_ratio(a, x):
     """``expm1(a x) / a``, continuous through ``a = 0`` where it equals ``x``."""
     if isinstance(a, float) and isinstance(x, float):  # one case: skip the array machinery
-        return x if a == 0 else math.expm1(a * x) / a
+        if a == 0:
+            return x
+        try:
+            return math.expm1(a * x) / a
+        except OverflowError:  # as numpy would: inf, which the callers refuse to return
+            return math.inf
     a = np.asarray(a, dtype=float)
     x = np.asarray(x, dtype=float)
     safe = np.where(a == 0, 1.0, a)
@@ -129,8 +134,14 @@ def hgt_stress(r, K, r1, phi, V_hat=None):
     return sig
 
 
+#: Largest top radius accepted; the solvers are checked up to here.
+R1_MAX = 1e6
+
+
 def _check_r1(r1) -> np.ndarray:
     arr = _validate.as_finite("r1 (top radius / arch radius)", r1)
-    if (arr <= 1).any():
-        raise InputError(f"r1 (top radius / arch radius) must be > 1; got {_validate._show(r1)}")
+    if (arr <= 1).any() or (arr > R1_MAX).any():
+        raise InputError(
+            f"r1 (top radius / arch radius) must lie in (1, {R1_MAX:g}]; got {_validate._show(r1)}"
+        )
     return arr

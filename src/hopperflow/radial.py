@@ -70,7 +70,7 @@ def fabric_profile(r, r1=R1_DEFAULT, params: MaterialParameters | None = None, m
     r1 = hourglass._check_r1(r1)
     params = resolve_parameters(0.3 if mu is None else mu, params)
     r = _validate.positive("r", r)
-    if (r > r1 * (1 + 1e-12)).any() or np.asarray(r < 1 - 1e-12).any():
+    if (r > r1 * (1 + 1e-12)).any() or (r < 1 - 1e-12).any():
         raise InputError(f"r must lie in [1, r1] = [1, {float(np.max(r1)):g}]")
     case = _core.make_case(params, r1, nsd=True, check_stress=False)
     return _validate.maybe_scalar(case.A(np.log(r1 / r)))
@@ -144,12 +144,13 @@ def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hg
 
     Notes
     -----
-    The error against an independent shooting solution is below 1e-12
-    (relative) for ``mu`` in [0, 1] and ``r1`` in [1.5, 100] and stays there up
-    to ``r1 = 1e6``, because the part of the domain where the fabric has
-    relaxed is integrated exactly. Parameter overrides that make the fabric
-    length ``1/lam`` comparable with ``ln r1`` are integrated on one
-    24-point panel and lose accuracy gradually.
+    The relative error against a 20-digit mpmath solution is at rounding level
+    (below 1e-14) for ``mu`` in [0, 1] and ``r1`` in [1.5, 100], and stays there
+    up to ``r1 = 1e6`` (checked), because the part of the domain where the fabric
+    has relaxed is integrated exactly; only overflow of ``exp`` (r1 of order
+    1e100) ends the range, with a SolverError. Parameter overrides that make the
+    fabric length ``1/lam`` comparable with ``ln r1`` leave the boundary layer on
+    one 12-point Gauss-Legendre panel and lose accuracy gradually.
 
     Examples
     --------
