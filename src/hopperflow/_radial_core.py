@@ -137,6 +137,15 @@ class Case:
         log_term = self.nu / (self.beta_inf * kappa) * np.log(self.Q0 / Q)
         return self.k_inf * s + np.where(small, self.nu * phi / (self.beta_inf * self.Q0), log_term)
 
+    def A_and_J(self, s):
+        """``A(s)`` and ``J(s)`` from one evaluation of the exponentials."""
+        if not self.kappa_regular:
+            return self.A(s), self.J(s)
+        E, phi = self.E_phi(s)
+        den = 1 - self.wa * phi
+        Q = self.beta_inf * den - (2 * self.nu / 3) * E
+        return self.q + self.w0 * E / den, self.k_inf * s + self.c_log * np.log(self.Q0 / Q)
+
 
 def _is_scalar(*values) -> bool:
     return all(isinstance(v, float) for v in values)
@@ -262,8 +271,10 @@ def by_blocks(func, params: MaterialParameters, r1):
     return out.reshape(shape)
 
 
-def sigma_profile(case: Case, r: np.ndarray, V2: float, phi: float) -> np.ndarray:
-    """``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'`` by 4-point GL per grid cell.
+def profiles(case: Case, r: np.ndarray, V2: float, phi: float):
+    """Fabric ``A(r)`` and ``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'``.
+
+    The integral is taken by 4-point Gauss-Legendre on each grid cell.
 
     Grid cells longer than ``_MAX_CELL`` in s (coarse grids, large r1) are split into
     equal sub-cells first, so the accuracy does not depend on the output grid.
@@ -282,7 +293,7 @@ def sigma_profile(case: Case, r: np.ndarray, V2: float, phi: float) -> np.ndarra
         lo = lo[cell] + k * width
     half = 0.5 * width
     nodes = ((lo + half)[:, None] + half[:, None] * _GL_CELL_X).ravel()
-    J = case.J(np.concatenate([nodes, s]))  # one pass: cell nodes, then grid (s[0] = L)
+    A, J = case.A_and_J(np.concatenate([nodes, s]))  # one pass: cell nodes, then grid
     Jn, Js = J[: nodes.size].reshape(-1, _GL_CELL_X.size), J[nodes.size :]
     JL = Js[0]
     u = np.exp(nodes.reshape(Jn.shape) - L)
@@ -301,4 +312,4 @@ def sigma_profile(case: Case, r: np.ndarray, V2: float, phi: float) -> np.ndarra
     np.cumsum(np.abs(cells), out=mag[1:])
     from_top = mag > 0.5 * mag[-1]
     cum[from_top] -= total  # = -(sum of the cells above)
-    return phi * np.exp(2 * (JL - Js)) * cum
+    return A[nodes.size :], phi * np.exp(2 * (JL - Js)) * cum

@@ -297,7 +297,9 @@ class RadialSolution:
 def _grid(r1: float, n: int) -> np.ndarray:
     if not isinstance(n, (int, np.integer)) or n < 3:
         raise InputError(f"n (profile points) must be an integer >= 3; got {n!r}")
-    return np.linspace(1.0, r1, n)
+    r = 1.0 + (r1 - 1.0) / (n - 1) * np.arange(n)  # linspace, without its overhead
+    r[-1] = r1
+    return r
 
 
 @_validate.underflow_to_zero
@@ -381,8 +383,7 @@ def solve(
         nsd = model == "nsd"
         case = _core.make_case(params, r1v, nsd)
         V2, _ = _core.flow_integrals(case)
-        s = np.log(r1v / r)
-        A = case.A(s)
+        A, sigma = _core.profiles(case, r, float(V2), phi)
         eta, mu_b, K = stress_ratio(A, params, nsd)
         sol = RadialSolution(
             model=model,
@@ -392,7 +393,7 @@ def solve(
             mu_b=_freeze(mu_b),
             K=_freeze(K),
             f=_freeze(internal_friction(K)),
-            sigma_rr=_freeze(_core.sigma_profile(case, r, float(V2), phi)),
+            sigma_rr=_freeze(sigma),
             **common,
         )
     # f and mu_b follow from K by bounded formulas: checking V_hat, K and sigma suffices
