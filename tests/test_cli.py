@@ -224,3 +224,13 @@ def test_subprocess_smoke():
         [*_command(), "solve", "--mu", "-1"], capture_output=True, text=True, timeout=60
     )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_reproduce_exits_non_zero_on_a_miss(capsys, monkeypatch):
+    from hopperflow import reproduce
+
+    wrong = reproduce.Published("V_hat", "nsd", 1.900, 0.002, 3)  # not what the model gives
+    monkeypatch.setattr(reproduce, "PUBLISHED", (*reproduce.PUBLISHED, wrong))
+    assert main(["reproduce"]) == 1
+    out = capsys.readouterr().out
+    assert "MISS" in out and "9/10 published numbers matched" in out
