@@ -36,7 +36,7 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
-def _add_case_options(p: argparse.ArgumentParser, with_model: bool = True) -> None:
+def _add_case_options(p: argparse.ArgumentParser) -> None:
     from .radial import R1_DEFAULT
 
     p.add_argument(
@@ -45,13 +45,12 @@ def _add_case_options(p: argparse.ArgumentParser, with_model: bool = True) -> No
         required=True,
         help="particle friction coefficient (fits valid on 0..1)",
     )
-    if with_model:
-        p.add_argument(
-            "--model",
-            default="all",
-            metavar="{all,nsd,no-nsd,hgt}",
-            help="model(s) to solve (default: all)",
-        )
+    p.add_argument(
+        "--model",
+        default="all",
+        metavar="{all,nsd,no-nsd,hgt}",
+        help="model(s) to solve (default: all)",
+    )
     p.add_argument(
         "--r1",
         type=_float,
