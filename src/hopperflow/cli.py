@@ -538,6 +538,9 @@ def main(argv=None) -> int:
 
     with warnings.catch_warnings():
         warnings.showwarning = one_line_warning
+        # numpy's floating-point RuntimeWarnings are not for the user: every result is
+        # checked for finiteness, and a non-finite one ends in the one-line error below
+        warnings.simplefilter("ignore", RuntimeWarning)
         try:
             args = build_parser().parse_args(argv)
             return COMMANDS[args.command](args)
@@ -548,8 +551,16 @@ def main(argv=None) -> int:
                 file=sys.stderr,
             )
             return 2
-        except SolverError as exc:
-            print(f"hopperflow: error: {exc}", file=sys.stderr)
+        except (SolverError, FloatingPointError, OverflowError) as exc:
+            detail = (
+                str(exc)
+                if isinstance(exc, SolverError)
+                else (
+                    f"floating-point {exc.__class__.__name__}: the inputs lie outside the range "
+                    "the solver handles"
+                )
+            )
+            print(f"hopperflow: error: {detail}", file=sys.stderr)
             return 3
 
 
