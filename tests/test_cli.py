@@ -234,3 +234,18 @@ def test_reproduce_exits_non_zero_on_a_miss(capsys, monkeypatch):
     assert main(["reproduce"]) == 1
     out = capsys.readouterr().out
     assert "MISS" in out and "9/10 published numbers matched" in out
+
+
+def test_non_finite_result_is_one_line_exit_3(capsys, tmp_path):
+    # a parameter set (found by fuzzing) whose V_hat overflows at r1 = 1e6
+    f = tmp_path / "p.toml"
+    f.write_text(
+        "c1 = 0.7010057016130213\nc2 = -9.37626227854664\nc3 = -51.696272382162846\n"
+        "b1 = 0.7487564355312741\nb2 = 0.13206925166359262\na3 = -1.0945005593125996\n"
+    )
+    code, out, err = run(capsys, "solve", "--mu", "0", "--r1", "1e6", "--params", str(f))
+    assert code == 3 and out == ""
+    (line,) = err.strip().splitlines()  # numpy's own warnings are not shown
+    # (under the tests' np.seterr(all="raise") the overflow surfaces as FloatingPointError)
+    assert line.startswith("hopperflow: error:")
+    assert line.endswith("the inputs lie outside the range the solver handles")
