@@ -227,15 +227,12 @@ def _panels(case: Case):
     return s.reshape(shape), w.reshape(shape), edges[..., -1]
 
 
-def flow_integrals(case: Case, mean_K: bool = False):
-    """``V^2`` and, with ``mean_K``, the mean of K over r in [1, r1]."""
+def _flow_sums(case: Case, s, w, sb, J, JL, Jsb):
+    """``N = int G dr`` and ``D = int 2 G r^-5 dr`` (up to a common factor) from ``J`` at
+    the panel nodes, plus the exact tail; also ``1/r`` at the nodes."""
     L = case.L
-    s, w, sb = _panels(case)
-    at_nodes = case.expand()
     Ls = np.asarray(L)[..., None]
-    J = at_nodes.J(np.concatenate([s, Ls, sb[..., None]], axis=-1))  # one pass: nodes, L, sb
-    JL, Jsb = J[..., -2], J[..., -1]
-    eg = np.exp(2 * (J[..., :-2] - JL[..., None]))
+    eg = np.exp(2 * (J - np.asarray(JL)[..., None]))
     u = np.exp(s - Ls)  # 1/r at the nodes
     N = np.add.reduce(w * eg / u, axis=-1)
     D = 2 * np.add.reduce(w * eg * u**4, axis=-1)
@@ -244,10 +241,21 @@ def flow_integrals(case: Case, mean_K: bool = False):
     gb = 2 * (Jsb - JL)
     N = N + np.exp(gb + T) * hourglass.expm1_ratio(2 * case.k_inf - 1, T)
     D = D + 2 * np.exp(gb - 4 * T) * hourglass.expm1_ratio(2 * case.k_inf + 4, T)
+    return N, D, u
+
+
+def flow_integrals(case: Case, mean_K: bool = False):
+    """``V^2`` and, with ``mean_K``, the mean of K over r in [1, r1]."""
+    s, w, sb = _panels(case)
+    at_nodes = case.expand()
+    Ls = np.asarray(case.L)[..., None]
+    J = at_nodes.J(np.concatenate([s, Ls, sb[..., None]], axis=-1))  # one pass: nodes, L, sb
+    N, D, u = _flow_sums(case, s, w, sb, J[..., :-2], J[..., -2], J[..., -1])
     if not mean_K:
         return N / D, None
+    T = case.L - sb
     Kint = np.add.reduce(w * at_nodes.K(s) / u, axis=-1) + (1 + case.k_inf) * np.expm1(T)
-    return N / D, Kint / np.expm1(L)
+    return N / D, Kint / np.expm1(case.L)
 
 
 def by_blocks(func, params: MaterialParameters, r1):
@@ -271,32 +279,46 @@ def by_blocks(func, params: MaterialParameters, r1):
     return out.reshape(shape)
 
 
-def profiles(case: Case, r: np.ndarray, V2: float, phi: float):
-    """Fabric ``A(r)`` and ``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'``.
+def _cells(s: np.ndarray):
+    """4-point Gauss-Legendre nodes on the cells of a descending grid ``s``.
 
-    The integral is taken by 4-point Gauss-Legendre on each grid cell.
-
-    Grid cells longer than ``_MAX_CELL`` in s (coarse grids, large r1) are split into
-    equal sub-cells first, so the accuracy does not depend on the output grid.
+    Cells longer than ``_MAX_CELL`` (coarse grids, large r1) are split into equal
+    sub-cells, so the accuracy does not depend on the output grid. Returns the nodes
+    (flat), the half-widths of the (sub-)cells and the first sub-cell of each cell
+    (None when nothing was split).
     """
-    L = case.L
-    s = L - np.log(r)  # descending from L (arch) to 0 (top)
     lo, hi = s[1:], s[:-1]  # cell i is [s_{i+1}, s_i]
     width = hi - lo
     split = None
     if width.max() > _MAX_CELL:
         m = np.ceil(width / _MAX_CELL).astype(int)
-        split = np.concatenate([[0], np.cumsum(m)[:-1]])  # first sub-cell of each cell
+        split = np.concatenate([[0], np.cumsum(m)[:-1]])
         cell = np.repeat(np.arange(width.size), m)
         k = np.arange(cell.size) - split[cell]
         width = (width / m)[cell]
         lo = lo[cell] + k * width
     half = 0.5 * width
-    nodes = ((lo + half)[:, None] + half[:, None] * _GL_CELL_X).ravel()
-    A, J = case.A_and_J(np.concatenate([nodes, s]))  # one pass: cell nodes, then grid
-    Jn, Js = J[: nodes.size].reshape(-1, _GL_CELL_X.size), J[nodes.size :]
-    JL = Js[0]
-    u = np.exp(nodes.reshape(Jn.shape) - L)
+    return ((lo + half)[:, None] + half[:, None] * _GL_CELL_X).ravel(), half, split
+
+
+def solve_one(case: Case, r: np.ndarray, phi: float):
+    """One case in one pass: ``V^2``, the fabric ``A(r)`` and ``sigma(r)``.
+
+    ``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'`` is integrated over the grid
+    cells (see :func:`_cells`); ``A`` and ``J`` at the panel nodes, the cell nodes and
+    the grid come from one evaluation of the exponentials.
+    """
+    L = case.L
+    s_p, w_p, sb = _panels(case)
+    s = L - np.log(r)  # descending from L (arch) to 0 (top)
+    nodes, half, split = _cells(s)
+    n_p, n_c = s_p.size, nodes.size
+    A, J = case.A_and_J(np.concatenate([s_p, [L, float(sb)], nodes, s]))
+    JL, Js = J[n_p], J[n_p + 2 + n_c :]
+    N, D, _ = _flow_sums(case, s_p, w_p, sb, J[:n_p], JL, J[n_p + 1])
+    V2 = float(N / D)
+    u = np.exp(nodes - L).reshape(-1, _GL_CELL_X.size)
+    Jn = J[n_p + 2 : n_p + 2 + n_c].reshape(u.shape)
     integrand = np.exp(2 * (Jn - JL)) * (2 * V2 * u**4 - 1 / u)
     cells = half * (integrand @ _GL_CELL_W)
     if split is not None:
@@ -310,6 +332,5 @@ def profiles(case: Case, r: np.ndarray, V2: float, phi: float):
     mag = np.empty(s.size)
     mag[0] = 0.0
     np.cumsum(np.abs(cells), out=mag[1:])
-    from_top = mag > 0.5 * mag[-1]
-    cum[from_top] -= total  # = -(sum of the cells above)
-    return A[nodes.size :], phi * np.exp(2 * (JL - Js)) * cum
+    cum[mag > 0.5 * mag[-1]] -= total  # = -(sum of the cells above)
+    return V2, A[n_p + 2 + n_c :], phi * np.exp(2 * (JL - Js)) * cum

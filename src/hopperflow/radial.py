@@ -382,8 +382,7 @@ def solve(
             raise InputError(f"hgt_K and hgt_delta apply to model 'hgt' only, not {model!r}")
         nsd = model == "nsd"
         case = _core.make_case(params, r1v, nsd)
-        V2, _ = _core.flow_integrals(case)
-        A, sigma = _core.profiles(case, r, float(V2), phi)
+        V2, A, sigma = _core.solve_one(case, r, phi)
         eta, mu_b, K = stress_ratio(A, params, nsd)
         sol = RadialSolution(
             model=model,
