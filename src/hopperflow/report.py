@@ -33,25 +33,12 @@ def build_figures(rep: Reproduction, mu_grid=None, r1=None) -> dict:
 
     mu = np.linspace(0.0, 1.0, 101) if mu_grid is None else np.asarray(mu_grid, dtype=float)
     r1 = rep.main["nsd"].r1 if r1 is None else r1
-    params = rep.main["nsd"].params
-    overrides = None if params == _default_params() else _overrides(params)
-    V = {m: flow_rate(mu, m, r1=r1, params=overrides) for m in ("nsd", "no-nsd", "hgt")}
+    V = {m: flow_rate(mu, m, r1=r1, params=rep.overrides) for m in ("nsd", "no-nsd", "hgt")}
     return {
         "figure2": plotting.figure2(rep.main),
         "figure3": plotting.figure3(rep.solutions),
         "flow_rate": plotting.flow_rate_figure(mu, V, ALPHA_PAPER),
     }
-
-
-def _default_params():
-    from .material import material_parameters
-
-    return material_parameters(MU_PAPER)
-
-
-def _overrides(params) -> dict:
-    base = _default_params().as_dict()
-    return {k: v for k, v in params.as_dict().items() if k != "mu" and v != base[k]}
 
 
 def write_figures(figures: dict, out, formats=("png", "pdf")) -> list[Path]:

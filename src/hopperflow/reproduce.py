@@ -129,6 +129,7 @@ class Reproduction:
     r1: R1Inference
     hgt_gap: float
     hgt_K_paper: float
+    overrides: dict | None = None  # material-constant overrides the run was made with
 
     @property
     def main(self) -> dict[str, RadialSolution]:
@@ -257,7 +258,10 @@ def qualitative_checks(sols: dict[float, dict[str, RadialSolution]]) -> list[Che
 
 
 def run(r1: float = R1_DEFAULT, phi=None, params=None) -> Reproduction:
-    """Compute the paper's results and compare them with the published values."""
+    """Compute the paper's results and compare them with the published values.
+
+    ``params`` is an optional mapping of material-constant overrides, applied at each mu.
+    """
     sols = {
         mu: {
             model: solve(mu, model, r1=r1, phi=phi, params=params)
@@ -274,6 +278,7 @@ def run(r1: float = R1_DEFAULT, phi=None, params=None) -> Reproduction:
         r1=infer_r1(),
         hgt_gap=hgt.V_hat - HGT_V_HAT_PAPER,
         hgt_K_paper=hgt_K_for_V_hat(HGT_V_HAT_PAPER, r1),
+        overrides=None if params is None else dict(params),
     )
 
 
