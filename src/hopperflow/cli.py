@@ -60,6 +60,12 @@ def _add_case_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--phi", type=_float, default=None, help="solids volume fraction (default phi_c(mu))"
     )
+    _add_params_and_hgt(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _add_params_and_hgt(p: argparse.ArgumentParser) -> None:
+    """``--params FILE`` and the mutually exclusive HGT options, shared by several commands."""
     p.add_argument(
         "--params",
         metavar="FILE",
@@ -81,7 +87,6 @@ def _add_case_options(p: argparse.ArgumentParser) -> None:
         dest="hgt_delta",
         help="HGT internal friction angle [deg], K = (1+sin d)/(1-sin d)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,10 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=30.0,
         help="half-angle [deg] for the Beverloo coefficients (default 30)",
     )
-    p.add_argument("--params", metavar="FILE", default=None)
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--hgt-k", type=_float, default=None, dest="hgt_K")
-    g.add_argument("--hgt-delta", type=_float, default=None, dest="hgt_delta")
+    _add_params_and_hgt(p)
     p.add_argument(
         "--out", metavar="FILE", default=None, help="FILE.csv or FILE.json (default: CSV on stdout)"
     )
