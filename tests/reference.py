@@ -55,6 +55,23 @@ def V_hat_shooting(mu, r1, nsd):
     return np.sqrt(-s0 / (s1 - s0))
 
 
+def sigma_shooting(mu, r1, nsd, r, phi=0.6):
+    """sigma_rr on the points r, integrated down from the free top with V_hat from
+    shooting; sigma(1) = 0 then holds to the shooting error."""
+    V = V_hat_shooting(mu, r1, nsd)
+    sol = solve_ivp(
+        rhs,
+        (r1, 1.0),
+        [0.0, 0.0],
+        args=(V, fits(mu), nsd, phi),
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        dense_output=True,
+    )
+    return sol.sol(r)[1]
+
+
 def fabric_numerical(r, r1, mu=0.3):
     c = fits(mu)
     sol = solve_ivp(

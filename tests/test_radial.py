@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 import hopperflow as hf
 from hopperflow import InputError
 from hopperflow.radial import SQRT3
-from reference import V_hat_shooting, fabric_numerical
+from reference import V_hat_shooting, fabric_numerical, sigma_shooting
 
 
 # ---------------------------------------------------------------- eigenvalue V_hat
@@ -97,6 +97,18 @@ def test_sigma_profile_solves_the_momentum_equation():
     lhs = np.gradient(s, r, edge_order=2)
     rhs = 2 * sol.phi * sol.V_hat**2 / r**5 + 2 * (sol.K - 1) * s / r - sol.phi
     assert np.max(np.abs(lhs - rhs)[2:-2]) < 1e-4
+
+
+@pytest.mark.parametrize("model", ["nsd", "no-nsd"])
+@pytest.mark.parametrize("mu", [0.0, 1.0])
+@pytest.mark.parametrize("r1, n", [(1.5, 5), (10.0, 3), (10.0, 401), (1e3, 11), (1e3, 401)])
+def test_sigma_profile_against_independent_integration(model, mu, r1, n):
+    # reference: DOP853 (rtol 1e-13) down from the free top with the shot V_hat. The
+    # accuracy must not depend on the output grid: coarse cells are split, also inside
+    # the fabric boundary layer below the top.
+    sol = hf.solve(mu, model, r1=r1, n=n)
+    ref = sigma_shooting(mu, r1, model == "nsd", sol.r, sol.phi)
+    assert np.max(np.abs(sol.sigma_rr - ref)) <= 1e-11 * np.max(ref)
 
 
 def test_profile_relations():

@@ -28,17 +28,26 @@ SQRT3 = math.sqrt(3.0)
 
 # Panel breaks in units of the fabric length 1/lam; past 40/lam, exp(-lam s) < 5e-18
 # and the integrands are exact exponentials, integrated in closed form.
-_BREAKS = np.array([0.5, 2.0, 6.0, 15.0, 40.0])
+_BREAKS_LIST = (0.5, 2.0, 6.0, 15.0, 40.0)
+_BREAKS = np.array(_BREAKS_LIST)
 # 12 nodes per panel reach machine precision against a 20-digit mpmath solution.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
-# Gauss-Legendre rule for each cell of a profile grid (cells are far finer than the
-# fabric length, so 4 points integrate them to rounding).
-_GL_CELL_X, _GL_CELL_W = np.polynomial.legendre.leggauss(4)
-# Longest profile cell in s integrated as one; the integrand varies like exp(8 s) at most.
+# 5-point Gauss-Lobatto rule on [0, 1] for the cells of a profile grid (exact for degree
+# 7): the three inner nodes from the lower end, the weights of the end points and of the
+# inner nodes. The end points are the grid points, whose values are needed anyway.
+_LOBATTO_X = 0.5 + np.array([-0.5, 0.0, 0.5]) * math.sqrt(3 / 7)
+_LOBATTO_W = np.array([1 / 20, 49 / 180, 16 / 45, 49 / 180])
+# Longest profile cell in s integrated as one: the integrand varies like exp(7 s) at most,
+# so a cell's relative error is ~ (7 width)^8 / 4e9 < 1e-16. In the fabric boundary layer
+# below the top (s < _BL_SPAN / lam) the limit is _MAX_CELL_BL / lam.
 _MAX_CELL = 0.05
+_MAX_CELL_BL = 0.5
+_BL_SPAN = 8.0
 # Cases are evaluated in blocks: node arrays of a block stay in cache, and fresh
 # allocations of large temporaries (page faults) would cost more than the arithmetic.
 BLOCK = 1024
+# Below this |kappa| the log form of J gives way to its linear limit.
+_KAPPA_TINY = 1e-200
 
 _NO_FIXED_POINT = (
     "fabric constants give c2^2 < 8 c1 c3: the fabric equation has no real "
@@ -77,25 +86,34 @@ def _roots_array(a, b, c):
 
 
 class Case:
-    """Constants of one or many radial cases, and the profiles as functions of s."""
+    """Constants of one or many radial cases, and the profiles as functions of s.
+
+    Everything follows from ``phi(s) = (1 - E)/lam`` (one ``expm1``):
+    ``A = q + w0 E / (1 - w0 a phi) = w0 (w0 a - lam) phi / (1 - w0 a phi)`` (as
+    ``E = 1 - lam phi`` and ``q = -w0``) and ``J = k_inf s + c_J log1p(-kappa phi / Q0)``.
+    """
 
     def __init__(self, a, lam, q, L, m0, m1, lam_positive: bool = True):
         self.a, self.lam, self.q, self.L, self.m0, self.m1 = a, lam, q, L, m0, m1
         self.lam_positive = lam_positive
         self.w0 = -q
         self.wa = self.w0 * a
+        self.A_slope = self.w0 * (self.wa - lam)
         self.mu_inf = m0 + m1 * q
         self.beta_inf = 1 - 2 * self.mu_inf / 3
         self.k_inf = self.mu_inf / self.beta_inf
         self.nu = m1 * self.w0
         self.Q0 = self.beta_inf - 2 * self.nu / 3  # = 1 - 2 mu_b/3 at the top, > 0
         self.kappa = self.beta_inf * self.wa - 2 * self.nu * lam / 3
+        # J = k_inf s + c_J log1p(kq phi); as kappa -> 0, c_J log1p(kq phi) -> c_lin phi
+        self.kq = -self.kappa / self.Q0
+        self.c_lin = self.nu / (self.beta_inf * self.Q0)
         if isinstance(self.kappa, float):
-            self.kappa_regular = abs(self.kappa) >= 1e-12
+            self.kappa_regular = abs(self.kappa) >= _KAPPA_TINY
         else:
-            self.kappa_regular = bool((np.abs(self.kappa) >= 1e-12).all())
+            self.kappa_regular = bool((np.abs(self.kappa) >= _KAPPA_TINY).all())
         if self.kappa_regular:
-            self.c_log = self.nu / (self.beta_inf * self.kappa)
+            self.c_J = self.c_lin / self.kq
 
     def expand(self) -> Case:
         """The same cases with a trailing axis, to evaluate at nodes ``(..., n)``."""
@@ -104,51 +122,42 @@ class Case:
         f = (np.asarray(v)[..., None] for v in (self.a, self.lam, self.q, self.L, self.m0, self.m1))
         return Case(*f, lam_positive=self.lam_positive)
 
-    def E_phi(self, s):
-        """``E = exp(-lam s)`` and ``phi = (1 - E)/lam``, which tends to ``s`` as lam -> 0."""
-        x = self.lam * s
-        E = np.exp(-x)
+    def phi(self, s):
+        """``phi = (1 - exp(-lam s))/lam``, which tends to ``s`` as lam -> 0."""
         if self.lam_positive:
-            return E, -np.expm1(-x) / self.lam
+            return np.expm1(s * -self.lam) * (-1 / self.lam)
         lam_safe = np.where(self.lam == 0, 1.0, self.lam)
-        return E, np.where(self.lam == 0, s, -np.expm1(-x) / lam_safe)
+        return np.where(self.lam == 0, s, -np.expm1(-self.lam * s) / lam_safe)
 
-    def A(self, s):
-        E, phi = self.E_phi(s)
-        return self.q + self.w0 * E / (1 - self.wa * phi)
+    def A_of_phi(self, phi):
+        return self.A_slope * phi / (1 - self.wa * phi)
 
-    def K(self, s):
-        mu_b = self.m0 + self.m1 * self.A(s)
-        return (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
-
-    def J(self, s):
+    def J_of_phi(self, s, phi):
         """``J(s) = int_0^s (K - 1) ds'`` in closed form.
 
         With ``Q = (1 - 2 mu_b/3)(1 - w0 a phi)``, ``Q(0) - Q(s) = kappa phi`` for a
         constant ``kappa``, so ``J = k_inf s + nu/(beta_inf kappa) ln(Q(0)/Q(s))``,
         whose ``kappa -> 0`` limit is ``k_inf s + nu phi / (beta_inf Q(0))``.
         """
-        E, phi = self.E_phi(s)
-        Q = self.beta_inf * (1 - self.wa * phi) - (2 * self.nu / 3) * E
+        return self.k_inf * s + self.J_rest(phi)
+
+    def J_rest(self, phi):
+        """``J - k_inf s``: the part of J the fabric's relaxation adds."""
         if self.kappa_regular:
-            return self.k_inf * s + self.c_log * np.log(self.Q0 / Q)
-        small = np.abs(self.kappa) < 1e-12
-        kappa = np.where(small, 1.0, self.kappa)
-        log_term = self.nu / (self.beta_inf * kappa) * np.log(self.Q0 / Q)
-        return self.k_inf * s + np.where(small, self.nu * phi / (self.beta_inf * self.Q0), log_term)
+            return self.c_J * np.log1p(self.kq * phi)
+        small = np.abs(self.kappa) < _KAPPA_TINY
+        kq = np.where(small, 1.0, self.kq)
+        return np.where(small, self.c_lin * phi, self.c_lin / kq * np.log1p(kq * phi))
 
-    def A_and_J(self, s):
-        """``A(s)`` and ``J(s)`` from one evaluation of the exponentials."""
-        if not self.kappa_regular:
-            return self.A(s), self.J(s)
-        E, phi = self.E_phi(s)
-        den = 1 - self.wa * phi
-        Q = self.beta_inf * den - (2 * self.nu / 3) * E
-        return self.q + self.w0 * E / den, self.k_inf * s + self.c_log * np.log(self.Q0 / Q)
+    def A(self, s):
+        return self.A_of_phi(self.phi(s))
 
+    def K(self, s):
+        mu_b = self.m0 + self.m1 * self.A(s)
+        return (3 + mu_b) / (3 - 2 * mu_b)
 
-def _is_scalar(*values) -> bool:
-    return all(isinstance(v, float) for v in values)
+    def J(self, s):
+        return self.J_of_phi(s, self.phi(s))
 
 
 def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = True) -> Case:
@@ -157,7 +166,7 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
     b1, b2, a3 = params.b1, params.b2, params.a3 if nsd else 0.0
     if isinstance(r1, np.ndarray) and r1.ndim == 0:
         r1 = float(r1)
-    if _is_scalar(c1, c2, c3, b1, b2, a3, r1):
+    if params.is_scalar and isinstance(r1, float):
         a, b, c = 3 * c3, SQRT3 * c2, 2 * c1
         q, lam = _roots_scalar(a, b, c)
         L = math.log(r1)
@@ -166,8 +175,9 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
             raise InputError(_DIVERGES)
         m0, m1 = SQRT3 * b1, 3 * b2 - SQRT3 * a3
         case = Case(a, lam, q, L, m0, m1, lam_positive=lam > 0)
-        E_L = math.exp(-lam * L)
-        mb_ends = (m0, m0 + m1 * (q - q * E_L / (1 + q * a * phi_L)))
+        mb_ends = (m0, m0 + m1 * case.A_of_phi(phi_L))
+        if -3 < min(mb_ends) and max(mb_ends) < 1.5:
+            return case
     else:
         arrs = np.broadcast_arrays(
             *(np.asarray(v, dtype=float) for v in (c1, c2, c3, b1, b2, a3, r1))
@@ -184,15 +194,12 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
             3 * b2 - SQRT3 * a3,
             lam_positive=bool((lam > 0).all()),
         )
-        _, phi_L = case.E_phi(case.L)
-        if (1 - case.wa * phi_L <= 0).any():
+        if (1 - case.wa * case.phi(case.L) <= 0).any():
             raise InputError(_DIVERGES)
         mb_ends = (case.m0, case.m0 + case.m1 * case.A(case.L))
     if check_stress:
         # mu_b is linear in A and A is monotone in s: its extremes are at the two ends
         for where, mb in zip(("top", "outlet"), mb_ends, strict=True):
-            if isinstance(mb, float) and -3 < mb < 1.5:
-                continue
             if np.max(mb) >= 1.5:
                 raise InputError(
                     f"the parameter set gives bulk friction mu_b = "
@@ -211,6 +218,15 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
 def _panels(case: Case):
     """Gauss-Legendre nodes and weights in s over the fabric boundary layer, and ``sb``,
     where the exact exponential tail starts. Nodes have shape ``case_shape + (P*n,)``."""
+    if isinstance(case.lam, float) and case.lam > 0:  # one case
+        lam, L = case.lam, case.L
+        if _BREAKS_LIST[-1] <= lam * L:  # the usual case: panels fixed in units of 1/lam
+            return _UNIT_S / lam, _UNIT_W / lam, _BREAKS_LIST[-1] / lam
+        edges = [0.0, *(min(b / lam, L) for b in _BREAKS_LIST)]
+        lo = np.array(edges[:-1])
+        half = 0.5 * (np.array(edges[1:]) - lo)
+        s = (lo + half)[:, None] + half[:, None] * _GL_X
+        return s.ravel(), (half[:, None] * _GL_W).ravel(), edges[-1]
     lam, L = np.asarray(case.lam)[..., None], np.asarray(case.L)[..., None]
     if case.lam_positive:
         breaks = np.minimum(_BREAKS / lam, L)
@@ -227,21 +243,27 @@ def _panels(case: Case):
     return s.reshape(shape), w.reshape(shape), edges[..., -1]
 
 
-def _flow_sums(case: Case, s, w, sb, J, JL, Jsb):
-    """``N = int G dr`` and ``D = int 2 G r^-5 dr`` (up to a common factor) from ``J`` at
-    the panel nodes, plus the exact tail; also ``1/r`` at the nodes."""
-    L = case.L
-    Ls = np.asarray(L)[..., None]
-    eg = np.exp(2 * (J - np.asarray(JL)[..., None]))
-    u = np.exp(s - Ls)  # 1/r at the nodes
-    N = np.add.reduce(w * eg / u, axis=-1)
-    D = 2 * np.add.reduce(w * eg * u**4, axis=-1)
+_UNIT_EDGES = np.concatenate([[0.0], _BREAKS])
+_UNIT_HALF = 0.5 * np.diff(_UNIT_EDGES)[:, None]
+_UNIT_S = ((_UNIT_EDGES[:-1, None] + _UNIT_HALF) + _UNIT_HALF * _GL_X).ravel()
+_UNIT_W = (_UNIT_HALF * _GL_W).ravel()
+
+
+def _flow_sums(case: Case, w, sb, g_N, g_D, JL, Jsb):
+    """``N = int G dr`` and ``D = int 2 G r^-5 dr`` (up to a common factor) from
+    ``g_N = G r`` and ``g_D = G r^-4`` at the panel nodes, plus the exact tail."""
+    if g_N.ndim == 1:  # one case
+        N, D = float(w @ g_N), 2 * float(w @ g_D)
+    else:
+        N = np.add.reduce(w * g_N, axis=-1)
+        D = 2 * np.add.reduce(w * g_D, axis=-1)
     # Past sb the fabric sits at its fixed point: J = J(sb) + k_inf (s - sb) exactly.
-    T = L - sb
+    T = case.L - sb
     gb = 2 * (Jsb - JL)
-    N = N + np.exp(gb + T) * hourglass.expm1_ratio(2 * case.k_inf - 1, T)
-    D = D + 2 * np.exp(gb - 4 * T) * hourglass.expm1_ratio(2 * case.k_inf + 4, T)
-    return N, D, u
+    exp = math.exp if isinstance(gb, float) else np.exp
+    N = N + exp(gb + T) * hourglass.expm1_ratio(2 * case.k_inf - 1, T)
+    D = D + 2 * exp(gb - 4 * T) * hourglass.expm1_ratio(2 * case.k_inf + 4, T)
+    return N, D
 
 
 def flow_integrals(case: Case, mean_K: bool = False):
@@ -249,12 +271,16 @@ def flow_integrals(case: Case, mean_K: bool = False):
     s, w, sb = _panels(case)
     at_nodes = case.expand()
     Ls = np.asarray(case.L)[..., None]
-    J = at_nodes.J(np.concatenate([s, Ls, sb[..., None]], axis=-1))  # one pass: nodes, L, sb
-    N, D, u = _flow_sums(case, s, w, sb, J[..., :-2], J[..., -2], J[..., -1])
+    sbs = np.asarray(sb)[..., None]
+    J = at_nodes.J(np.concatenate([s, Ls, sbs], axis=-1))  # one pass: nodes, L, sb
+    JL = J[..., -2:-1]
+    t = 2 * (J[..., :-2] - JL)
+    x = s - Ls  # = -ln r
+    N, D = _flow_sums(case, w, sb, np.exp(t - x), np.exp(t + 4 * x), JL[..., 0], J[..., -1])
     if not mean_K:
         return N / D, None
     T = case.L - sb
-    Kint = np.add.reduce(w * at_nodes.K(s) / u, axis=-1) + (1 + case.k_inf) * np.expm1(T)
+    Kint = np.add.reduce(w * at_nodes.K(s) * np.exp(-x), axis=-1) + (1 + case.k_inf) * np.expm1(T)
     return N / D, Kint / np.expm1(case.L)
 
 
@@ -279,58 +305,76 @@ def by_blocks(func, params: MaterialParameters, r1):
     return out.reshape(shape)
 
 
-def _cells(s: np.ndarray):
-    """4-point Gauss-Legendre nodes on the cells of a descending grid ``s``.
+def _fine_grid(s: np.ndarray, width: np.ndarray, lam: float):
+    """The profile grid ``s`` (descending, cell widths ``width``), with its cells split
+    where they are too wide.
 
-    Cells longer than ``_MAX_CELL`` (coarse grids, large r1) are split into equal
-    sub-cells, so the accuracy does not depend on the output grid. Returns the nodes
-    (flat), the half-widths of the (sub-)cells and the first sub-cell of each cell
-    (None when nothing was split).
+    A cell may span at most ``_MAX_CELL`` in s, and ``_MAX_CELL_BL / lam`` inside the
+    fabric boundary layer below the top (``s < _BL_SPAN / lam``), so the accuracy of the
+    stress does not depend on the output grid. Returns the fine grid and the indices of
+    the original points in it (None when nothing was split).
     """
-    lo, hi = s[1:], s[:-1]  # cell i is [s_{i+1}, s_i]
-    width = hi - lo
-    split = None
-    if width.max() > _MAX_CELL:
-        m = np.ceil(width / _MAX_CELL).astype(int)
-        split = np.concatenate([[0], np.cumsum(m)[:-1]])
-        cell = np.repeat(np.arange(width.size), m)
-        k = np.arange(cell.size) - split[cell]
-        width = (width / m)[cell]
-        lo = lo[cell] + k * width
-    half = 0.5 * width
-    return ((lo + half)[:, None] + half[:, None] * _GL_CELL_X).ravel(), half, split
+    bl_limit = min(_MAX_CELL_BL / lam, _MAX_CELL) if lam > 0 else _MAX_CELL
+    in_bl = s[1:] < (_BL_SPAN / lam if lam > 0 else 0.0)  # cells in the boundary layer
+    if np.maximum.reduce(width) <= bl_limit or (
+        np.maximum.reduce(width) <= _MAX_CELL and not (width[in_bl] > bl_limit).any()
+    ):
+        return s, None
+    limit = np.where(in_bl, bl_limit, _MAX_CELL)
+    m = np.ceil(width / limit).astype(int)
+    first = np.concatenate([[0], np.cumsum(m)[:-1]])  # fine index of each s_i, i < n-1
+    cell = np.repeat(np.arange(width.size), m)
+    k = np.arange(cell.size) - first[cell]
+    fine = np.append(s[:-1][cell] - k * (width / m)[cell], s[-1])
+    return fine, np.append(first, fine.size - 1)
 
 
-def solve_one(case: Case, r: np.ndarray, phi: float):
+def solve_one(case: Case, r: np.ndarray, phi_s: float):
     """One case in one pass: ``V^2``, the fabric ``A(r)`` and ``sigma(r)``.
 
-    ``sigma(r) = phi/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'`` is integrated over the grid
-    cells (see :func:`_cells`); ``A`` and ``J`` at the panel nodes, the cell nodes and
-    the grid come from one evaluation of the exponentials.
+    ``sigma(r) = phi_s/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'``, in s with
+    ``G = exp(2 (J - J(L)))``, is integrated cell by cell with the 5-point Gauss-Lobatto
+    rule, whose end points are the grid points themselves (see :func:`_fine_grid`).
+    ``J`` at the panel nodes (for ``V^2``), the grid and the Lobatto nodes comes from
+    one evaluation of the closed form.
     """
     L = case.L
     s_p, w_p, sb = _panels(case)
-    s = L - np.log(r)  # descending from L (arch) to 0 (top)
-    nodes, half, split = _cells(s)
-    n_p, n_c = s_p.size, nodes.size
-    A, J = case.A_and_J(np.concatenate([s_p, [L, float(sb)], nodes, s]))
-    JL, Js = J[n_p], J[n_p + 2 + n_c :]
-    N, D, _ = _flow_sums(case, s_p, w_p, sb, J[:n_p], JL, J[n_p + 1])
-    V2 = float(N / D)
-    u = np.exp(nodes - L).reshape(-1, _GL_CELL_X.size)
-    Jn = J[n_p + 2 : n_p + 2 + n_c].reshape(u.shape)
-    integrand = np.exp(2 * (Jn - JL)) * (2 * V2 * u**4 - 1 / u)
-    cells = half * (integrand @ _GL_CELL_W)
-    if split is not None:
-        cells = np.add.reduceat(cells, split)
-    # accumulated from the arch and, since the whole integral vanishes, from the top; each
-    # point takes the sum with less magnitude behind it, so the top value is exact too
-    cum = np.empty(s.size)
+    grid = L - np.log(r)  # descending from L (arch) to 0 (top)
+    width = grid[:-1] - grid[1:]
+    s_f, idx = _fine_grid(grid, width, case.lam)
+    if idx is not None:
+        width = s_f[:-1] - s_f[1:]
+    inner = (s_f[1:] + _LOBATTO_X[:, None] * width).ravel()  # (3, cells): long axis last
+    n_p, n_f = s_p.size, s_f.size
+    nodes = np.concatenate([s_p, [L, sb], s_f, inner])
+    phi = case.phi(nodes)
+    # G r and G r^-4 at every node, the integrands of N, D and of sigma, with
+    # ln G = 2 (J - J(L)) = 2 k_inf x + 2 (j - j(L)), j = J - k_inf s, x = s - L = -ln r
+    j2 = case.J_rest(phi) * 2
+    j2 -= j2[n_p]
+    x = nodes - L
+    g_N = np.exp(x * (2 * case.k_inf - 1) + j2)
+    g_D = np.exp(x * (2 * case.k_inf + 4) + j2)
+    N, D = _flow_sums(
+        case, w_p, sb, g_N[:n_p], g_D[:n_p], 0.0, float(j2[n_p + 1]) / 2 + case.k_inf * (sb - L)
+    )
+    V2 = N / D
+    f = g_D[n_p + 2 :] * (2 * V2) - g_N[n_p + 2 :]
+    f_ends = f[:n_f]
+    cells = (f_ends[:-1] + f_ends[1:]) * _LOBATTO_W[0]
+    cells += _LOBATTO_W[1:] @ f[n_f:].reshape(3, -1)
+    cells *= width
+    # Accumulated from the arch up to the peak, where the integrand changes sign, and from
+    # the top above it (the whole integral vanishes): neither sum has any cancellation,
+    # and the top value is exact.
+    cum = np.empty(n_f)
     cum[0] = 0.0
-    np.cumsum(cells, out=cum[1:])
-    total = cum[-1]
-    mag = np.empty(s.size)
-    mag[0] = 0.0
-    np.cumsum(np.abs(cells), out=mag[1:])
-    cum[mag > 0.5 * mag[-1]] -= total  # = -(sum of the cells above)
-    return V2, A[n_p + 2 + n_c :], phi * np.exp(2 * (JL - Js)) * cum
+    np.add.accumulate(cells, out=cum[1:])
+    cum[cum.argmax() + 1 :] -= cum[-1]
+    g_grid = g_N[n_p + 2 : n_p + 2 + n_f]
+    phi_grid = phi[n_p + 2 : n_p + 2 + n_f]
+    if idx is not None:
+        cum, g_grid, phi_grid = cum[idx], g_grid[idx], phi_grid[idx]
+    # sigma = phi_s cum / G = phi_s r cum / (G r)
+    return V2, case.A_of_phi(phi_grid), (phi_s * r) * cum / g_grid
