@@ -65,6 +65,12 @@ def finite_result(name: str, value) -> None:
         )
 
 
+def finite_float(name: str, value: float) -> None:
+    """:func:`finite_result` for one number (e.g. a sum of the results to check)."""
+    if not math.isfinite(value):
+        finite_result(name, value)
+
+
 def maybe_scalar(arr):
     """A Python float for 0-d results, the array otherwise."""
     arr = np.asarray(arr)

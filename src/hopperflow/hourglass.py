@@ -138,7 +138,10 @@ def hgt_stress(r, K, r1, phi, V_hat=None):
 R1_MAX = 1e6
 
 
-def _check_r1(r1) -> np.ndarray:
+def _check_r1(r1):
+    """``r1`` as a float (one valid float: the fast path) or an array; refuse r1 <= 1."""
+    if type(r1) is float and 1 < r1 <= R1_MAX:
+        return r1
     arr = _validate.as_finite("r1 (top radius / arch radius)", r1)
     if (arr <= 1).any() or (arr > R1_MAX).any():
         raise InputError(

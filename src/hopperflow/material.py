@@ -111,6 +111,14 @@ class MaterialParameters:
         scalar = all(type(v) is float for v in self.__dict__.values())
         object.__setattr__(self, "is_scalar", scalar)
 
+    @classmethod
+    def _of_floats(cls, fields: dict) -> MaterialParameters:
+        """One case from a complete dict of float fields, without the checks of __init__
+        (internal: the fast path of :func:`material_parameters`)."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields, is_scalar=True)
+        return obj
+
     def replace(self, **changes) -> MaterialParameters:
         """Return a copy with some fields changed (unknown names are refused)."""
         _check_override_names(changes)
@@ -173,7 +181,6 @@ def check_mu(mu) -> np.ndarray:
     return arr
 
 
-@_validate.underflow_to_zero
 def material_parameters(mu, **overrides) -> MaterialParameters:
     """The model constants at friction coefficient ``mu``, with optional overrides.
 
@@ -199,14 +206,20 @@ def material_parameters(mu, **overrides) -> MaterialParameters:
     >>> material_parameters(0.3, c3=90.0).c3
     90.0
     """
-    arr = check_mu(mu)
-    if arr.ndim == 0:
-        mu_val = float(arr)
-        fitted = {n: x1 * math.exp(x2 * mu_val) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
+    if type(mu) is float and MU_FIT_RANGE[0] <= mu <= MU_FIT_RANGE[1]:
+        arr = None  # the common case, without the array checks
     else:
-        mu_val = arr
-        fitted = {n: x1 * np.exp(x2 * arr) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
-    base = MaterialParameters(mu=mu_val, **FIXED_CONSTANTS, **fitted)
+        arr = check_mu(mu)
+    if arr is None or arr.ndim == 0:
+        mu_val = float(mu if arr is None else arr)
+        fields = {"mu": mu_val, **FIXED_CONSTANTS}
+        for n, (x1, x2, x3) in FRICTION_FITS.items():
+            fields[n] = x1 * math.exp(x2 * mu_val) + x3  # math.exp underflows to 0.0 quietly
+        base = MaterialParameters._of_floats(fields)
+    else:
+        with np.errstate(under="ignore"):
+            fitted = {n: x1 * np.exp(x2 * arr) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
+        base = MaterialParameters(mu=arr, **FIXED_CONSTANTS, **fitted)
     return base.replace(**overrides) if overrides else base
 
 

@@ -23,6 +23,7 @@ boundary layer plus an exact exponential tail, vectorised over cases.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,15 +91,18 @@ def stress_ratio(A_rr, params: MaterialParameters, nsd: bool = True):
     """
     A = np.asarray(A_rr, dtype=float)
     eta = params.b1 + SQRT3 * params.b2 * A
-    mu_b = SQRT3 * (eta - (params.a3 * A if nsd else 0.0))
-    K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+    mu_b = SQRT3 * params.b1 + (3 * params.b2 - (SQRT3 * params.a3 if nsd else 0.0)) * A
+    K = (3 + mu_b) / (3 - 2 * mu_b)
     return eta, mu_b, K
 
 
 def internal_friction(K):
     """Internal friction of 2-D hopper DEM, ``f = (K - 1) / (2 sqrt(K))`` [-]."""
-    K = np.asarray(K, dtype=float)
-    return _validate.maybe_scalar((K - 1) / (2 * np.sqrt(K)))
+    return _validate.maybe_scalar(_friction_of_K(np.asarray(K, dtype=float)))
+
+
+def _friction_of_K(K: np.ndarray) -> np.ndarray:
+    return (K - 1) / (2 * np.sqrt(K))
 
 
 def _hgt_K(params, r1, hgt_K, hgt_delta):
@@ -191,9 +195,8 @@ def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd"):
 
 
 # ------------------------------------------------------------------------ profiles
-def _freeze(arr):
-    """Make a freshly computed result array read-only (no copy)."""
-    arr = np.asarray(arr, dtype=float)
+def _freeze(arr: np.ndarray) -> np.ndarray:
+    """Make a freshly computed float array read-only (no copy)."""
     arr.flags.writeable = False
     return arr
 
@@ -347,7 +350,7 @@ def solve(
     (1.868, 1.8, 0.299)
     """
     _check_model(model)
-    if np.ndim(mu) or np.ndim(r1):
+    if (type(mu) is not float and np.ndim(mu)) or (type(r1) is not float and np.ndim(r1)):
         raise InputError(
             "solve takes one case: mu and r1 must be scalars (use flow_rate for arrays)"
         )
@@ -355,7 +358,8 @@ def solve(
     params = resolve_parameters(mu, params)
     if phi is None:
         phi = params.phi_c
-    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+    if not (type(phi) is float and 0 < phi < 1):  # else: the one-line error, or a float
+        phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
     r = _grid(r1v, n)
     common = {"mu": float(params.mu), "r1": r1v, "phi": phi, "r": _freeze(r), "params": params}
     if model == "hgt":
@@ -371,7 +375,7 @@ def solve(
             eta=None,
             mu_b=_freeze(np.full_like(r, 3 * (K - 1) / (2 * K + 1))),
             K=_freeze(Ks),
-            f=_freeze(internal_friction(Ks)),
+            f=_freeze(_friction_of_K(Ks)),
             sigma_rr=_freeze(sig),
             hgt_K=K,
             hgt_K_source=source,
@@ -386,18 +390,20 @@ def solve(
         eta, mu_b, K = stress_ratio(A, params, nsd)
         sol = RadialSolution(
             model=model,
-            V_hat=float(np.sqrt(V2)),
+            V_hat=math.sqrt(V2),
             A_rr=_freeze(A),
             eta=_freeze(eta),
             mu_b=_freeze(mu_b),
             K=_freeze(K),
-            f=_freeze(internal_friction(K)),
+            f=_freeze(_friction_of_K(K)),
             sigma_rr=_freeze(sigma),
             **common,
         )
     # f and mu_b follow from K by bounded formulas: checking V_hat, K and sigma suffices
-    for name in ("V_hat", "K", "sigma_rr"):
-        _validate.finite_result(name, getattr(sol, name))
+    # (a NaN or inf anywhere makes the sum NaN or inf)
+    _validate.finite_float(
+        "V_hat, K or sigma_rr", sol.V_hat + np.add.reduce(sol.K) + np.add.reduce(sol.sigma_rr)
+    )
     return sol
 
 
