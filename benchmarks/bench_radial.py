@@ -11,7 +11,8 @@ Times, on one core:
   (c) hopperflow.flow_rate over N random cases, mu in [0, 1], r1 in [1.5, 100].
 Checks every method against independent references: mpmath's Taylor-series ODE solver
 at 20 digits (the single case and a sample of (c)) and DOP853 shooting at rtol 1e-13
-(a larger sample of (c)). Prints the ratios and the maximum errors, and the same as JSON.
+(a larger sample of (c), and the stress profiles of (a) and (b) on the 401 points).
+Prints the ratios and the maximum errors, and the same as JSON.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from scipy.integrate import solve_bvp  # noqa: E402
 import hopperflow as hf  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from reference import V_hat_mpmath, V_hat_shooting  # noqa: E402
+from reference import V_hat_mpmath, V_hat_shooting, sigma_shooting  # noqa: E402
 
 SQRT3 = np.sqrt(3.0)
 MU, R1, MODEL = 0.3, 10.0, "nsd"
@@ -64,7 +65,7 @@ def baseline(mu: float, r1: float, nsd: bool, phi: float = 0.6, tol: float = 1e-
     sol = solve_bvp(f, bc, r, np.zeros((2, r.size)), p=[1.0], tol=tol, max_nodes=100_000)
     if not sol.success:
         raise RuntimeError(f"solve_bvp failed: {sol.message}")
-    return float(sol.p[0])
+    return float(sol.p[0]), sol
 
 
 def best(func, number: int, repeat: int) -> float:
@@ -113,10 +114,14 @@ def main(argv=None) -> int:
     ref_ode = np.array([V_hat_shooting(mu[i], r1[i], nsd) for i in ode_idx])
 
     print("timing ...", file=sys.stderr)
-    V_a = baseline(MU, R1, nsd)
+    V_a, bvp = baseline(MU, R1, nsd)
     t_a = best(lambda: baseline(MU, R1, nsd), number=1, repeat=5)
-    V_b = hf.solve(MU, MODEL, r1=R1).V_hat
-    t_b = best(lambda: hf.solve(MU, MODEL, r1=R1), number=200, repeat=5)
+    sol_b = hf.solve(MU, MODEL, r1=R1, phi=0.6)
+    V_b = sol_b.V_hat
+    t_b = best(lambda: hf.solve(MU, MODEL, r1=R1, phi=0.6), number=200, repeat=5)
+    # the stress profile on solve's 401 points against DOP853 integration at rtol 1e-13
+    sig_ref = sigma_shooting(MU, R1, nsd, sol_b.r, phi=0.6)
+    sig_scale = float(np.max(sig_ref))
     V_b1 = hf.flow_rate(MU, MODEL, r1=R1)
     t_b1 = best(lambda: hf.flow_rate(MU, MODEL, r1=R1), number=1000, repeat=5)
     V_c = hf.flow_rate(mu, MODEL, r1=r1)
@@ -143,6 +148,10 @@ def main(argv=None) -> int:
             "batch_vs_mpmath": rel(V_c[mp_idx], ref_mp),
             "batch_vs_dop853": rel(V_c[ode_idx], ref_ode),
         },
+        "max_sigma_error_over_max_sigma": {
+            "baseline_vs_dop853": float(np.max(np.abs(bvp.sol(sol_b.r)[1] - sig_ref)) / sig_scale),
+            "solve_vs_dop853": float(np.max(np.abs(sol_b.sigma_rr - sig_ref)) / sig_scale),
+        },
         "checked": {"mpmath_cases": int(mp_idx.size), "dop853_cases": int(ode_idx.size)},
     }
     targets = {
@@ -151,10 +160,14 @@ def main(argv=None) -> int:
             "flow_rate_one_vs_baseline"
         ]
         >= 100,
-        "accuracy equal or better than baseline": max(
+        "accuracy equal or better than baseline (V_hat)": max(
             res["max_rel_error"]["solve_vs_mpmath"], res["max_rel_error"]["flow_rate_one_vs_mpmath"]
         )
         <= res["max_rel_error"]["baseline_vs_mpmath"],
+        "accuracy equal or better than baseline (sigma profile)": res[
+            "max_sigma_error_over_max_sigma"
+        ]["solve_vs_dop853"]
+        <= res["max_sigma_error_over_max_sigma"]["baseline_vs_dop853"],
         ">= 1e5 cases per second": res["batch"]["cases_per_second"] >= 1e5,
         "max relative error of hopperflow <= 1e-9": max(
             v for k, v in res["max_rel_error"].items() if not k.startswith("baseline")
@@ -171,24 +184,38 @@ def main(argv=None) -> int:
     print(
         f"case: mu = {MU}, r1 = {R1:g}, model {MODEL}; V_hat (mpmath, 20 digits) = {ref_one:.16f}"
     )
-    print(f"{'method':<44}{'time':>12}{'ratio':>10}{'max rel error':>16}")
+    sig_err = res["max_sigma_error_over_max_sigma"]
+    print(f"{'method':<47}{'time':>11}{'ratio':>9}{'V_hat error':>13}{'sigma error':>13}")
     rows = [
-        ("(a) solve_bvp baseline, tol 1e-8", t_a, 1.0, res["max_rel_error"]["baseline_vs_mpmath"]),
+        (
+            "(a) solve_bvp baseline, tol 1e-8",
+            t_a,
+            1.0,
+            res["max_rel_error"]["baseline_vs_mpmath"],
+            sig_err["baseline_vs_dop853"],
+        ),
         (
             "(b) hopperflow.solve (V_hat + 401-pt profiles)",
             t_b,
             t_a / t_b,
             res["max_rel_error"]["solve_vs_mpmath"],
+            sig_err["solve_vs_dop853"],
         ),
         (
             "(b') hopperflow.flow_rate, one case",
             t_b1,
             t_a / t_b1,
             res["max_rel_error"]["flow_rate_one_vs_mpmath"],
+            None,
         ),
     ]
-    for name, t, ratio, err in rows:
-        print(f"{name:<44}{t * 1e6:>10.1f}us{ratio:>9.1f}x{err:>16.2e}")
+    for name, t, ratio, err, serr in rows:
+        serr_text = "-" if serr is None else f"{serr:.2e}"
+        print(f"{name:<47}{t * 1e6:>9.1f}us{ratio:>8.1f}x{err:>13.2e}{serr_text:>13}")
+    print("    V_hat error: relative, vs mpmath at 20 digits")
+    print(
+        "    sigma error: max |sigma - ref| / max sigma on the 401 points, ref = DOP853 rtol 1e-13"
+    )
     print(
         f"(c) hopperflow.flow_rate, {args.cases} cases: {t_c:.3f} s = "
         f"{res['batch']['cases_per_second']:.3g} cases/s; max rel error "

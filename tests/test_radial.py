@@ -101,7 +101,9 @@ def test_sigma_profile_solves_the_momentum_equation():
 
 @pytest.mark.parametrize("model", ["nsd", "no-nsd"])
 @pytest.mark.parametrize("mu", [0.0, 1.0])
-@pytest.mark.parametrize("r1, n", [(1.5, 5), (10.0, 3), (10.0, 401), (1e3, 11), (1e3, 401)])
+@pytest.mark.parametrize(
+    "r1, n", [(1.05, 3), (1.5, 5), (10.0, 3), (10.0, 401), (1e3, 11), (1e3, 401)]
+)
 def test_sigma_profile_against_independent_integration(model, mu, r1, n):
     # reference: DOP853 (rtol 1e-13) down from the free top with the shot V_hat. The
     # accuracy must not depend on the output grid: coarse cells are split, also inside

@@ -314,13 +314,18 @@ def _fine_grid(s: np.ndarray, width: np.ndarray, lam: float):
     stress does not depend on the output grid. Returns the fine grid and the indices of
     the original points in it (None when nothing was split).
     """
-    bl_limit = min(_MAX_CELL_BL / lam, _MAX_CELL) if lam > 0 else _MAX_CELL
-    in_bl = s[1:] < (_BL_SPAN / lam if lam > 0 else 0.0)  # cells in the boundary layer
-    if np.maximum.reduce(width) <= bl_limit or (
-        np.maximum.reduce(width) <= _MAX_CELL and not (width[in_bl] > bl_limit).any()
+    if lam > 0:
+        bl_limit, span = min(_MAX_CELL_BL / lam, _MAX_CELL), _BL_SPAN / lam
+    else:
+        bl_limit, span = _MAX_CELL, 0.0
+    # the cells in the boundary layer (lower end below span) are the last n_bl ones
+    n_bl = min(int(np.searchsorted(s[::-1], span)), width.size)
+    if np.maximum.reduce(width) <= _MAX_CELL and (
+        n_bl == 0 or np.maximum.reduce(width[-n_bl:]) <= bl_limit
     ):
         return s, None
-    limit = np.where(in_bl, bl_limit, _MAX_CELL)
+    limit = np.full(width.size, _MAX_CELL)
+    limit[width.size - n_bl :] = bl_limit  # (n_bl = 0: an empty slice)
     m = np.ceil(width / limit).astype(int)
     first = np.concatenate([[0], np.cumsum(m)[:-1]])  # fine index of each s_i, i < n-1
     cell = np.repeat(np.arange(width.size), m)
@@ -351,11 +356,16 @@ def solve_one(case: Case, r: np.ndarray, phi_s: float):
     phi = case.phi(nodes)
     # G r and G r^-4 at every node, the integrands of N, D and of sigma, with
     # ln G = 2 (J - J(L)) = 2 k_inf x + 2 (j - j(L)), j = J - k_inf s, x = s - L = -ln r
-    j2 = case.J_rest(phi) * 2
+    j2 = case.J_rest(phi)
+    j2 *= 2
     j2 -= j2[n_p]
     x = nodes - L
-    g_N = np.exp(x * (2 * case.k_inf - 1) + j2)
-    g_D = np.exp(x * (2 * case.k_inf + 4) + j2)
+    g_N = x * (2 * case.k_inf - 1)
+    g_N += j2
+    np.exp(g_N, out=g_N)
+    g_D = x * (2 * case.k_inf + 4)
+    g_D += j2
+    np.exp(g_D, out=g_D)
     N, D = _flow_sums(
         case, w_p, sb, g_N[:n_p], g_D[:n_p], 0.0, float(j2[n_p + 1]) / 2 + case.k_inf * (sb - L)
     )
