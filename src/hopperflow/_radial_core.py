@@ -8,6 +8,9 @@ The fabric obeys ``dA/ds = a A^2 + b A + c`` with ``a = 3 c3, b = sqrt3 c2, c = 
 
 With ``mu_b = m0 + m1 A`` the stress ratio is ``K - 1 = k_inf + (nu/beta_inf) E/Q``
 (``Q = (1 - 2 mu_b/3)(1 - w0 a phi)``), whose integral ``J(s)`` is closed-form too.
+``V^2`` is a ratio of two integrals of ``G = exp(2 (J - J(L)))`` (Gauss-Legendre panels
+over the boundary layer plus an exact tail); ``sigma`` is the running integral of the
+same integrand on the output grid (Gauss-Lobatto cells).
 
 A :class:`Case` holds the per-case constants as Python floats (one case: the fast
 path) or as arrays that broadcast together (many cases).
@@ -32,13 +35,19 @@ _BREAKS_LIST = (0.5, 2.0, 6.0, 15.0, 40.0)
 _BREAKS = np.array(_BREAKS_LIST)
 # 12 nodes per panel reach machine precision against a 20-digit mpmath solution.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+# The panel nodes and weights for lam = 1 (divide by lam), when L >= 40/lam.
+_UNIT_EDGES = np.concatenate([[0.0], _BREAKS])
+_UNIT_HALF = 0.5 * np.diff(_UNIT_EDGES)[:, None]
+_UNIT_S = ((_UNIT_EDGES[:-1, None] + _UNIT_HALF) + _UNIT_HALF * _GL_X).ravel()
+_UNIT_W = (_UNIT_HALF * _GL_W).ravel()
 # 5-point Gauss-Lobatto rule on [0, 1] for the cells of a profile grid (exact for degree
 # 7): the three inner nodes from the lower end, the weights of the end points and of the
 # inner nodes. The end points are the grid points, whose values are needed anyway.
 _LOBATTO_X = 0.5 + np.array([-0.5, 0.0, 0.5]) * math.sqrt(3 / 7)
 _LOBATTO_W = np.array([1 / 20, 49 / 180, 16 / 45, 49 / 180])
-# Longest profile cell in s integrated as one: the integrand varies like exp(7 s) at most,
-# so a cell's relative error is ~ (7 width)^8 / 4e9 < 1e-16. In the fabric boundary layer
+# Longest profile cell in s integrated as one. The integrand varies like exp((2K + 2) s),
+# about exp(7 s) with the fitted constants, and the rule's error is 7e-10 width^9 f^(8):
+# ~2e-13 relative at the limit, ~2e-16 on the default grid. In the fabric boundary layer
 # below the top (s < _BL_SPAN / lam) the limit is _MAX_CELL_BL / lam.
 _MAX_CELL = 0.05
 _MAX_CELL_BL = 0.5
@@ -241,12 +250,6 @@ def _panels(case: Case):
     w = half * _GL_W
     shape = (*s.shape[:-2], -1)
     return s.reshape(shape), w.reshape(shape), edges[..., -1]
-
-
-_UNIT_EDGES = np.concatenate([[0.0], _BREAKS])
-_UNIT_HALF = 0.5 * np.diff(_UNIT_EDGES)[:, None]
-_UNIT_S = ((_UNIT_EDGES[:-1, None] + _UNIT_HALF) + _UNIT_HALF * _GL_X).ravel()
-_UNIT_W = (_UNIT_HALF * _GL_W).ravel()
 
 
 def _flow_sums(case: Case, w, sb, g_N, g_D, JL, Jsb):
