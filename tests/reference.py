@@ -40,30 +40,31 @@ def rhs(r, y, V, c, nsd, phi):
     return [dA, dsig]
 
 
-def shoot(V, mu, r1, nsd, phi=0.6):
-    """sigma at r = 1 after integrating down from the free top surface."""
-    c = fits(mu)
+def shoot(V, mu, r1, nsd, phi=0.6, over=None):
+    """sigma at r = 1 after integrating down from the free top surface; ``over``
+    replaces some of the constants (a3, b1, b2, c1, c2, c3)."""
+    c = {**fits(mu), **(over or {})}
     sol = solve_ivp(
         rhs, (r1, 1.0), [0.0, 0.0], args=(V, c, nsd, phi), method="DOP853", rtol=1e-13, atol=1e-15
     )
     return sol.y[1, -1]
 
 
-def V_hat_shooting(mu, r1, nsd):
+def V_hat_shooting(mu, r1, nsd, over=None):
     # sigma(1) is affine in V^2 (the momentum equation is linear): two shots fix it
-    s0, s1 = shoot(0.0, mu, r1, nsd), shoot(1.0, mu, r1, nsd)
+    s0, s1 = shoot(0.0, mu, r1, nsd, over=over), shoot(1.0, mu, r1, nsd, over=over)
     return np.sqrt(-s0 / (s1 - s0))
 
 
-def sigma_shooting(mu, r1, nsd, r, phi=0.6):
+def sigma_shooting(mu, r1, nsd, r, phi=0.6, over=None):
     """sigma_rr on the points r, integrated down from the free top with V_hat from
     shooting; sigma(1) = 0 then holds to the shooting error."""
-    V = V_hat_shooting(mu, r1, nsd)
+    V = V_hat_shooting(mu, r1, nsd, over)
     sol = solve_ivp(
         rhs,
         (r1, 1.0),
         [0.0, 0.0],
-        args=(V, fits(mu), nsd, phi),
+        args=(V, {**fits(mu), **(over or {})}, nsd, phi),
         method="DOP853",
         rtol=1e-13,
         atol=1e-15,

@@ -237,7 +237,8 @@ def test_reproduce_exits_non_zero_on_a_miss(capsys, monkeypatch):
 
 
 def test_non_finite_result_is_one_line_exit_3(capsys, tmp_path):
-    # a parameter set (found by fuzzing) whose V_hat overflows at r1 = 1e6
+    # a parameter set (found by fuzzing) with K = 29.8 over r1 = 1e6: the integrating
+    # factor G underflows along the hopper and sigma cannot be represented
     f = tmp_path / "p.toml"
     f.write_text(
         "c1 = 0.7010057016130213\nc2 = -9.37626227854664\nc3 = -51.696272382162846\n"
@@ -246,6 +247,5 @@ def test_non_finite_result_is_one_line_exit_3(capsys, tmp_path):
     code, out, err = run(capsys, "solve", "--mu", "0", "--r1", "1e6", "--params", str(f))
     assert code == 3 and out == ""
     (line,) = err.strip().splitlines()  # numpy's own warnings are not shown
-    # (under the tests' np.seterr(all="raise") the overflow surfaces as FloatingPointError)
-    assert line.startswith("hopperflow: error:")
-    assert line.endswith("the inputs lie outside the range the solver handles")
+    assert line.startswith("hopperflow: error: the stress ratio reaches K = 29.76")
+    assert "underflows along the hopper" in line and "allowed:" in line

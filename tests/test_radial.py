@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hopperflow as hf
-from hopperflow import InputError
+from hopperflow import InputError, SolverError
 from hopperflow.radial import SQRT3
 from reference import V_hat_shooting, fabric_numerical, sigma_shooting
 
@@ -111,6 +111,68 @@ def test_sigma_profile_against_independent_integration(model, mu, r1, n):
     sol = hf.solve(mu, model, r1=r1, n=n)
     ref = sigma_shooting(mu, r1, model == "nsd", sol.r, sol.phi)
     assert np.max(np.abs(sol.sigma_rr - ref)) <= 1e-11 * np.max(ref)
+
+
+@pytest.mark.parametrize("n", [5, 401])
+def test_large_K_stays_accurate(n):
+    # c3 = 0 drives mu_b to 1.46 at the outlet, K = 41.6: G spans ~80 decades, so the
+    # panels and cells must follow the integrands' growth rate, and sigma must be summed
+    # without cancellation between the arch and the top
+    over = {"c3": 0.0}
+    sol = hf.solve(0.3, "nsd", params=over, n=n)
+    assert sol.K_bottom > 40
+    V = V_hat_shooting(0.3, 10.0, True, over)
+    assert sol.V_hat == pytest.approx(V, rel=1e-9)
+    assert hf.flow_rate(0.3, "nsd", params=over) == pytest.approx(V, rel=1e-9)
+    ref = sigma_shooting(0.3, 10.0, True, sol.r, sol.phi, over)
+    assert np.max(np.abs(sol.sigma_rr - ref)) <= 1e-11 * np.max(ref)
+
+
+def _zero_or(lo, hi):
+    # 0, or a magnitude the DOP853 reference can multiply without underflow
+    return st.one_of(st.just(0.0), st.floats(lo, hi))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    c2=_zero_or(-6.0, -1e-6),
+    c3=_zero_or(1e-6, 1000.0),
+    b1=_zero_or(1e-6, 0.4),
+    b2=_zero_or(-4.0, -1e-6),
+    r1=st.floats(1.2, 200.0),
+)
+def test_V_hat_and_sigma_for_any_accepted_constants(c2, c3, b1, b2, r1):
+    # whatever constants the solver accepts, it must stay accurate (or refuse them)
+    over = {"c2": c2, "c3": c3, "b1": b1, "b2": b2}
+    try:
+        sol = hf.solve(0.3, "nsd", r1=r1, params=over, n=41)
+    except InputError:
+        return
+    except SolverError as exc:  # only where K is so large that G underflows
+        assert "underflows" in str(exc)
+        assert hf.flow_rate(0.3, "nsd", r1=r1, params=over) > 0  # V_hat is still fine
+        return
+    assert sol.V_hat == pytest.approx(V_hat_shooting(0.3, r1, True, over), rel=1e-9)
+    # (the shooting reference itself is good to ~1e-9 where V_hat is large and stiff)
+    ref = sigma_shooting(0.3, r1, True, sol.r, sol.phi, over)
+    assert np.max(np.abs(sol.sigma_rr - ref)) <= 1e-8 * np.max(ref)
+
+
+@pytest.mark.parametrize("c2", [0.0, -1e-300, -2.2e-311])
+def test_fabric_without_relaxation_grows_linearly(c2):
+    # c3 = 0 and c2 -> 0 leave dA/ds = 2 c1: A = 2 c1 ln(r1/r); the stable root runs off
+    # to infinity, and nothing in the closed form may overflow on the way
+    # (b1 = b2 = 0 keeps mu_b = -sqrt3 a3 A inside (-3, 3/2) for this large A)
+    p = hf.material_parameters(0.3, c2=c2, c3=0.0, b1=0.0, b2=0.0)
+    if c2 == 0.0:
+        with pytest.raises(InputError, match="no real fixed point"):
+            hf.solve(0.3, params=p)
+        return
+    r = np.array([1.0, 1.5, 2.0])
+    assert np.allclose(hf.fabric_profile(r, 2.0, params=p), 2 * p.c1 * np.log(2.0 / r), rtol=1e-14)
+    sol = hf.solve(0.3, "nsd", r1=2.0, params=p, n=41)
+    assert np.isfinite(sol.V_hat) and np.all(np.isfinite(sol.sigma_rr))
+    assert sol.A_rr[0] == pytest.approx(2 * p.c1 * np.log(2.0), rel=1e-14)
 
 
 def test_profile_relations():
