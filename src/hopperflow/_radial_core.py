@@ -243,6 +243,8 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
 
 def _panel_limit(rate):
     """Largest ``rate * width`` of a panel (see _PANEL_RATE)."""
+    if isinstance(rate, float):
+        return _PANEL_RATE * min(1.0, _RATE_REF / rate)
     return _PANEL_RATE * np.minimum(1.0, _RATE_REF / rate)
 
 

@@ -151,10 +151,11 @@ def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, hgt_K=None, hg
     The relative error against a 20-digit mpmath solution is at rounding level
     (below 1e-14) for ``mu`` in [0, 1] and ``r1`` in [1.5, 100], and stays there
     up to ``r1 = 1e6`` (checked), because the part of the domain where the fabric
-    has relaxed is integrated exactly; only overflow of ``exp`` (r1 of order
-    1e100) ends the range, with a SolverError. Parameter overrides that make the
-    fabric length ``1/lam`` comparable with ``ln r1`` leave the boundary layer on
-    one 12-point Gauss-Legendre panel and lose accuracy gradually.
+    has relaxed is integrated exactly. The quadrature panels follow the fabric
+    length ``1/lam`` and the growth rate ``2 K + 2`` of the integrands, so parameter
+    overrides keep the accuracy too (a property test checks random c2, c3, b1, b2
+    against DOP853 shooting at 1e-9). Where K is so large that ``exp`` over- or
+    underflows along the hopper, a SolverError says so.
 
     Examples
     --------
