@@ -398,24 +398,35 @@ def solve_one(case: Case, r: np.ndarray, phi_s: float):
     inner = (s_f[1:] + _LOBATTO_X[:, None] * width).ravel()  # (3, cells): long axis last
     n_p, n_f = s_p.size, s_f.size
     nodes = np.concatenate([s_p, [L, sb], s_f, inner])
-    phi = case.phi(nodes)
     # G r and G r^-4 at every node, the integrands of N, D and of sigma, with
     # ln G = 2 (J - J(L)) = 2 k_inf x + 2 (j - j(L)), j = J - k_inf s, x = s - L = -ln r
-    j2 = case.J_rest(phi)
-    j2 *= 2
+    if case.lam_positive and case.kappa_regular:  # Case.phi and Case.J_rest, in place
+        phi = nodes * -case.lam
+        np.expm1(phi, out=phi)
+        phi *= -1 / case.lam
+        j2 = phi * case.kq
+        np.log1p(j2, out=j2)
+        j2 *= 2 * case.c_J
+    else:
+        phi = case.phi(nodes)
+        j2 = case.J_rest(phi) * 2
     j2 -= j2[n_p]
-    x = nodes - L
-    g_N = x * (2 * case.k_inf - 1)
+    # (in place where a buffer is free: fewer fresh arrays keep the working set in cache)
+    nodes -= L  # now x
+    g_N = nodes * (2 * case.k_inf - 1)
     g_N += j2
     np.exp(g_N, out=g_N)
-    g_D = x * (2 * case.k_inf + 4)
+    g_D = nodes
+    g_D *= 2 * case.k_inf + 4
     g_D += j2
     np.exp(g_D, out=g_D)
     N, D = _flow_sums(
         case, w_p, sb, g_N[:n_p], g_D[:n_p], 0.0, float(j2[n_p + 1]) / 2 + case.k_inf * (sb - L)
     )
     V2 = N / D
-    f = g_D[n_p + 2 :] * (2 * V2) - g_N[n_p + 2 :]
+    f = g_D[n_p + 2 :]  # the sigma integrand 2 V^2 G r^-4 - G r, over g_D
+    f *= 2 * V2
+    f -= g_N[n_p + 2 :]
     f_ends = f[:n_f]
     cells = (f_ends[:-1] + f_ends[1:]) * _LOBATTO_W[0]
     cells += _LOBATTO_W[1:] @ f[n_f:].reshape(3, -1)
