@@ -88,3 +88,33 @@ def test_cli_bad_input_writes_nothing(tmp_path, capsys, monkeypatch, argv, needl
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_files_are_written_in_blocks_with_progress(tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep, "CHUNK", 7)
+    cols = sweep.sweep(np.linspace(0, 1, 10), [5.0, 10.0], ("nsd",))
+    inputs = {"mu": "0:1:10"}
+    # the streamed JSON is the document json.dumps would write in one go
+    whole = {
+        "inputs": inputs,
+        "columns": list(sweep.COLUMNS),
+        "rows": [
+            dict(zip(sweep.COLUMNS, r, strict=True))
+            for r in zip(*[np.asarray(cols[c]).tolist() for c in sweep.COLUMNS], strict=True)
+        ],
+    }
+    assert sweep.to_json(cols, inputs) == json.dumps(whole) + "\n"
+    for name in ("s.csv", "s.json"):
+        seen = []
+        sweep.write(cols, tmp_path / name, inputs, progress=seen.append)
+        assert seen == [7, 7, 6]
+    assert (tmp_path / "s.csv").read_text() == sweep.to_csv(cols)
+    assert len(json.loads((tmp_path / "s.json").read_text())["rows"]) == 20
+
+
+def test_a_failed_write_leaves_no_file(tmp_path):
+    cols = sweep.sweep([0.3], [10.0], ("nsd",))
+    cols["V_hat"] = np.array([np.nan])  # JSON refuses NaN halfway through the rows
+    with pytest.raises(ValueError):
+        sweep.write(cols, tmp_path / "s.json", {})
+    assert list(tmp_path.iterdir()) == []

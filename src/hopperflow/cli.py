@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -361,7 +362,9 @@ def cmd_sweep(args) -> int:
     r1 = sw.parse_values("r1", args.r1) if args.r1 is not None else [R1_DEFAULT]
     models = _models(args.model)
     params = _params(args)
-    update, close = sw.progress_bar(len(mu) * len(r1) * len(models))
+    n_rows = len(mu) * len(r1) * len(models)
+    start = time.monotonic()
+    update, close = sw.progress_bar(n_rows, desc="solving")
     try:
         cols = sw.sweep(
             mu, r1, models, args.alpha, params, args.hgt_K, args.hgt_delta, progress=update
@@ -375,11 +378,19 @@ def cmd_sweep(args) -> int:
         "alpha_deg": args.alpha,
         "overrides": params or {},
     }
-    if args.out is None:
-        sys.stdout.write(sw.to_csv(cols))
-    else:
-        sw.write(cols, args.out, inputs)
-        print(f"wrote {len(cols['mu'])} rows to {args.out}", file=sys.stderr)
+    # writing the rows takes longer than solving them: a bar of its own, shown once the
+    # whole sweep has taken more than a second
+    delay = max(0.0, 1.0 - (time.monotonic() - start))
+    update, close = sw.progress_bar(n_rows, delay=delay, unit="row", desc="writing")
+    try:
+        if args.out is None:
+            sw.stream(sw.csv_chunks(cols), sys.stdout, update)
+        else:
+            sw.write(cols, args.out, inputs, progress=update)
+    finally:
+        close()
+    if args.out is not None:
+        print(f"wrote {n_rows} rows to {args.out}", file=sys.stderr)
     return 0
 
 

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from . import _validate
-from ._io import write_text_atomic
+from ._io import write_atomic
 from .discharge import beverloo_coefficient
 from .errors import InputError
 from .radial import MODELS, R1_DEFAULT, end_values
@@ -121,39 +121,69 @@ def sweep(
     return {k: np.concatenate([np.atleast_1d(x) for x in v]) for k, v in cols.items()}
 
 
-def _rows(columns: dict):
-    lists = [np.asarray(columns[c]).tolist() for c in COLUMNS]
-    return zip(*lists, strict=True)
+def _chunks(columns: dict):
+    """Rows in blocks of CHUNK: ``(number of rows, row tuples)``, numbers as floats."""
+    n = len(columns["mu"])
+    for start in range(0, n, CHUNK):
+        block = slice(start, start + CHUNK)
+        lists = [np.asarray(columns[c])[block].tolist() for c in COLUMNS]
+        yield len(lists[0]), zip(*lists, strict=True)
+
+
+def csv_chunks(columns: dict):
+    """CSV text in pieces, ``(rows in the piece, text)``: the header, then blocks of rows.
+    Floats are written in shortest round-trip form."""
+    yield 0, ",".join(COLUMNS) + "\n"
+    for n, rows in _chunks(columns):
+        yield n, "".join(row[0] + "," + ",".join(map(repr, row[1:])) + "\n" for row in rows)
+
+
+def json_chunks(columns: dict, inputs: dict):
+    """The JSON document ``{"inputs", "columns", "rows": [{column: value}, ...]}`` in
+    pieces, ``(rows in the piece, text)``."""
+    head = {"inputs": inputs, "columns": list(COLUMNS)}
+    yield 0, json.dumps(head, allow_nan=False)[:-1] + ', "rows": ['
+    sep = ""
+    for n, rows in _chunks(columns):
+        text = ", ".join(
+            json.dumps(dict(zip(COLUMNS, row, strict=True)), allow_nan=False) for row in rows
+        )
+        yield n, sep + text
+        sep = ", "
+    yield 0, "]}\n"
 
 
 def to_csv(columns: dict) -> str:
     """CSV text with a header; floats written in shortest round-trip form."""
-    lines = [",".join(COLUMNS)]
-    lines += [row[0] + "," + ",".join(map(repr, row[1:])) for row in _rows(columns)]
-    return "\n".join(lines) + "\n"
+    return "".join(text for _, text in csv_chunks(columns))
 
 
 def to_json(columns: dict, inputs: dict) -> str:
-    rows = [dict(zip(COLUMNS, row, strict=True)) for row in _rows(columns)]
-    return (
-        json.dumps({"inputs": inputs, "columns": list(COLUMNS), "rows": rows}, allow_nan=False)
-        + "\n"
-    )
+    return "".join(text for _, text in json_chunks(columns, inputs))
 
 
-def write(columns: dict, path, inputs: dict) -> None:
-    """Write a sweep to ``.csv`` or ``.json`` (by suffix), atomically."""
+def write(columns: dict, path, inputs: dict, progress=None) -> None:
+    """Write a sweep to ``.csv`` or ``.json`` (by suffix), atomically, block by block;
+    ``progress`` is called with the number of rows of each block written."""
     path = str(path)
     if path.endswith(".csv"):
-        text = to_csv(columns)
+        chunks = csv_chunks(columns)
     elif path.endswith(".json"):
-        text = to_json(columns, inputs)
+        chunks = json_chunks(columns, inputs)
     else:
         raise InputError(f"--out must end in .csv or .json; got {path!r}")
-    write_text_atomic(path, text)
+    write_atomic(path, lambda fh: stream(chunks, fh, progress), mode="w")
 
 
-def progress_bar(total: int, file=None, delay: float = 1.0):
+def stream(chunks, fh, progress=None) -> None:
+    """Write the pieces of :func:`csv_chunks` or :func:`json_chunks` to ``fh``."""
+    for n, text in chunks:
+        fh.write(text)
+        if progress is not None and n:
+            progress(n)
+
+
+def progress_bar(total: int, file=None, delay: float = 1.0, unit: str = "case", desc=None):
     """A tqdm bar on stderr, shown only on a terminal and only after ``delay`` seconds.
 
     Returns ``(update, close)``.
@@ -167,7 +197,8 @@ def progress_bar(total: int, file=None, delay: float = 1.0):
     size = shutil.get_terminal_size()
     bar = tqdm(
         total=total,
-        unit="case",
+        unit=unit,
+        desc=desc,
         unit_scale=True,
         delay=delay,
         file=file,
