@@ -122,6 +122,53 @@ def test_norms_and_bad_input():
         cm.stress(1.0, np.zeros((3, 3)), np.zeros((3, 3)), P)
 
 
+D_RADIAL = np.diag([2.0, -1.0, -1.0])
+BAD_TENSORS = [
+    (np.full((3, 3), np.nan), "must be finite"),
+    (np.diag([np.inf, 0.0, 0.0]), "must be finite"),
+    (np.zeros((2, 2)), r"shape \(2, 2\)"),
+    ("A", "3x3 tensor"),
+    ([[1, 2], [3]], "3x3 tensor"),
+]
+
+
+@pytest.mark.parametrize("bad, match", BAD_TENSORS)
+def test_every_tensor_input_is_checked(bad, match):
+    # NaN or inf must never pass through silently: every public function says what is wrong
+    A, L = np.zeros((3, 3)), D_RADIAL
+    calls = [
+        lambda: cm.stress(1.0, bad, D_RADIAL, P),
+        lambda: cm.stress(1.0, A, bad, P),
+        lambda: cm.friction(bad, D_RADIAL, P),
+        lambda: cm.fabric_rate(bad, L, P),
+        lambda: cm.fabric_rate(A, bad, P),
+        lambda: cm.coordination_rate(5.0, bad, L, 0.6, P),
+        lambda: cm.volume_fraction_rate(0.6, bad),
+        lambda: cm.pressure(5.0, bad, P),
+        lambda: cm.tnorm(bad),
+        lambda: cm.deviator(bad),
+        lambda: cm.bulk_friction(bad),
+        lambda: cm.principal_stress_ratio(bad),
+    ]
+    for call in calls:
+        with pytest.raises(InputError, match=match):
+            call()
+
+
+def test_scalar_inputs_and_undefined_outputs_are_refused():
+    A = np.zeros((3, 3))
+    with pytest.raises(InputError, match="pressure p"):
+        cm.stress(np.nan, A, D_RADIAL, P)
+    with pytest.raises(InputError, match="coordination number Z"):
+        cm.coordination_rate(np.inf, A, D_RADIAL, 0.6, P)
+    with pytest.raises(InputError, match="volume fraction phi"):
+        cm.volume_fraction_rate(np.nan, D_RADIAL)
+    with pytest.raises(InputError, match="mean stress"):
+        cm.bulk_friction(np.diag([1.0, -1.0, 0.0]))
+    with pytest.raises(InputError, match="zero principal stress"):
+        cm.principal_stress_ratio(np.diag([1.0, 2.0, 0.0]))
+
+
 def test_coordination_target_below_phi_c():
     assert cm.coordination_target(P.phi_c - 0.1, P) == P.Zc
     assert cm.coordination_target(P.phi_c + 0.01, P) == pytest.approx(P.Zc + 7.5 * 0.1)

@@ -35,53 +35,89 @@ NORMS = ("half", "full")
 I3 = np.eye(3)
 
 
+def _tensor(name: str, X) -> np.ndarray:
+    """``X`` as a float array of 3x3 tensors; refuses other shapes, NaN and inf."""
+    if isinstance(X, (str, bytes)):
+        raise InputError(f"{name} must be a 3x3 tensor (or a stack, shape (..., 3, 3))")
+    try:
+        arr = np.asarray(X, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a 3x3 tensor (or a stack, shape (..., 3, 3))") from None
+    if arr.shape[-2:] != (3, 3):
+        raise InputError(
+            f"{name} must be a 3x3 tensor (or a stack, shape (..., 3, 3)); got shape {arr.shape}"
+        )
+    if not np.isfinite(arr).all():
+        raise InputError(f"{name} must be finite; got NaN or inf in it")
+    return arr
+
+
+def _finite(name: str, value):
+    _validate.finite_result(name, value)
+    return value
+
+
 def ddot(X, Y):
     """Double contraction ``X:Y`` over the last two axes."""
+    return _ddot(_tensor("X", X), _tensor("Y", Y))
+
+
+def _ddot(X, Y):
     return np.einsum("...ij,...ij->...", X, Y)
 
 
 def tnorm(X, norm: str = "half"):
     """Tensor norm: ``sqrt(X:X/2)`` (``'half'``) or ``sqrt(X:X)`` (``'full'``)."""
     _validate.choice("norm", norm, NORMS)
-    sq = ddot(X, X)
+    return _tnorm(_tensor("X", X), norm)
+
+
+def _tnorm(X, norm):
+    sq = _ddot(X, X)
     return np.sqrt(sq / 2 if norm == "half" else sq)
 
 
 def deviator(X):
     """``X - tr(X)/3 I``."""
-    X = np.asarray(X, dtype=float)
+    return _deviator(_tensor("X", X))
+
+
+def _deviator(X):
     return X - np.trace(X, axis1=-2, axis2=-1)[..., None, None] / 3 * I3
 
 
 def rate_parts(L):
     """Strain rate ``D``, spin ``W`` and deviatoric rate ``S`` of a velocity gradient."""
-    L = np.asarray(L, dtype=float)
+    return _rate_parts(_tensor("velocity gradient L", L))
+
+
+def _rate_parts(L):
     Lt = np.swapaxes(L, -1, -2)
     D = (L + Lt) / 2
-    return D, (L - Lt) / 2, deviator(D)
+    return D, (L - Lt) / 2, _deviator(D)
 
 
 def S_hat(D):
     """``S / |D|`` with ``|D| = sqrt(D:D/2)``; refuses a vanishing strain rate."""
-    D = np.asarray(D, dtype=float)
-    mag = tnorm(D, "half")
+    D = _tensor("strain rate D", D)
+    mag = _tnorm(D, "half")
     if (mag == 0).any():
         raise InputError(
             "the strain rate D is zero: S_hat = S/|D| is undefined; give a flowing state (|D| > 0)"
         )
-    return deviator(D) / mag[..., None, None]
+    return _deviator(D) / mag[..., None, None]
 
 
 def friction(A, D, params: MaterialParameters):
     """Model friction coefficient ``eta = b1 + b2 A:S_hat`` [-]."""
-    return params.b1 + params.b2 * ddot(A, S_hat(D))
+    return params.b1 + params.b2 * _ddot(_tensor("fabric A", A), S_hat(D))
 
 
 def stress_over_p(A, D, params: MaterialParameters, nsd: bool = True):
     """Stress divided by the pressure, ``sigma / p`` (compressive positive)."""
-    A = np.asarray(A, dtype=float)
+    A = _tensor("fabric A", A)
     Sh = S_hat(D)
-    AS = ddot(A, Sh)[..., None, None]
+    AS = _ddot(A, Sh)[..., None, None]
     eta = params.b1 + params.b2 * AS
     out = I3 - eta * Sh
     if nsd:
@@ -105,13 +141,15 @@ def stress(p, A, D, params: MaterialParameters, nsd: bool = True):
     >>> round(float(s[1, 1] / s[0, 0]), 4)       # K of the radial reduction
     1.7835
     """
-    return np.asarray(p, dtype=float)[..., None, None] * stress_over_p(A, D, params, nsd)
+    p = _validate.as_finite("pressure p", p)
+    return _finite("stress", p[..., None, None] * stress_over_p(A, D, params, nsd))
 
 
 def jamming_factor(Z, A, params: MaterialParameters, norm: str = "half"):
     """``(a1 + a2|A|)(Z - Zc)^alpha`` where positive, else 0 (the unjammed state)."""
-    Z = np.asarray(Z, dtype=float)
-    amp = params.a1 + params.a2 * tnorm(A, norm)
+    _validate.choice("norm", norm, NORMS)
+    Z = _validate.as_finite("coordination number Z", Z)
+    amp = params.a1 + params.a2 * _tnorm(_tensor("fabric A", A), norm)
     excess = np.maximum(Z - params.Zc, 0.0)
     return np.where((amp > 0) & (excess > 0), amp * excess**params.alpha, 0.0)
 
@@ -126,42 +164,65 @@ def pressure(Z, A, params: MaterialParameters, stiffness=1.0, diameter=1.0, norm
     """
     k = _validate.positive("stiffness k", stiffness, " N/m")
     d = _validate.positive("particle diameter d", diameter, " m")
-    return k / d * jamming_factor(Z, A, params, norm)
+    return _finite("pressure", k / d * jamming_factor(Z, A, params, norm))
 
 
 def coordination_target(phi, params: MaterialParameters):
     """``f(phi) = Zc + beta1 (phi - phi_c)^beta2`` for ``phi > phi_c``, ``Zc`` below."""
-    excess = np.maximum(np.asarray(phi, dtype=float) - params.phi_c, 0.0)
+    return _coordination_target(_validate.as_finite("volume fraction phi", phi), params)
+
+
+def _coordination_target(phi, params):
+    excess = np.maximum(phi - params.phi_c, 0.0)
     return params.Zc + params.beta1 * excess**params.beta2
 
 
 def fabric_rate(A, L, params: MaterialParameters):
     """Material rate ``dA/dt = c1 S + c2|D|A + c3(A:S)A - A W + W A``."""
-    A = np.asarray(A, dtype=float)
-    D, W, S = rate_parts(L)
-    magD = tnorm(D, "half")[..., None, None]
-    jaumann = params.c1 * S + params.c2 * magD * A + params.c3 * ddot(A, S)[..., None, None] * A
+    A, L = _tensor("fabric A", A), _tensor("velocity gradient L", L)
+    return _finite("dA/dt", _fabric_rate(A, L, params))
+
+
+def _fabric_rate(A, L, params):
+    D, W, S = _rate_parts(L)
+    magD = _tnorm(D, "half")[..., None, None]
+    jaumann = params.c1 * S + params.c2 * magD * A + params.c3 * _ddot(A, S)[..., None, None] * A
     return jaumann - A @ W + W @ A
 
 
 def coordination_rate(Z, A, L, phi, params: MaterialParameters, norm: str = "half"):
     """``dZ/dt = d1(A:S - chi|S|) + d2|D|(f(phi) - Z) + d3 tr D``."""
-    D, _, S = rate_parts(L)
+    _validate.choice("norm", norm, NORMS)
+    A, L = _tensor("fabric A", A), _tensor("velocity gradient L", L)
+    Z = _validate.as_finite("coordination number Z", Z)
+    phi = _validate.as_finite("volume fraction phi", phi)
+    return _finite("dZ/dt", _coordination_rate(Z, A, L, phi, params, norm))
+
+
+def _coordination_rate(Z, A, L, phi, params, norm):
+    D, _, S = _rate_parts(L)
     return (
-        params.d1 * (ddot(A, S) - params.chi * tnorm(S, norm))
-        + params.d2 * tnorm(D, "half") * (coordination_target(phi, params) - Z)
+        params.d1 * (_ddot(A, S) - params.chi * _tnorm(S, norm))
+        + params.d2 * _tnorm(D, "half") * (_coordination_target(phi, params) - Z)
         + params.d3 * np.trace(D, axis1=-2, axis2=-1)
     )
 
 
 def volume_fraction_rate(phi, L):
     """``dphi/dt = -phi tr D`` (mass conservation)."""
-    return -np.asarray(phi) * np.trace(np.asarray(L, dtype=float), axis1=-2, axis2=-1)
+    phi = _validate.as_finite("volume fraction phi", phi)
+    return _volume_fraction_rate(phi, _tensor("velocity gradient L", L))
+
+
+def _volume_fraction_rate(phi, L):
+    return -phi * np.trace(L, axis1=-2, axis2=-1)
 
 
 def principal_stress_ratio(sigma):
     """Largest over smallest principal stress (compressive positive), e.g. K in radial flow."""
-    ev = np.linalg.eigvalsh(np.asarray(sigma, dtype=float))
+    ev = np.linalg.eigvalsh(_tensor("stress sigma", sigma))
+    if (ev[..., 0] == 0).any():
+        raise InputError("the stress has a zero principal stress: the ratio is undefined")
     return ev[..., -1] / ev[..., 0]
 
 
@@ -171,5 +232,8 @@ def bulk_friction(sigma):
     In simple shear without NSD it equals ``eta``; in conical radial flow it is the
     radial ``mu_b`` over ``sqrt(3)``.
     """
-    sigma = np.asarray(sigma, dtype=float)
-    return tnorm(deviator(sigma), "half") / (np.trace(sigma, axis1=-2, axis2=-1) / 3)
+    sigma = _tensor("stress sigma", sigma)
+    P = np.trace(sigma, axis1=-2, axis2=-1) / 3
+    if (P == 0).any():
+        raise InputError("the mean stress tr(sigma)/3 is zero: tau/P is undefined")
+    return _tnorm(_deviator(sigma), "half") / P

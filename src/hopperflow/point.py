@@ -187,15 +187,15 @@ def simulate(
         else float(_validate.as_finite("Z0", Z0))
     )
 
-    def rhs(t, y):
+    def rhs(t, y):  # the unchecked cores: the state is checked at the end, L_of_t checks L
         A = y[:9].reshape(3, 3)
         L = L_of_t(t)
         return np.concatenate(
             [
-                cm.fabric_rate(A, L, params).ravel(),
+                cm._fabric_rate(A, L, params).ravel(),
                 [
-                    cm.coordination_rate(y[9], A, L, y[10], params, norm),
-                    cm.volume_fraction_rate(y[10], L),
+                    cm._coordination_rate(y[9], A, L, y[10], params, norm),
+                    cm._volume_fraction_rate(y[10], L),
                 ],
             ]
         )
