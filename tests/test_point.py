@@ -168,3 +168,12 @@ def test_cli_point_bad_input(tmp_path, monkeypatch, capsys, argv, needle):
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_stiff_fabric_reaches_its_fast_relaxation_limit():
+    # c2 = -1e5 relaxes the fabric 1e5 times faster than the shear (stiff: an explicit
+    # method needed minutes). Then A -> -c1 S / (c2 |D|), so A:S_hat -> -2 c1 / c2.
+    p = hf.material_parameters(0.3, c2=-1e5)
+    res = point.simulate("simple-shear", 20.0, params=p)
+    assert np.all(np.isfinite(res.A))
+    assert res.A_Shat[-1] == pytest.approx(-2 * p.c1 / p.c2, rel=1e-3)

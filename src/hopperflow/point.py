@@ -2,7 +2,9 @@
 
 Integrates the fabric ``A``, the coordination number ``Z`` and the volume fraction
 ``phi`` of the general model (:mod:`hopperflow.constitutive`) under a velocity
-gradient ``L(t)`` (``L[i, j] = d v_i / d x_j``), with scipy's DOP853.
+gradient ``L(t)`` (``L[i, j] = d v_i / d x_j``), with scipy's LSODA, which switches
+to a stiff method by itself: parameter overrides that make the fabric stiff (``c2`` of
+-1e5, say) take milliseconds, where an explicit Runge-Kutta method took minutes.
 
 Presets have unit rate of their natural strain, so time equals strain:
 
@@ -165,6 +167,8 @@ def simulate(
         Norm for ``|A|`` and ``|S|`` (see :mod:`hopperflow.constitutive`).
     n_out : int
         Number of output points, uniform in time.
+    rtol : float
+        Relative tolerance of the integration (absolute: 1e-12).
 
     Returns
     -------
@@ -205,9 +209,7 @@ def simulate(
     t_out = np.linspace(0.0, strain, n_out)
     y0 = np.concatenate([A0.ravel(), [Z0, phi0]])
     with np.errstate(under="ignore"):
-        sol = solve_ivp(
-            rhs, (0.0, strain), y0, method="DOP853", t_eval=t_out, rtol=rtol, atol=1e-12
-        )
+        sol = solve_ivp(rhs, (0.0, strain), y0, method="LSODA", t_eval=t_out, rtol=rtol, atol=1e-12)
     if not sol.success:
         raise SolverError(f"material-point integration failed: {sol.message}")
     y = sol.y.T
