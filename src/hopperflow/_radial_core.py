@@ -268,8 +268,7 @@ def _panels(case: Case):
         if case.lam_positive:
             breaks = np.minimum(_BREAKS / lam, L)
         else:
-            with np.errstate(divide="ignore"):
-                ok = lam >= _LAM_TINY
+            ok = lam >= _LAM_TINY  # no boundary layer where the fabric does not relax
             scale = np.where(ok, 1.0 / np.where(ok, lam, 1.0), np.inf)
             breaks = np.minimum(_BREAKS * scale, L)
         edges = np.concatenate([np.zeros_like(breaks[..., :1]), breaks], axis=-1)
