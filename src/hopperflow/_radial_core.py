@@ -153,7 +153,9 @@ class Case:
     def phi(self, s):
         """``phi = (1 - exp(-lam s))/lam``, which tends to ``s`` as lam -> 0."""
         if self.lam_positive:
-            return np.expm1(s * -self.lam) * (-1 / self.lam)
+            phi = np.expm1(s * -self.lam)
+            phi *= -1 / self.lam  # (in place for arrays: one fewer temporary)
+            return phi
         tiny = np.abs(self.lam) < _LAM_TINY  # phi = s to double precision
         lam_safe = np.where(tiny, 1.0, self.lam)
         return np.where(tiny, s, -np.expm1(-self.lam * s) / lam_safe)
@@ -168,7 +170,9 @@ class Case:
     def J_rest(self, phi):
         """``J - k_inf s``: the part of J the fabric's relaxation adds."""
         if self.kappa_regular:
-            return self.c_J * np.log1p(self.kq * phi)
+            j = np.log1p(self.kq * phi)
+            j *= self.c_J
+            return j
         small = np.abs(self.kappa) < _KAPPA_TINY
         kq = np.where(small, 1.0, self.kq)
         return np.where(small, self.c_lin * phi, self.c_lin / kq * np.log1p(kq * phi))
@@ -399,16 +403,9 @@ def solve_one(case: Case, r: np.ndarray, phi_s: float):
     nodes = np.concatenate([s_p, [L, sb], s_f, inner])
     # G r and G r^-4 at every node, the integrands of N, D and of sigma, with
     # ln G = 2 (J - J(L)) = 2 k_inf x + 2 (j - j(L)), j = J - k_inf s, x = s - L = -ln r
-    if case.lam_positive and case.kappa_regular:  # Case.phi and Case.J_rest, in place
-        phi = nodes * -case.lam
-        np.expm1(phi, out=phi)
-        phi *= -1 / case.lam
-        j2 = phi * case.kq
-        np.log1p(j2, out=j2)
-        j2 *= 2 * case.c_J
-    else:
-        phi = case.phi(nodes)
-        j2 = case.J_rest(phi) * 2
+    phi = case.phi(nodes)
+    j2 = case.J_rest(phi)
+    j2 *= 2
     j2 -= j2[n_p]
     # (in place where a buffer is free: fewer fresh arrays keep the working set in cache)
     nodes -= L  # now x
