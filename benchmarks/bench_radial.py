@@ -43,7 +43,7 @@ MU, R1, MODEL = 0.3, 10.0, "nsd"
 
 def baseline(mu: float, r1: float, nsd: bool, phi: float = 0.6, tol: float = 1e-8):
     """solve_bvp with y = (A_rr, sigma), p = (V_hat,), BCs A(r1) = sigma(1) = sigma(r1) = 0."""
-    p = hf.material_parameters(mu)
+    p = hf.sun_sundaresan_parameters(mu)
     a3 = p.a3 if nsd else 0.0
 
     def f(r, y, P):

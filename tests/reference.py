@@ -135,3 +135,45 @@ def V_hat_mpmath(mu, r1, nsd, dps=20):
 
         y = mp.odefun(F, 0, [mp.mpf(0)] * 4)(L)
         return float(mp.sqrt(y[2] / y[3]))
+
+
+def V_hat_tensor_shooting(mu, r1, nsd, geometry, over=None, top_fabric=None):
+    """V_hat of the smooth radial flow from the full 3-D tensor model, by shooting.
+
+    The fabric is integrated as a 3x3 tensor with the general (Jaumann) fabric law of
+    :func:`hopperflow.constitutive.fabric_rate` under the radial velocity gradient
+    (``v_r = -1/r**m``; no reduction, no closed form), the stress comes from
+    :func:`hopperflow.constitutive.stress_over_p`, and the momentum balance
+    ``dsigma/dr = m phi V^2 r^(-2m-1) + m (K_bar - 1) sigma / r - phi`` (``m K_bar`` the
+    sum of sigma_ii/sigma_rr over the converging directions) is shot from the top.
+    """
+    import hopperflow as hf
+    from hopperflow import constitutive as cm
+
+    m = geometry.m
+    P = hf.sun_sundaresan_parameters(mu, **(over or {}))
+    conv = list(geometry.converging_axes)
+    A0 = np.zeros((3, 3)) if top_fabric is None else np.diag(top_fabric)
+
+    def L_at(r):  # velocity gradient of v_r = -1/r^m in (r, theta, phi|z)
+        diag = [m / r ** (m + 1), -1 / r ** (m + 1), -1 / r ** (m + 1) if m == 2 else 0.0]
+        return np.diag(diag)
+
+    def rhs(r, y, V):
+        A = y[:9].reshape(3, 3)
+        L = L_at(r)
+        dA_dt = cm.fabric_rate(A, L, P)
+        v_r = -1 / r**m
+        sig = cm.stress_over_p(A, (L + L.T) / 2, P, nsd)
+        Kbar = np.mean([sig[i, i] for i in conv]) / sig[0, 0]
+        dsig = m * 0.6 * V * V / r ** (2 * m + 1) + m * (Kbar - 1) * y[9] / r - 0.6
+        return [*(dA_dt / v_r).ravel(), dsig]
+
+    def end(V):
+        sol = solve_ivp(
+            rhs, (r1, 1.0), [*A0.ravel(), 0.0], args=(V,), method="DOP853", rtol=1e-13, atol=1e-15
+        )
+        return sol.y[9, -1]
+
+    s0, s1 = end(0.0), end(1.0)
+    return np.sqrt(-s0 / (s1 - s0))

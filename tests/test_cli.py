@@ -115,7 +115,7 @@ def test_discharge_table(capsys):
 def test_reproduce(capsys):
     code, out, _ = run(capsys, "reproduce")
     assert code == 0
-    assert "9/9 published numbers matched" in out and "FAIL" not in out and "MISS" not in out
+    assert "15/15 published numbers matched" in out and "FAIL" not in out and "MISS" not in out
     code, out, _ = run(capsys, "reproduce", "--json")
     assert code == 0 and json.loads(out)["ok"] is True
 
@@ -133,7 +133,7 @@ def test_reproduce(capsys):
         (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "hgt K"),
         (["solve", "--mu", "0.3", "--hgt-delta", "90"], "delta"),
         (["solve", "--mu", "0.3", "--hgt-k", "2", "--hgt-delta", "30"], "not allowed with"),
-        (["solve", "--mu", "0.3", "--model", "nsd", "--hgt-k", "2"], "apply to model hgt"),
+        (["solve", "--mu", "0.3", "--model", "nsd", "--hgt-k", "2"], "applies to model hgt"),
         (["solve", "--mu", "0.3", "--params", "/nonexistent.toml"], "does not exist"),
         (
             [
@@ -227,13 +227,13 @@ def test_subprocess_smoke():
 
 
 def test_reproduce_exits_non_zero_on_a_miss(capsys, monkeypatch):
-    from hopperflow import reproduce
+    from hopperflow.validation import sun_sundaresan_2012 as reproduce
 
     wrong = reproduce.Published("V_hat", "nsd", 1.900, 0.002, 3)  # not what the model gives
     monkeypatch.setattr(reproduce, "PUBLISHED", (*reproduce.PUBLISHED, wrong))
     assert main(["reproduce"]) == 1
     out = capsys.readouterr().out
-    assert "MISS" in out and "9/10 published numbers matched" in out
+    assert "MISS" in out and "15/16 published numbers matched" in out
 
 
 def test_non_finite_result_is_one_line_exit_3(capsys, tmp_path):

@@ -5,7 +5,7 @@ import hopperflow as hf
 from hopperflow import InputError
 from hopperflow import constitutive as cm
 
-P = hf.material_parameters(0.3)
+P = hf.sun_sundaresan_parameters(0.3)
 RNG = np.random.default_rng(7)
 
 

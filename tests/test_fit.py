@@ -20,7 +20,7 @@ def test_fit_recovers_mu_from_C(mu, model):
 def test_fit_recovers_mu_from_W():
     mu = 0.55
     W = hf.discharge_rate(
-        hf.flow_rate(mu, "no-nsd"), 2500.0, hf.material_parameters(mu).phi_c, 0.1, 30.0
+        hf.flow_rate(mu, "no-nsd"), 2500.0, hf.sun_sundaresan_parameters(mu).phi_c, 0.1, 30.0
     )
     res = fit_mu(W=W, density=2500.0, outlet_diameter=0.1, model="no-nsd")
     assert res.value == pytest.approx(mu, abs=1e-9) and res.target == "W"

@@ -4,13 +4,18 @@ import warnings
 import numpy as np
 import pytest
 
-from hopperflow import ExtrapolationWarning, InputError, material_parameters
-from hopperflow.material import FRICTION_FITS, PARAMETER_NAMES, friction_fit, load_parameter_file
+from hopperflow import ExtrapolationWarning, InputError, sun_sundaresan_parameters
+from hopperflow.materials.sun_sundaresan import (
+    FRICTION_FITS,
+    PARAMETER_NAMES,
+    friction_fit,
+    load_parameter_file,
+)
 
 
 def test_fits_follow_the_table_form():
     # spec §1: x(mu) = x1 exp(x2 mu) + x3, e.g. b1(0.3) = -0.16 e^-1.8 + 0.16
-    p = material_parameters(0.3)
+    p = sun_sundaresan_parameters(0.3)
     assert p.b1 == pytest.approx(-0.16 * math.exp(-1.8) + 0.16, rel=1e-15)
     assert p.a3 == pytest.approx(1.57 * math.exp(-1.35) - 1.7, rel=1e-15)
     assert p.phi_c == pytest.approx(0.058 * math.exp(-1.5) + 0.582, rel=1e-15)
@@ -19,7 +24,7 @@ def test_fits_follow_the_table_form():
 
 def test_limits_of_the_fits():
     # at mu = 0: x1 + x3; for mu -> infinity (x2 < 0 for all): x3
-    p0 = material_parameters(0.0)
+    p0 = sun_sundaresan_parameters(0.0)
     for name, (x1, _, x3) in FRICTION_FITS.items():
         assert getattr(p0, name) == pytest.approx(x1 + x3)
     assert p0.b1 == pytest.approx(0.0, abs=1e-15)  # frictionless: no top-surface friction
@@ -27,15 +32,15 @@ def test_limits_of_the_fits():
 
 def test_arrays_are_elementwise():
     mu = np.linspace(0, 1, 7)
-    p = material_parameters(mu)
+    p = sun_sundaresan_parameters(mu)
     for name in FRICTION_FITS:
         assert np.allclose(getattr(p, name), [friction_fit(name, m) for m in mu], rtol=1e-15)
     assert p.c3 == 100.0
 
 
 def test_overrides_field_by_field_and_frozen():
-    p = material_parameters(0.3, c3=90.0, b1=0.1)
-    assert p.c3 == 90.0 and p.b1 == 0.1 and p.b2 == material_parameters(0.3).b2
+    p = sun_sundaresan_parameters(0.3, c3=90.0, b1=0.1)
+    assert p.c3 == 90.0 and p.b1 == 0.1 and p.b2 == sun_sundaresan_parameters(0.3).b2
     assert p.replace(a3=0.0).a3 == 0.0
     with pytest.raises(AttributeError):
         p.c3 = 1.0  # type: ignore[misc]
@@ -44,27 +49,27 @@ def test_overrides_field_by_field_and_frozen():
 @pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf"), "x", None])
 def test_bad_mu(bad):
     with pytest.raises(InputError, match="mu"):
-        material_parameters(bad)
+        sun_sundaresan_parameters(bad)
 
 
 def test_extrapolation_warning():
     with pytest.warns(ExtrapolationWarning, match="outside the fitted range"):
-        material_parameters(1.2)
+        sun_sundaresan_parameters(1.2)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        material_parameters(1.0)
-        material_parameters(0.0)
+        sun_sundaresan_parameters(1.0)
+        sun_sundaresan_parameters(0.0)
 
 
 def test_unknown_override_is_refused():
     with pytest.raises(InputError, match="unknown material parameter 'c4'"):
-        material_parameters(0.3, c4=1.0)
+        sun_sundaresan_parameters(0.3, c4=1.0)
     with pytest.raises(InputError, match="finite"):
-        material_parameters(0.3, c3=float("nan"))
+        sun_sundaresan_parameters(0.3, c3=float("nan"))
 
 
 def test_chi_closed_form():
-    p = material_parameters(0.3)
+    p = sun_sundaresan_parameters(0.3)
     chi = -(p.c2 + math.sqrt(p.c2**2 - 8 * p.c1 * p.c3)) / (2 * p.c3)
     assert p.chi == pytest.approx(chi)
     # chi solves the steady simple-shear fabric balance c3 chi^2 + c2 chi + 2 c1 = 0

@@ -4,6 +4,7 @@ from matplotlib.figure import Figure
 
 import hopperflow as hf
 from hopperflow import InputError, plotting
+from hopperflow.validation import figures
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +17,7 @@ def _labels(ax):
 
 
 def test_figure2_panels_axes_and_series(sols):
-    fig = plotting.figure2(sols[0.3])
+    fig = figures.figure2(sols[0.3])
     assert isinstance(fig, Figure)
     axes = [ax for ax in fig.axes if ax.get_visible()]
     assert len(axes) == 4
@@ -41,7 +42,7 @@ def test_figure2_panels_axes_and_series(sols):
 
 
 def test_same_style_for_a_model_everywhere(sols):
-    figs = [plotting.figure2(sols[0.3]), plotting.figure3(sols)]
+    figs = [figures.figure2(sols[0.3]), figures.figure3(sols)]
     for fig in figs:
         for ax in fig.axes:
             for line in ax.get_lines():
@@ -55,7 +56,7 @@ def test_same_style_for_a_model_everywhere(sols):
 
 
 def test_figure3_layout(sols):
-    fig = plotting.figure3(sols)
+    fig = figures.figure3(sols)
     axes = fig.axes
     assert len(axes) == 4
     titles = [ax.get_title(loc="left") for ax in axes]
@@ -82,7 +83,7 @@ def test_flow_rate_figure_secondary_axis():
 
 
 def test_save_is_complete_atomic_and_deterministic(sols, tmp_path):
-    fig = plotting.figure2(sols[0.3])
+    fig = figures.figure2(sols[0.3])
     paths = plotting.save_figure(fig, tmp_path / "fig2", ("png", "pdf", "svg"))
     assert [p.suffix for p in paths] == [".png", ".pdf", ".svg"]
     png, pdf, svg = (p.read_bytes() for p in paths)
@@ -91,12 +92,12 @@ def test_save_is_complete_atomic_and_deterministic(sols, tmp_path):
     assert svg.rstrip().endswith(b"</svg>")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig2.pdf", "fig2.png", "fig2.svg"]
     # the same figure written the same way gives the same bytes (no dates, fixed salts)
-    again = plotting.save_figure(plotting.figure2(sols[0.3]), tmp_path / "b", ("png", "pdf", "svg"))
+    again = plotting.save_figure(figures.figure2(sols[0.3]), tmp_path / "b", ("png", "pdf", "svg"))
     assert [p.read_bytes() for p in again] == [png, pdf, svg]
 
 
 def test_failed_save_leaves_nothing(sols, tmp_path, monkeypatch):
-    fig = plotting.figure2(sols[0.3])
+    fig = figures.figure2(sols[0.3])
 
     def broken(*args, **kwargs):
         args[0].write(b"partial")
@@ -110,6 +111,6 @@ def test_failed_save_leaves_nothing(sols, tmp_path, monkeypatch):
 
 def test_bad_format_and_quantity(sols, tmp_path):
     with pytest.raises(InputError, match="unknown figure format 'jpg'"):
-        plotting.save_figure(plotting.figure2(sols[0.3]), tmp_path / "x", ("jpg",))
+        plotting.save_figure(figures.figure2(sols[0.3]), tmp_path / "x", ("jpg",))
     with pytest.raises(InputError, match="unknown quantity"):
         plotting.plot_profiles([sols[0.3]["nsd"]], ("Z",))

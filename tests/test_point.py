@@ -26,7 +26,7 @@ def test_conical_preset_reproduces_the_radial_solution():
     assert np.allclose(res.A[:, 0, 0], hf.fabric_profile(r, r1), atol=1e-11)
     for nsd, model in ((True, "nsd"), (False, "no-nsd")):
         res_m = point.simulate("conical-radial", 2 * np.log(r1), 0.3, nsd=nsd, n_out=81, rtol=1e-12)
-        _, _, K = hf.stress_ratio(hf.fabric_profile(r, r1), hf.material_parameters(0.3), nsd)
+        _, _, K = hf.stress_ratio(hf.fabric_profile(r, r1), hf.sun_sundaresan_parameters(0.3), nsd)
         assert np.allclose(res_m.stress_ratio, K, rtol=1e-9)
         assert res_m.stress_ratio[-1] == pytest.approx(hf.solve(0.3, model).K_bottom, rel=1e-9)
 
@@ -59,7 +59,7 @@ def test_steady_simple_shear_is_computed_not_assumed():
     # the steady fabric solves the algebraic balance fabric_rate = 0 ...
     A = np.array(s["A"])
     L = point.PRESETS["simple-shear"]
-    assert np.allclose(cm.fabric_rate(A, L, hf.material_parameters(0.3)), 0, atol=1e-9)
+    assert np.allclose(cm.fabric_rate(A, L, hf.sun_sundaresan_parameters(0.3)), 0, atol=1e-9)
     # ... and the spin keeps A:S_hat off chi (the coaxial value): -0.08745 vs -0.08894
     assert s["A_Shat"] == pytest.approx(-0.087454, abs=2e-6)
     assert s["chi"] == pytest.approx(-0.088937, abs=2e-6)
@@ -75,7 +75,7 @@ def test_steady_simple_shear_fabric_by_root_finding():
     # an independent steady state: A = [[a, b, 0], [b, -a, 0], [0, 0, 0]] with fsolve
     from scipy.optimize import fsolve
 
-    P = hf.material_parameters(0.3)
+    P = hf.sun_sundaresan_parameters(0.3)
     L = point.PRESETS["simple-shear"]
 
     def res(x):
@@ -173,7 +173,7 @@ def test_cli_point_bad_input(tmp_path, monkeypatch, capsys, argv, needle):
 def test_stiff_fabric_reaches_its_fast_relaxation_limit():
     # c2 = -1e5 relaxes the fabric 1e5 times faster than the shear (stiff: an explicit
     # method needed minutes). Then A -> -c1 S / (c2 |D|), so A:S_hat -> -2 c1 / c2.
-    p = hf.material_parameters(0.3, c2=-1e5)
+    p = hf.sun_sundaresan_parameters(0.3, c2=-1e5)
     res = point.simulate("simple-shear", 20.0, params=p)
     assert np.all(np.isfinite(res.A))
     assert res.A_Shat[-1] == pytest.approx(-2 * p.c1 / p.c2, rel=1e-3)

@@ -53,7 +53,7 @@ def test_closed_form_fabric_against_numerical_integration(r1):
 
 def test_fabric_tends_to_the_stable_root():
     # dA/dln r = -(2c1 + sqrt3 c2 A + 3 c3 A^2): stable root (3c3 A^2 + sqrt3 c2 A + 2c1 = 0)
-    p = hf.material_parameters(0.3)
+    p = hf.sun_sundaresan_parameters(0.3)
     a, b, c = 3 * p.c3, SQRT3 * p.c2, 2 * p.c1
     q = (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
     assert hf.fabric_profile(1.0, 100.0) == pytest.approx(q, rel=1e-14)
@@ -62,7 +62,7 @@ def test_fabric_tends_to_the_stable_root():
 
 def test_linear_fabric_and_fixed_point_limits():
     # c3 = 0: dA/ds = sqrt3 c2 A + 2 c1, so A = q (1 - exp(sqrt3 c2 s)), q = -2c1/(sqrt3 c2)
-    p = hf.material_parameters(0.3, c3=0.0)
+    p = hf.sun_sundaresan_parameters(0.3, c3=0.0)
     r = np.array([1.0, 2.0, 5.0])
     q = -2 * p.c1 / (SQRT3 * p.c2)
     expected = q * (1 - np.exp(SQRT3 * p.c2 * np.log(5.0 / r)))
@@ -87,7 +87,7 @@ def test_V_hat_independent_of_phi_and_sigma_proportional():
     b = hf.solve(0.3, "nsd", phi=0.6)
     assert a.V_hat == b.V_hat
     assert np.allclose(b.sigma_rr, 2 * a.sigma_rr, rtol=1e-13, atol=0)
-    assert hf.solve(0.3).phi == pytest.approx(hf.material_parameters(0.3).phi_c)
+    assert hf.solve(0.3).phi == pytest.approx(hf.sun_sundaresan_parameters(0.3).phi_c)
 
 
 def test_sigma_profile_solves_the_momentum_equation():
@@ -163,7 +163,7 @@ def test_fabric_without_relaxation_grows_linearly(c2):
     # c3 = 0 and c2 -> 0 leave dA/ds = 2 c1: A = 2 c1 ln(r1/r); the stable root runs off
     # to infinity, and nothing in the closed form may overflow on the way
     # (b1 = b2 = 0 keeps mu_b = -sqrt3 a3 A inside (-3, 3/2) for this large A)
-    p = hf.material_parameters(0.3, c2=c2, c3=0.0, b1=0.0, b2=0.0)
+    p = hf.sun_sundaresan_parameters(0.3, c2=c2, c3=0.0, b1=0.0, b2=0.0)
     if c2 == 0.0:
         with pytest.raises(InputError, match="no real fixed point"):
             hf.solve(0.3, params=p)
@@ -176,7 +176,7 @@ def test_fabric_without_relaxation_grows_linearly(c2):
 
 
 def test_profile_relations():
-    p = hf.material_parameters(0.3)
+    p = hf.sun_sundaresan_parameters(0.3)
     nsd = hf.solve(0.3, "nsd")
     no = hf.solve(0.3, "no-nsd")
     assert np.array_equal(nsd.A_rr, no.A_rr)  # the fabric does not see the stress model
@@ -206,7 +206,7 @@ def test_hgt_options():
     assert hf.solve(0.3, "hgt", hgt_delta=30.0).hgt_K == pytest.approx(3.0)
     with pytest.raises(InputError, match="at most one"):
         hf.solve(0.3, "hgt", hgt_K=2.0, hgt_delta=30.0)
-    with pytest.raises(InputError, match=r"apply to model .hgt. only"):
+    with pytest.raises(InputError, match=r"applies to model .hgt. only"):
         hf.solve(0.3, "nsd", hgt_K=2.0)
 
 

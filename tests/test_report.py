@@ -2,8 +2,9 @@ import re
 
 import pytest
 
-from hopperflow import report, reproduce
 from hopperflow.cli import main
+from hopperflow.validation import report
+from hopperflow.validation import sun_sundaresan_2012 as reproduce
 
 
 @pytest.fixture(scope="module")

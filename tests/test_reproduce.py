@@ -1,7 +1,7 @@
 import pytest
 
-from hopperflow import reproduce
 from hopperflow.radial import R1_DEFAULT
+from hopperflow.validation import sun_sundaresan_2012 as reproduce
 
 
 @pytest.fixture(scope="module")

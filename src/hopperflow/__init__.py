@@ -1,25 +1,27 @@
-"""hopperflow: hopper discharge from a microstructural constitutive model.
+"""hopperflow: hopper discharge from a microstructural constitutive model, and the
+theories to check it against.
 
-Sun & Sundaresan's model (J. Fluid Mech. 682, 2011) in the radial conical
-hopper analysis of arXiv:1207.1751, beside the hour-glass theory and the
-Beverloo correlation.
+Sun & Sundaresan's model (J. Fluid Mech. 682, 2011) in the radial analysis of conical
+(arXiv:1207.1751) and wedge hoppers, beside the hour-glass theory and the Beverloo
+correlation. Geometry is an input: :class:`Cone` or :class:`Wedge`.
 
 Glossary: ``mu`` particle friction coefficient; ``r`` = r/r0 radius over the
 free-fall-arch radius; ``r1`` top-surface radius over r0; ``phi`` solids
 volume fraction; ``A_rr`` radial fabric component; ``eta`` model friction
 coefficient; ``mu_b`` bulk friction; ``K`` = sigma_thth/sigma_rr;
 ``f`` = (K-1)/(2 sqrt K); ``sigma_rr`` radial stress over rho g r0;
-``V_hat`` = V/sqrt(g r0^5) with v_r = -V/r^2; ``alpha_deg`` hopper half-angle.
+``V_hat`` = V/sqrt(g r0^(2m+1)) with v_r = -V/r^m (m = 2 cone, 1 wedge);
+``Kz`` = sigma_33/sigma_rr (out of plane); ``alpha_deg`` hopper half-angle.
 """
 
 from .discharge import arch_radius, beverloo_coefficient, beverloo_rate, discharge_rate
-from .errors import ExtrapolationWarning, InputError, SolverError
-from .hourglass import K_from_friction_angle, hgt_flow_rate, hgt_stress
-from .material import (
-    MaterialParameters,
+from .errors import ExtrapolationWarning, InputError, SolverError, UnboundedFlowWarning
+from .geometry import Cone, Wedge
+from .materials.sun_sundaresan import (
+    SunSundaresanParameters,
     friction_fit,
     load_parameter_file,
-    material_parameters,
+    sun_sundaresan_parameters,
 )
 from .radial import (
     MODELS,
@@ -33,18 +35,22 @@ from .radial import (
     solve,
     stress_ratio,
 )
+from .radial.hourglass import K_from_friction_angle, hgt_flow_rate, hgt_stress
 
 __version__ = "0.1.0"
 
 __all__ = [
     "MODELS",
     "R1_DEFAULT",
+    "Cone",
     "ExtrapolationWarning",
     "InputError",
     "K_from_friction_angle",
-    "MaterialParameters",
     "RadialSolution",
     "SolverError",
+    "SunSundaresanParameters",
+    "UnboundedFlowWarning",
+    "Wedge",
     "arch_radius",
     "beverloo_coefficient",
     "beverloo_rate",
@@ -57,8 +63,8 @@ __all__ = [
     "hgt_stress",
     "internal_friction",
     "load_parameter_file",
-    "material_parameters",
     "mean_K",
     "solve",
     "stress_ratio",
+    "sun_sundaresan_parameters",
 ]

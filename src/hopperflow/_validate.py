@@ -59,10 +59,14 @@ def choice(name: str, value, allowed) -> str:
 
 def finite_result(name: str, value) -> None:
     """Refuse to hand back NaN or inf: raise SolverError instead."""
-    if not (np.isfinite(value)).all():
-        raise SolverError(
-            f"{name} came out non-finite; the inputs lie outside the range the solver handles"
-        )
+    if type(value) is float:
+        if math.isfinite(value):
+            return
+    elif (np.isfinite(value)).all():
+        return
+    raise SolverError(
+        f"{name} came out non-finite; the inputs lie outside the range the solver handles"
+    )
 
 
 def finite_float(name: str, value: float) -> None:

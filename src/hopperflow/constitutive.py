@@ -1,4 +1,4 @@
-"""The general (3-D tensor) constitutive model of Sun & Sundaresan (2011), spec §1.
+"""The general (3-D tensor) constitutive model of Sun & Sundaresan (2011).
 
 Functions act on 3x3 tensors and on stacks of shape ``(..., 3, 3)``. Conventions:
 compressive stress positive; the velocity gradient is ``L[i, j] = d v_i / d x_j``,
@@ -29,7 +29,7 @@ import numpy as np
 
 from . import _validate
 from .errors import InputError
-from .material import MaterialParameters
+from .materials.sun_sundaresan import SunSundaresanParameters
 
 NORMS = ("half", "full")
 I3 = np.eye(3)
@@ -108,15 +108,18 @@ def S_hat(D):
     return _deviator(D) / mag[..., None, None]
 
 
-def friction(A, D, params: MaterialParameters):
+def friction(A, D, params: SunSundaresanParameters):
     """Model friction coefficient ``eta = b1 + b2 A:S_hat`` [-]."""
     return params.b1 + params.b2 * _ddot(_tensor("fabric A", A), S_hat(D))
 
 
-def stress_over_p(A, D, params: MaterialParameters, nsd: bool = True):
+def stress_over_p(A, D, params: SunSundaresanParameters, nsd: bool = True):
     """Stress divided by the pressure, ``sigma / p`` (compressive positive)."""
-    A = _tensor("fabric A", A)
-    Sh = S_hat(D)
+    return _stress_over_p(_tensor("fabric A", A), S_hat(D), params, nsd)
+
+
+def _stress_over_p(A, Sh, params, nsd):
+    """Unchecked core of :func:`stress_over_p`, from ``S_hat`` itself."""
     AS = _ddot(A, Sh)[..., None, None]
     eta = params.b1 + params.b2 * AS
     out = I3 - eta * Sh
@@ -126,15 +129,15 @@ def stress_over_p(A, D, params: MaterialParameters, nsd: bool = True):
     return out
 
 
-def stress(p, A, D, params: MaterialParameters, nsd: bool = True):
+def stress(p, A, D, params: SunSundaresanParameters, nsd: bool = True):
     """Cauchy stress ``sigma`` (compressive positive), same units as ``p``.
 
     ``nsd=False`` drops the normal-stress-difference terms (``a3 = a4 = 0``).
 
     Examples
     --------
-    >>> from hopperflow import material_parameters
-    >>> p = material_parameters(0.3)
+    >>> from hopperflow import sun_sundaresan_parameters
+    >>> p = sun_sundaresan_parameters(0.3)
     >>> D = np.diag([2.0, -1.0, -1.0])            # conical radial flow
     >>> A = -0.05 * np.diag([1.0, -0.5, -0.5])
     >>> s = stress(1.0, A, D, p)
@@ -145,7 +148,7 @@ def stress(p, A, D, params: MaterialParameters, nsd: bool = True):
     return _finite("stress", p[..., None, None] * stress_over_p(A, D, params, nsd))
 
 
-def jamming_factor(Z, A, params: MaterialParameters, norm: str = "half"):
+def jamming_factor(Z, A, params: SunSundaresanParameters, norm: str = "half"):
     """``(a1 + a2|A|)(Z - Zc)^alpha`` where positive, else 0 (the unjammed state)."""
     _validate.choice("norm", norm, NORMS)
     Z = _validate.as_finite("coordination number Z", Z)
@@ -154,7 +157,9 @@ def jamming_factor(Z, A, params: MaterialParameters, norm: str = "half"):
     return np.where((amp > 0) & (excess > 0), amp * excess**params.alpha, 0.0)
 
 
-def pressure(Z, A, params: MaterialParameters, stiffness=1.0, diameter=1.0, norm: str = "half"):
+def pressure(
+    Z, A, params: SunSundaresanParameters, stiffness=1.0, diameter=1.0, norm: str = "half"
+):
     """Pressure from the coordination number, ``p = (k/d)(a1 + a2|A|)(Z - Zc)^alpha``.
 
     Where ``Z <= Zc`` (too few contacts) or ``a1 + a2|A| <= 0`` (the fit's amplitude
@@ -167,7 +172,7 @@ def pressure(Z, A, params: MaterialParameters, stiffness=1.0, diameter=1.0, norm
     return _finite("pressure", k / d * jamming_factor(Z, A, params, norm))
 
 
-def coordination_target(phi, params: MaterialParameters):
+def coordination_target(phi, params: SunSundaresanParameters):
     """``f(phi) = Zc + beta1 (phi - phi_c)^beta2`` for ``phi > phi_c``, ``Zc`` below."""
     return _coordination_target(_validate.as_finite("volume fraction phi", phi), params)
 
@@ -177,7 +182,7 @@ def _coordination_target(phi, params):
     return params.Zc + params.beta1 * excess**params.beta2
 
 
-def fabric_rate(A, L, params: MaterialParameters):
+def fabric_rate(A, L, params: SunSundaresanParameters):
     """Material rate ``dA/dt = c1 S + c2|D|A + c3(A:S)A - A W + W A``."""
     A, L = _tensor("fabric A", A), _tensor("velocity gradient L", L)
     return _finite("dA/dt", _fabric_rate(A, L, params))
@@ -190,7 +195,7 @@ def _fabric_rate(A, L, params):
     return jaumann - A @ W + W @ A
 
 
-def coordination_rate(Z, A, L, phi, params: MaterialParameters, norm: str = "half"):
+def coordination_rate(Z, A, L, phi, params: SunSundaresanParameters, norm: str = "half"):
     """``dZ/dt = d1(A:S - chi|S|) + d2|D|(f(phi) - Z) + d3 tr D``."""
     _validate.choice("norm", norm, NORMS)
     A, L = _tensor("fabric A", A), _tensor("velocity gradient L", L)

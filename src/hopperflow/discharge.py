@@ -1,8 +1,18 @@
-"""Dimensional discharge rate and the Beverloo correlation (spec §2).
+"""Dimensional discharge rate and the Beverloo correlation, for a cone or a wedge.
 
-The free-fall arch spans the outlet, so the arch radius is
-``r0 = D_o / (2 sin alpha_h)``; the radial solution's ``V = V_hat sqrt(g r0**5)``
-gives the mass flow rate ``W = 2 pi rho phi (1 - cos alpha_h) V``.
+The free-fall arch spans the outlet, so the arch radius is ``r0 = D_o / (2 sin alpha)``
+(cone; the slot width ``B`` for a wedge); the radial solution's
+``V = V_hat sqrt(g r0**(2m+1))`` gives the mass flow rate ``W = rho phi F V`` with the
+geometry's flux factor ``F`` (``2 pi (1 - cos alpha)`` for the cone, ``2 alpha`` per unit
+length for the wedge). See :mod:`hopperflow.geometry`.
+
+References
+----------
+Beverloo, W. A., Leniger, H. A. & van de Velde, J. (1961). The flow of granular solids
+through orifices. Chem. Eng. Sci. 15, 260-269. doi:10.1016/0009-2509(61)85030-6
+
+Sun, J. & Sundaresan, S. (2012). Radial hopper flow prediction using a constitutive
+model with microstructure evolution. arXiv:1207.1751; Powder Technol. 242 (2013) 81-85.
 """
 
 from __future__ import annotations
@@ -11,6 +21,7 @@ import numpy as np
 
 from . import _validate
 from .errors import InputError
+from .geometry import BEVERLOO_FORMS, resolve
 
 #: Standard gravity [m/s^2].
 G_STANDARD = 9.80665
@@ -22,77 +33,135 @@ BEVERLOO_C = 0.58
 #: 1.5 is the commonly quoted value for spheres.
 BEVERLOO_K = 1.5
 
-BEVERLOO_FORMS = ("small-angle", "exact")
+__all__ = [
+    "BEVERLOO_C",
+    "BEVERLOO_FORMS",
+    "BEVERLOO_K",
+    "G_STANDARD",
+    "arch_radius",
+    "beverloo_coefficient",
+    "beverloo_rate",
+    "discharge_rate",
+]
 
 
-def _half_angle(alpha_deg) -> np.ndarray:
-    return np.radians(
-        _validate.in_open_interval("alpha (hopper half-angle)", alpha_deg, 0, 90, " deg")
-    )
+def outlet_size(geometry, outlet_diameter=None, outlet_width=None):
+    """The outlet size for ``geometry``: a cone takes a diameter, a wedge a width."""
+    given = {"outlet_diameter": outlet_diameter, "outlet_width": outlet_width}
+    wrong = [k for k, v in given.items() if v is not None and k != geometry.outlet_option]
+    if wrong:
+        raise InputError(
+            f"{wrong[0].replace('_', ' ')} does not apply to a {geometry.name}; "
+            f"a {geometry.name} takes its {geometry.outlet_name}"
+        )
+    size = given[geometry.outlet_option]
+    if size is None:
+        raise InputError(f"a {geometry.name} needs its {geometry.outlet_name} [m]")
+    return _validate.positive(geometry.outlet_name, size, " m")
 
 
-def arch_radius(outlet_diameter, alpha_deg):
-    """Radius of the free-fall arch, ``r0 = D_o / (2 sin alpha_h)`` [m].
+def _extent(geometry, per_length: bool) -> float:
+    if not per_length:
+        return geometry.extent
+    if geometry.m != 1:
+        raise InputError("per_length applies to a wedge, not a cone")
+    return 1.0
+
+
+def arch_radius(outlet_diameter=None, alpha_deg=None, *, geometry=None, outlet_width=None):
+    """Radius of the free-fall arch, ``r0 = size / (2 sin alpha)`` [m].
 
     Examples
     --------
     >>> round(arch_radius(0.1, 30.0), 12)
     0.1
     """
-    D = _validate.positive("outlet diameter", outlet_diameter, " m")
-    return _validate.maybe_scalar(D / (2 * np.sin(_half_angle(alpha_deg))))
+    geometry = resolve(geometry, alpha_deg)
+    return geometry.arch_radius(outlet_size(geometry, outlet_diameter, outlet_width))
 
 
-def discharge_rate(V_hat, density, phi, outlet_diameter, alpha_deg, g=G_STANDARD):
-    """Mass discharge rate of a conical hopper from the radial solution.
+def discharge_rate(
+    V_hat,
+    density,
+    phi,
+    outlet_diameter=None,
+    alpha_deg=None,
+    g=G_STANDARD,
+    *,
+    geometry=None,
+    outlet_width=None,
+    per_length: bool = False,
+):
+    """Mass discharge rate from the radial solution.
 
-    .. math::  W = 2\\pi\\rho\\phi(1-\\cos\\alpha_h)\\,\\hat V\\sqrt{g r_0^5},
-               \\qquad r_0 = \\frac{D_o}{2\\sin\\alpha_h}
+    .. math::  W = \\rho\\phi F\\,\\hat V\\sqrt{g r_0^{2m+1}},
+               \\qquad r_0 = \\frac{D_o}{2\\sin\\alpha}
 
     Parameters
     ----------
     V_hat : float or array_like
-        Dimensionless flow rate ``V / sqrt(g r0**5)`` [-].
+        Dimensionless flow rate ``V / sqrt(g r0**(2m+1))`` [-].
     density : float
         Particle (solid) density ``rho`` [kg/m^3].
     phi : float
         Solids volume fraction [-], in (0, 1).
     outlet_diameter : float
-        Outlet diameter ``D_o`` [m].
-    alpha_deg : float
-        Hopper half-angle [deg], in (0, 90).
+        Outlet diameter ``D_o`` [m] of a cone.
+    alpha_deg : float, optional
+        Hopper half-angle [deg], in (0, 90); or give it in ``geometry``.
     g : float
         Gravitational acceleration [m/s^2].
+    geometry : Cone or Wedge, optional
+        Default ``Cone(alpha_deg)`` (30 deg without an angle).
+    outlet_width : float
+        Slot width ``B`` [m] of a wedge.
+    per_length : bool
+        For a wedge: the rate per unit slot length [kg/(s m)], without a length.
 
     Returns
     -------
     W : float or ndarray
-        Mass flow rate [kg/s].
+        Mass flow rate [kg/s] (for a wedge: over its ``length``, or per metre).
 
     Examples
     --------
     >>> round(discharge_rate(1.0, 2500.0, 0.6, 0.1, 30.0), 4)
     12.5041
+    >>> from hopperflow import Wedge
+    >>> round(discharge_rate(1.0, 2500.0, 0.6, geometry=Wedge(30.0, length=1.0),
+    ...                      outlet_width=0.1), 4)
+    155.5537
     """
+    geometry = resolve(geometry, alpha_deg)
     V = _validate.positive("V_hat", V_hat)
     rho = _validate.positive("density", density, " kg/m^3")
     phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
     g = _validate.positive("g", g, " m/s^2")
-    a = _half_angle(alpha_deg)
-    r0 = arch_radius(outlet_diameter, alpha_deg)
-    return _validate.maybe_scalar(
-        2 * np.pi * rho * phi * (1 - np.cos(a)) * V * np.sqrt(g * np.asarray(r0) ** 5)
-    )
+    r0 = geometry.arch_radius(outlet_size(geometry, outlet_diameter, outlet_width))
+    extent = _extent(geometry, per_length)
+    W = rho * phi * geometry.flux_factor() * V * geometry.velocity_scale(np.asarray(r0), g)
+    W = W * extent
+    _finite_or_range("W", W)
+    return _validate.maybe_scalar(W)
 
 
-def beverloo_coefficient(V_hat, alpha_deg, form: str = "small-angle"):
+def _finite_or_range(name, value) -> None:
+    if not np.all(np.isfinite(value)):
+        raise InputError(
+            f"{name} overflows for these inputs; give sizes, densities and g for which it "
+            "is a finite number"
+        )
+
+
+def beverloo_coefficient(V_hat, alpha_deg=None, form: str = "small-angle", *, geometry=None):
     """Beverloo coefficient ``C`` implied by a radial flow rate.
 
-    ``form='small-angle'`` is the paper's relation
+    Cone: ``form='small-angle'`` is the paper's relation
     ``C = pi V_hat / (4 sqrt(2 sin alpha_h))``; ``form='exact'`` keeps the cone
     geometry, ``C = 2 pi (1 - cos alpha_h) V_hat / (2 sin alpha_h)**(5/2)``.
     Both compare ``W`` with ``C rho phi sqrt(g) D_o**(5/2)``, i.e. Beverloo
-    without the empty annulus.
+    without the empty annulus. Wedge: ``C = 2 alpha V_hat / (2 sin alpha)**(3/2)``
+    (exact) or ``V_hat / sqrt(2 sin alpha)``, against ``C rho phi sqrt(g) L B**(3/2)``.
 
     Examples
     --------
@@ -100,34 +169,46 @@ def beverloo_coefficient(V_hat, alpha_deg, form: str = "small-angle"):
     1.22
     """
     _validate.choice("Beverloo form", form, BEVERLOO_FORMS)
-    V = _validate.positive("V_hat", V_hat)
-    a = _half_angle(alpha_deg)
-    if form == "small-angle":
-        C = np.pi * V / (4 * np.sqrt(2 * np.sin(a)))
-    else:
-        C = 2 * np.pi * (1 - np.cos(a)) * V / (2 * np.sin(a)) ** 2.5
-    return _validate.maybe_scalar(C)
+    return resolve(geometry, alpha_deg).beverloo_coefficient(V_hat, form)
 
 
 def beverloo_rate(
-    density, phi, outlet_diameter, C=BEVERLOO_C, particle_diameter=0.0, k=BEVERLOO_K, g=G_STANDARD
+    density,
+    phi,
+    outlet_diameter=None,
+    C=BEVERLOO_C,
+    particle_diameter=0.0,
+    k=BEVERLOO_K,
+    g=G_STANDARD,
+    *,
+    geometry=None,
+    outlet_width=None,
+    per_length: bool = False,
 ):
     """Beverloo's correlation, ``W = C rho phi sqrt(g) (D_o - k d)**(5/2)`` [kg/s].
 
-    ``particle_diameter = 0`` (the default) drops the empty-annulus correction.
+    For a wedge (slot of width ``B`` and length ``L``):
+    ``W = C rho phi sqrt(g) L (B - k d)**(3/2)``. ``particle_diameter = 0`` (the
+    default) drops the empty-annulus correction. The half-angle plays no part.
     """
+    geometry = resolve(geometry)
     rho = _validate.positive("density", density, " kg/m^3")
     phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
-    D = _validate.positive("outlet diameter", outlet_diameter, " m")
+    D = outlet_size(geometry, outlet_diameter, outlet_width)
     C = _validate.positive("Beverloo C", C)
     g = _validate.positive("g", g, " m/s^2")
     d = _validate.as_finite("particle diameter", particle_diameter)
     if np.any(d < 0):
         raise InputError(f"particle diameter must be >= 0 m; got {particle_diameter!r}")
-    eff = D - _validate.as_finite("Beverloo k", k) * d
+    k = _validate.as_finite("Beverloo k", k)
+    if np.any(k < 0):
+        raise InputError(f"Beverloo k must be >= 0; got {_validate._show(k)}")
+    eff = D - k * d
     if np.any(eff <= 0):
         raise InputError(
-            "outlet diameter must exceed k * particle diameter for Beverloo's "
-            f"correlation; got D_o - k d = {float(np.min(eff)):g} m"
+            f"{geometry.outlet_name} must exceed k * particle diameter for Beverloo's "
+            f"correlation; got {geometry.outlet_name} - k d = {float(np.min(eff)):g} m"
         )
-    return _validate.maybe_scalar(C * rho * phi * np.sqrt(g) * eff**2.5)
+    W = C * rho * phi * np.sqrt(g) * eff ** (geometry.m + 0.5) * _extent(geometry, per_length)
+    _finite_or_range("W", W)
+    return _validate.maybe_scalar(W)

@@ -18,3 +18,8 @@ class SolverError(ArithmeticError):
 
 class ExtrapolationWarning(UserWarning):
     """The material fits are used outside the friction range they were made for."""
+
+
+class UnboundedFlowWarning(UserWarning):
+    """A smooth-walled radial flow whose stress ratio is too low for the walls to carry the
+    weight (K < 3/2 in a cone, K < 2 in a wedge): its V_hat grows without bound with r1."""

@@ -13,9 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
-from .discharge import G_STANDARD, beverloo_coefficient, discharge_rate
+from .discharge import G_STANDARD, discharge_rate, outlet_size
 from .errors import InputError
-from .material import material_parameters
+from .geometry import resolve as resolve_geometry
+from .materials.sun_sundaresan import sun_sundaresan_parameters
 from .radial import MODELS, R1_DEFAULT, flow_rate
 
 MU_BOUNDS = (0.0, 1.0)
@@ -35,9 +36,11 @@ class FitResult:
     V_hat: float
     mu: float
     r1: float
+    geometry: str = "cone"
+    alpha_deg: float = 30.0
 
 
-def _measured(C, W, form, geometry):
+def _measured(C, W, form, measurement, geometry):
     if (C is None) == (W is None):
         raise InputError("give exactly one of a measured Beverloo C or a measured W")
     if C is not None:
@@ -45,7 +48,8 @@ def _measured(C, W, form, geometry):
         return "C_small_angle" if form == "small-angle" else "C_exact", float(
             _validate.positive("measured C", C)
         )
-    missing = [k for k in ("density", "outlet_diameter") if geometry.get(k) is None]
+    names = ("density", geometry.outlet_option)
+    missing = [k for k in names if measurement.get(k) is None]
     if missing:
         raise InputError("a measured W needs " + " and ".join(missing).replace("_", " "))
     return "W", float(_validate.positive("measured W", W, " kg/s"))
@@ -68,23 +72,21 @@ def _solve(residual, lo, hi, name, measured, target, describe):
     return brentq(residual, lo, hi, xtol=1e-13, rtol=1e-13)
 
 
-def _predictor(model, alpha_deg, target, geometry, phi, hgt):
-    _validate.choice("model", model, MODELS)
+def _predictor(model, geometry, target, measurement, phi, options):
+    _validate.choice("model", model, tuple(MODELS))
+    if target == "W":
+        outlet = {geometry.outlet_option: measurement[geometry.outlet_option]}
+        g = G_STANDARD if measurement.get("g") is None else measurement["g"]
 
     def predict(mu, r1):
-        V = flow_rate(mu, model, r1=r1, **hgt)
+        V = flow_rate(mu, model, r1=r1, geometry=geometry, **options)
         if target == "W":
-            ph = material_parameters(mu).phi_c if phi is None else phi
+            ph = sun_sundaresan_parameters(mu).phi_c if phi is None else phi
             return V, discharge_rate(
-                V,
-                geometry["density"],
-                ph,
-                geometry["outlet_diameter"],
-                alpha_deg,
-                geometry.get("g") or G_STANDARD,
+                V, measurement["density"], ph, g=g, geometry=geometry, **outlet
             )
         form = "small-angle" if target == "C_small_angle" else "exact"
-        return V, beverloo_coefficient(V, alpha_deg, form)
+        return V, geometry.beverloo_coefficient(V, form)
 
     return predict
 
@@ -95,24 +97,29 @@ def fit_mu(
     *,
     model: str = "nsd",
     r1=R1_DEFAULT,
-    alpha_deg: float = 30.0,
+    alpha_deg=None,
     form: str = "small-angle",
     density=None,
     outlet_diameter=None,
+    outlet_width=None,
     phi=None,
     g=None,
     bounds=MU_BOUNDS,
-    hgt_K=None,
-    hgt_delta=None,
+    geometry=None,
+    **options,
 ) -> FitResult:
     """The friction coefficient whose predicted discharge matches a measurement.
 
     Give either a Beverloo coefficient ``C`` (in the ``form`` it was reduced with)
-    or a mass flow rate ``W`` [kg/s] with ``density`` [kg/m^3] and
-    ``outlet_diameter`` [m] (``phi`` defaults to ``phi_c(mu)``).
+    or a mass flow rate ``W`` [kg/s] with ``density`` [kg/m^3] and the outlet size,
+    ``outlet_diameter`` [m] for a cone or ``outlet_width`` [m] for a wedge (whose
+    ``geometry`` then needs its ``length``); ``phi`` defaults to ``phi_c(mu)``.
+    ``geometry`` is a :class:`~hopperflow.Cone` or :class:`~hopperflow.Wedge` (default
+    ``Cone(alpha_deg)``, 30 deg); ``**options`` are the model's own (``hgt_K``, ...).
 
     Examples
     --------
+    >>> from hopperflow import beverloo_coefficient
     >>> C = beverloo_coefficient(flow_rate(0.42, "nsd"), 30.0)
     >>> round(fit_mu(C=C).value, 8)
     0.42
@@ -126,12 +133,16 @@ def fit_mu(
         model=model,
         alpha_deg=alpha_deg,
         form=form,
-        density=density,
-        outlet_diameter=outlet_diameter,
+        measurement={
+            "density": density,
+            "outlet_diameter": outlet_diameter,
+            "outlet_width": outlet_width,
+            "g": g,
+        },
         phi=phi,
-        g=g,
         bounds=bounds,
-        hgt={"hgt_K": hgt_K, "hgt_delta": hgt_delta},
+        geometry=geometry,
+        options=options,
     )
 
 
@@ -141,20 +152,22 @@ def fit_r1(
     *,
     mu: float = 0.3,
     model: str = "nsd",
-    alpha_deg: float = 30.0,
+    alpha_deg=None,
     form: str = "small-angle",
     density=None,
     outlet_diameter=None,
+    outlet_width=None,
     phi=None,
     g=None,
     bounds=R1_BOUNDS,
-    hgt_K=None,
-    hgt_delta=None,
+    geometry=None,
+    **options,
 ) -> FitResult:
     """The top radius r1 whose predicted discharge matches a measurement (see :func:`fit_mu`).
 
     Examples
     --------
+    >>> from hopperflow import beverloo_coefficient
     >>> C = beverloo_coefficient(flow_rate(0.3, "no-nsd", r1=7.5), 30.0)
     >>> round(fit_r1(C=C, model="no-nsd").value, 8)
     7.5
@@ -168,30 +181,39 @@ def fit_r1(
         model=model,
         alpha_deg=alpha_deg,
         form=form,
-        density=density,
-        outlet_diameter=outlet_diameter,
+        measurement={
+            "density": density,
+            "outlet_diameter": outlet_diameter,
+            "outlet_width": outlet_width,
+            "g": g,
+        },
         phi=phi,
-        g=g,
         bounds=bounds,
-        hgt={"hgt_K": hgt_K, "hgt_delta": hgt_delta},
+        geometry=geometry,
+        options=options,
     )
 
 
 def _fit(
-    unknown, C, W, *, mu, r1, model, alpha_deg, form, density, outlet_diameter, phi, g, bounds, hgt
+    unknown, C, W, *, mu, r1, model, alpha_deg, form, measurement, phi, bounds, geometry, options
 ) -> FitResult:
     """Shared body of fit_mu and fit_r1: the unknown is ``mu`` or ``r1``, the other fixed."""
-    geometry = {"density": density, "outlet_diameter": outlet_diameter, "g": g}
-    target, measured = _measured(C, W, form, geometry)
-    predict = _predictor(model, alpha_deg, target, geometry, phi, hgt if model == "hgt" else {})
+    geometry = resolve_geometry(geometry, alpha_deg)
+    target, measured = _measured(C, W, form, measurement, geometry)
+    if target == "W":
+        outlet_size(geometry, measurement["outlet_diameter"], measurement["outlet_width"])
+    if measurement["g"] is not None:
+        _validate.positive("g", measurement["g"], " m/s^2")
+    predict = _predictor(model, geometry, target, measurement, phi, options)
+    where = f"model {model}, {geometry.describe()}"
     if unknown == "mu":
         fixed = float(_validate.as_finite("r1", r1))
         case = lambda x: (x, fixed)  # noqa: E731
-        describe = f"model {model}, r1 = {fixed:g}, alpha = {alpha_deg:g} deg"
+        describe = f"{where}, r1 = {fixed:g}"
     else:
         fixed = float(_validate.as_finite("mu", mu))
         case = lambda x: (fixed, x)  # noqa: E731
-        describe = f"model {model}, mu = {fixed:g}, alpha = {alpha_deg:g} deg"
+        describe = f"{where}, mu = {fixed:g}"
     lo, hi = (float(b) for b in bounds)
     x = _solve(
         lambda x: float(predict(*case(x))[1]) - measured,
@@ -214,4 +236,6 @@ def _fit(
         float(V),
         float(mu_fit),
         float(r1_fit),
+        geometry.name,
+        geometry.half_angle_deg,
     )

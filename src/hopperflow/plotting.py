@@ -19,14 +19,12 @@ from matplotlib.figure import Figure
 from ._io import write_atomic
 from .discharge import BEVERLOO_C
 from .errors import InputError
-from .radial import RadialSolution
+from .geometry import resolve as resolve_geometry
+from .radial import MODELS, RadialSolution
 
-#: Colour, line style and legend label of each model, shared by every figure.
-MODEL_STYLE = {
-    "nsd": {"color": "#0072B2", "linestyle": "-", "label": "with NSD"},
-    "no-nsd": {"color": "#D55E00", "linestyle": "--", "label": "without NSD"},
-    "hgt": {"color": "#009E73", "linestyle": ":", "label": "HGT"},
-}
+#: Colour, line style and legend label of each model, shared by every figure (read from
+#: the model table :data:`hopperflow.MODELS`).
+MODEL_STYLE = {name: model.style for name, model in MODELS.items()}
 
 #: Axis labels (symbol and unit) of the profile quantities.
 QUANTITY_LABEL = {
@@ -36,6 +34,7 @@ QUANTITY_LABEL = {
     "sigma_rr": r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho g r_0)$ [-]",
     "mu_b": r"$\mu_b$ [-]",
     "eta": r"$\eta$ [-]",
+    "Kz": r"$K_z = \sigma_{33}/\sigma_{rr}$ [-]",
 }
 R_LABEL = r"$\hat r = r/r_0$ [-]"
 
@@ -83,7 +82,7 @@ def plot_profile(ax, solution: RadialSolution, quantity: str, **style):
     return line
 
 
-def _panel_letter(ax, letter: str, title: str = "") -> None:
+def label_panel(ax, letter: str, title: str = "") -> None:
     ax.set_title(f"({letter}) {title}".strip(), loc="left")
 
 
@@ -107,16 +106,16 @@ def plot_profiles(
                 ax.axvspan(
                     *dem_f_range, color="0.85", zorder=0, label="DEM (Potapov & Campbell 1996)"
                 )
-            _panel_letter(ax, "abcdefgh"[i], titles[i] if titles else "")
+            label_panel(ax, "abcdefgh"[i], titles[i] if titles else "")
             if i % 2:
                 ax.set_ylabel("")
         for ax in axes[n:]:
             ax.set_visible(False)
-        _shared_legend(fig, axes[:n])
+        shared_legend(fig, axes[:n])
     return fig
 
 
-def _shared_legend(fig: Figure, axes) -> None:
+def shared_legend(fig: Figure, axes) -> None:
     handles, labels = {}, {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -127,39 +126,17 @@ def _shared_legend(fig: Figure, axes) -> None:
     fig.legend([handles[lab] for lab in order], order, loc="outside upper center", ncol=len(order))
 
 
-def figure2(solutions: Mapping[str, RadialSolution]) -> Figure:
-    """Paper's Fig. 2 (mu = 0.3): (a) K, (b) A_rr, (c) f with the DEM range, (d) sigma_rr."""
-    return plot_profiles(solutions, ("K", "A_rr", "f", "sigma_rr"))
-
-
-def figure3(by_mu: Mapping[float, Mapping[str, RadialSolution]], mus=(0.1, 1.0)) -> Figure:
-    """Paper's Fig. 3: K at two mu (a, b), sigma_rr at the same mu (c, d)."""
-    lo, hi = mus
-    with rc_context(STYLE):
-        fig = Figure(figsize=(COLUMN_WIDTH, 4.0), layout="constrained")
-        axes = fig.subplots(2, 2, sharey=True).ravel()
-        for ax, (mu, q), letter in zip(
-            axes, [(lo, "K"), (hi, "K"), (lo, "sigma_rr"), (hi, "sigma_rr")], "abcd", strict=True
-        ):
-            for sol in by_mu[mu].values():
-                plot_profile(ax, sol, q)
-            _panel_letter(ax, letter, rf"$\mu = {mu:g}$")
-        for ax in axes[1::2]:
-            ax.set_ylabel("")
-        _shared_legend(fig, axes)
-    return fig
-
-
 def flow_rate_figure(
     mu: np.ndarray,
     V_hat: Mapping[str, np.ndarray],
-    alpha_deg: float = 30.0,
+    alpha_deg=None,
     measured_C: float = BEVERLOO_C,
+    geometry=None,
 ) -> Figure:
     """V_hat against mu per model, with the Beverloo C (small-angle form) as a second axis."""
-    from .discharge import beverloo_coefficient
-
-    factor = float(beverloo_coefficient(1.0, alpha_deg, "small-angle"))  # C = factor * V_hat
+    geometry = resolve_geometry(geometry, alpha_deg)
+    alpha_deg = geometry.half_angle_deg
+    factor = float(geometry.beverloo_coefficient(1.0, "small-angle"))  # C = factor * V_hat
     with rc_context(STYLE):
         fig = Figure(figsize=(COLUMN_WIDTH, 2.6), layout="constrained")
         ax = fig.subplots()
@@ -174,14 +151,17 @@ def flow_rate_figure(
             label=rf"measured $C \approx {measured_C:g}$ (Beverloo)",
         )
         ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
-        ax.set_ylabel(r"$\hat V = V/\sqrt{g r_0^5}$ [-]")
+        ax.set_ylabel(rf"$\hat V = V/\sqrt{{g r_0^{2 * geometry.m + 1}}}$ [-]")
         ax.set_xlim(float(np.min(mu)), float(np.max(mu)))
         top = max(float(np.max(v)) for v in V_hat.values())
         ax.set_ylim(0, 1.08 * top)
         sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda c: c / factor))
-        sec.set_ylabel(
-            rf"$C = \pi\hat V / (4\sqrt{{2\sin\alpha}})$, $\alpha = {alpha_deg:g}^\circ$ [-]"
+        coef = (
+            r"\pi\hat V / (4\sqrt{2\sin\alpha})"
+            if geometry.m == 2
+            else r"\hat V/\sqrt{2\sin\alpha}"
         )
+        sec.set_ylabel(rf"$C = {coef}$, $\alpha = {alpha_deg:g}^\circ$ [-]")
         ax.legend(loc="upper right")
     return fig
 
@@ -234,7 +214,7 @@ def plot_point(result) -> Figure:
         d.set_ylabel("normal-stress differences [-]")
         d.legend()
         for ax, letter in zip((a, b, c, d), "abcd", strict=True):
-            _panel_letter(ax, letter)
+            label_panel(ax, letter)
         for ax in (c, d):
             ax.set_xlabel(f"strain ({result.flow}) [-]")
     return fig

@@ -32,7 +32,7 @@ import numpy as np
 from . import _validate
 from . import constitutive as cm
 from .errors import InputError, SolverError
-from .material import MaterialParameters, resolve_parameters
+from .materials.sun_sundaresan import SunSundaresanParameters, resolve_parameters
 
 PRESETS: dict[str, np.ndarray] = {
     "simple-shear": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
@@ -62,7 +62,7 @@ class PointResult:
     stress_ratio: np.ndarray  # largest / smallest principal stress
     N1: np.ndarray
     N2: np.ndarray
-    params: MaterialParameters
+    params: SunSundaresanParameters
 
     def final(self) -> dict:
         """The last state, as in ``hopperflow point --json``."""
@@ -152,7 +152,7 @@ def simulate(
         Integration time [s]; for presets (unit strain rate) the natural strain.
     mu : float
         Particle friction coefficient [-].
-    params : MaterialParameters or mapping, optional
+    params : SunSundaresanParameters or mapping, optional
         Constants, or overrides of those at ``mu``.
     nsd : bool
         Keep the normal-stress-difference terms.

@@ -10,8 +10,8 @@ import numpy as np
 
 from . import _validate
 from ._io import write_atomic
-from .discharge import beverloo_coefficient
 from .errors import InputError
+from .geometry import resolve as resolve_geometry
 from .radial import MODELS, R1_DEFAULT, end_values
 
 COLUMNS = (
@@ -68,12 +68,12 @@ def parse_values(name: str, text: str) -> np.ndarray:
 def sweep(
     mu,
     r1=R1_DEFAULT,
-    models=MODELS,
-    alpha_deg: float = 30.0,
+    models=tuple(MODELS),
+    alpha_deg=None,
     params=None,
-    hgt_K=None,
-    hgt_delta=None,
     progress=None,
+    geometry=None,
+    **options,
 ) -> dict[str, np.ndarray]:
     """Every combination of ``mu``, ``r1`` and model, as columns of equal length.
 
@@ -82,11 +82,18 @@ def sweep(
     mu, r1 : array_like
         Values to combine (outer product), each 1-D.
     models : sequence of str
-        Any of ``'nsd', 'no-nsd', 'hgt'``.
-    alpha_deg : float
-        Half-angle for the Beverloo coefficients [deg].
+        Keys of :data:`hopperflow.MODELS`.
+    alpha_deg : float, optional
+        Half-angle for the Beverloo coefficients [deg] (default 30, or the geometry's).
+    params : mapping, optional
+        Material-constant overrides, applied at every mu.
     progress : callable, optional
         Called with the number of cases finished after each chunk.
+    geometry : Cone, Wedge, 'cone' or 'wedge', optional
+        Default the cone.
+    **options
+        Model options (``hgt_K``, ``hgt_delta``), passed to the models that take them;
+        an option that none of ``models`` takes is refused.
 
     Returns
     -------
@@ -96,26 +103,37 @@ def sweep(
     """
     mu = np.atleast_1d(_validate.as_finite("mu", mu)).ravel()
     r1 = np.atleast_1d(_validate.as_finite("r1", r1)).ravel()
+    if len(models) == 0:
+        raise InputError("models must name at least one model; allowed: " + ", ".join(MODELS))
     for m in models:
-        _validate.choice("model", m, MODELS)
-    beverloo_coefficient(1.0, alpha_deg)  # validates the angle before the work
+        _validate.choice("model", m, tuple(MODELS))
+    geometry = resolve_geometry(geometry, alpha_deg)
+    given = {k: v for k, v in options.items() if v is not None}
+    for key in given:
+        if not any(key in MODELS[m].options for m in models):
+            raise InputError(
+                f"{key} applies to none of the models swept ({', '.join(models)}); "
+                "leave it out or add a model that takes it"
+            )
     R1, MU = (a.ravel() for a in np.meshgrid(r1, mu, indexing="ij"))
     cols: dict[str, list] = {c: [] for c in COLUMNS}
     for model in models:
-        extra = {"hgt_K": hgt_K, "hgt_delta": hgt_delta} if model == "hgt" else {}
+        extra = {k: v for k, v in given.items() if k in MODELS[model].options}
         for start in range(0, MU.size, CHUNK):
             block = slice(start, start + CHUNK)
-            ends = end_values(MU[block], model, r1=R1[block], params=params, **extra)
+            ends = end_values(
+                MU[block], model, r1=R1[block], params=params, geometry=geometry, **extra
+            )
             n = MU[block].size
             cols["model"].append(np.full(n, model))
             cols["mu"].append(MU[block])
             cols["r1"].append(R1[block])
-            cols["alpha_deg"].append(np.full(n, float(alpha_deg)))
+            cols["alpha_deg"].append(np.full(n, geometry.half_angle_deg))
             for k in ("V_hat", "K_top", "K_bottom", "f_top", "f_bottom"):
                 cols[k].append(np.broadcast_to(ends[k], (n,)))
             V = np.atleast_1d(ends["V_hat"])
-            cols["C_small_angle"].append(beverloo_coefficient(V, alpha_deg, "small-angle"))
-            cols["C_exact"].append(beverloo_coefficient(V, alpha_deg, "exact"))
+            cols["C_small_angle"].append(geometry.beverloo_coefficient(V, "small-angle"))
+            cols["C_exact"].append(geometry.beverloo_coefficient(V, "exact"))
             if progress is not None:
                 progress(n)
     return {k: np.concatenate([np.atleast_1d(x) for x in v]) for k, v in cols.items()}

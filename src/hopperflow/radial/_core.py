@@ -1,16 +1,17 @@
-"""Closed-form machinery behind :mod:`hopperflow.radial` (internal).
+"""Closed-form machinery behind the microstructural radial model (internal).
 
 Along the flow, ``s = ln(r1/r)`` runs from the top (0) to the arch (``L = ln r1``).
-The fabric obeys ``dA/ds = a A^2 + b A + c`` with ``a = 3 c3, b = sqrt3 c2, c = 2 c1``,
-``A(0) = 0``; it relaxes to its stable root ``q`` at the rate ``lam = sqrt(b^2 - 4ac)``:
+The fabric obeys ``dA/ds = a A^2 + b A + c`` (cone: ``a = 3 c3, b = sqrt3 c2,
+c = 2 c1``; wedge: ``a = 2 c3, b = c2, c = c1``; see :func:`make_case`), ``A(0) = 0``;
+it relaxes to its stable root ``q`` at the rate ``lam = sqrt(b^2 - 4ac)``:
 
     A(s) = c phi / (1 - wa phi),   phi = (1 - exp(-lam s))/lam,   wa = -a q = (b + lam)/2.
 
-With ``mu_b = m0 + m1 A`` the integral ``J(s)`` of ``K - 1`` is closed-form too (see
-:class:`Case`).
-``V^2`` is a ratio of two integrals of ``G = exp(2 (J - J(L)))`` (Gauss-Legendre panels
-over the boundary layer plus an exact tail); ``sigma`` is the running integral of the
-same integrand on the output grid (Gauss-Lobatto cells).
+With ``K - 1 = (n0 + n1 A) / (d0 + d1 A)`` the integral ``J(s)`` of ``K - 1`` is
+closed-form too (see :class:`Case`). ``V^2`` is a ratio of two integrals of
+``G = exp(m (J - J(L)))`` (Gauss-Legendre panels over the boundary layer plus an exact
+exponential tail); ``sigma`` is the running integral of the same integrand on the
+output grid (Gauss-Lobatto cells). ``m`` is 2 for the cone and 1 for the wedge.
 
 A :class:`Case` holds the per-case constants as Python floats (one case: the fast
 path) or as arrays that broadcast together (many cases).
@@ -19,13 +20,15 @@ path) or as arrays that broadcast together (many cases).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
 
-from . import hourglass
-from .errors import InputError, SolverError
-from .material import PARAMETER_NAMES, MaterialParameters
+from ..errors import InputError, SolverError
+from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
+from ..materials.sun_sundaresan import PARAMETER_NAMES, SunSundaresanParameters
+from ._common import expm1_ratio
 
 SQRT3 = math.sqrt(3.0)
 
@@ -99,9 +102,9 @@ class Case:
 
     Everything follows from ``phi(s) = (1 - E)/lam`` (one ``expm1``; ``phi -> s`` as
     lam -> 0). With ``wa = -a q = (b + lam)/2``, the fabric is ``A = c phi / (1 - wa phi)``
-    (``A(0) = 0``, ``dA/ds(0) = c``, ``A -> q``). ``mu_b = m0 + m1 A`` makes
-    ``K - 1 = mu_b / (1 - 2 mu_b/3) = N(phi) / P(phi)`` with ``P = Q0 - kappa phi``
-    (``Q0 = 1 - 2 m0/3``), and as ``ds = dphi / (1 - lam phi)``, partial fractions give
+    (``A(0) = 0``, ``dA/ds(0) = c``, ``A -> q``). ``K - 1 = (n0 + n1 A)/(d0 + d1 A)``
+    becomes ``N(phi) / P(phi)`` with ``P = Q0 - kappa phi`` (``Q0 = d0``,
+    ``kappa = d0 wa - d1 c``), and as ``ds = dphi / (1 - lam phi)``, partial fractions give
 
         J(s) = int_0^s (K - 1) ds' = k_inf s + c_J log1p(-kappa phi / Q0),
 
@@ -110,26 +113,27 @@ class Case:
     (weak fabric relaxation, ``b -> 0`` with ``a = 0``).
     """
 
-    def __init__(self, a, lam, wa, c, L, m0, m1, lam_positive: bool = True):
+    def __init__(self, a, lam, wa, c, L, n0, n1, d0, d1, m: int, lam_positive: bool = True):
         self.a, self.lam, self.wa, self.c, self.L = a, lam, wa, c, L
-        self.m0, self.m1 = m0, m1
+        self.n0, self.n1, self.d0, self.d1 = n0, n1, d0, d1
+        self.m = m
         self.lam_positive = lam_positive
         self.has_stress = False
 
     def set_stress(self, rate) -> Case:
         """The constants of K and J, once ``mu_b`` is known to stay in (-3, 3/2).
 
-        ``rate`` is the growth rate in s of the integrands G r and G r^-4,
-        ``2 K_max + 2`` (at least 3), from the K at the two ends (K is monotone).
+        ``rate`` is the growth rate in s of the integrands G r and G r^(-2m),
+        ``m (K_max + 1)`` (at least 3), from the K at the two ends (K is monotone).
         """
-        m0, m1, c, wa, lam = self.m0, self.m1, self.c, self.wa, self.lam
+        n0, n1, c, wa, lam = self.n0, self.n1, self.c, self.wa, self.lam
         self.rate = rate
         self.has_stress = True
-        self.Q0 = 1 - 2 * m0 / 3  # = 1 - 2 mu_b/3 at the top, > 0
-        self.kappa = self.Q0 * wa + 2 * m1 * c / 3
-        # N = m0 + (m1 c - m0 wa) phi = k_inf P + beta_J (1 - lam phi)
-        self.k_inf = (m1 * c + m0 * (lam - wa)) / (lam * self.Q0 - self.kappa)
-        beta_J = m0 - self.k_inf * self.Q0
+        self.Q0 = self.d0  # = sigma_rr / p at the top, > 0
+        self.kappa = self.d0 * wa - self.d1 * c
+        # N = n0 + (n1 c - n0 wa) phi = k_inf P + beta_J (1 - lam phi)
+        self.k_inf = (n1 * c + n0 * (lam - wa)) / (lam * self.Q0 - self.kappa)
+        beta_J = n0 - self.k_inf * self.Q0
         self.kq = -self.kappa / self.Q0
         self.c_lin = beta_J / self.Q0
         if isinstance(self.kappa, float):
@@ -144,8 +148,10 @@ class Case:
         """The same cases with a trailing axis, to evaluate at nodes ``(..., n)``."""
         if isinstance(self.L, float):
             return self
-        fields = (self.a, self.lam, self.wa, self.c, self.L, self.m0, self.m1)
-        case = Case(*(np.asarray(v)[..., None] for v in fields), lam_positive=self.lam_positive)
+        fields = (self.a, self.lam, self.wa, self.c, self.L, self.n0, self.n1, self.d0, self.d1)
+        case = Case(
+            *(np.asarray(v)[..., None] for v in fields), self.m, lam_positive=self.lam_positive
+        )
         if self.has_stress:
             case.set_stress(np.asarray(self.rate)[..., None])
         return case
@@ -181,40 +187,136 @@ class Case:
         return self.A_of_phi(self.phi(s))
 
     def K(self, s):
-        mu_b = self.m0 + self.m1 * self.A(s)
-        return (3 + mu_b) / (3 - 2 * mu_b)
+        A = self.A(s)
+        return 1 + (self.n0 + self.n1 * A) / (self.d0 + self.d1 * A)
 
     def J(self, s):
         return self.J_of_phi(s, self.phi(s))
 
 
-def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = True) -> Case:
+def stress_coefficients(params: SunSundaresanParameters, nsd: bool, geometry):
+    """``sigma_ii / p = s0[i] + s1[i] A_rr`` for ``i`` in (r, theta, phi|z) in radial flow.
+
+    With the fabric ``A = (A_rr / S_rr) S_hat`` of an isotropic top (``S_hat`` fixed and
+    diagonal, no spin), the general stress of Sun & Sundaresan (2011) reduces to
+    ``sigma/p = I - eta S_hat + 2 a3 alpha (S_hat^2 - 2/3 I)`` with ``alpha = A_rr/S_rr``
+    and ``eta = b1 + 2 b2 alpha``; the ``a4`` term vanishes. Floats for one case, else
+    arrays that broadcast.
+    """
+    b1, b2, a3 = params.b1, params.b2, params.a3 if nsd else 0.0
+    sd = geometry.S_hat_diag
+    sr = sd[0]
+    s0 = tuple(1 - b1 * si for si in sd)
+    s1 = tuple((-2 * b2 * si + 2 * a3 * (si * si - 2 / 3)) / sr for si in sd)
+    return s0, s1
+
+
+@functools.cache
+def _linear_map(geometry_type) -> tuple:
+    """For ``x0 + x1 A_rr`` with x = n (``sigma_rr (K_bar - 1) / p``), d (``sigma_rr / p``)
+    and z (``sigma_33 / p``): ``(x0 at b1 = 0, d x0/d b1, d x1/d b2, d x1/d a3)``, from
+    :func:`stress_coefficients` (every coefficient is linear in b1, b2 and a3)."""
+    sd = geometry_type.S_hat_diag
+    sr = sd[0]
+    conv = geometry_type.converging_axes
+
+    def row(i):
+        return 1.0, -sd[i], -2 * sd[i] / sr, 2 * (sd[i] * sd[i] - 2 / 3) / sr
+
+    r, z = row(0), row(2)
+    mean_conv = [sum(row(i)[k] for i in conv) / len(conv) for k in range(4)]
+    n = tuple(mc - rr for mc, rr in zip(mean_conv, r, strict=True))
+    return n, r, z
+
+
+def _linear_coefficients(params, nsd: bool, geometry):
+    """``n0, n1, d0, d1, z0, z1``: ``K_bar - 1 = (n0 + n1 A)/(d0 + d1 A)``, ``m K_bar`` the sum
+    of ``sigma_ii/sigma_rr`` over the converging directions, ``d0 + d1 A = sigma_rr / p`` and
+    ``z0 + z1 A = sigma_33 / p``."""
+    b1, b2, a3 = params.b1, params.b2, params.a3 if nsd else 0.0
+    (n0, nb1, nb2, na3), (d0, db1, db2, da3), (z0, zb1, zb2, za3) = _linear_map(type(geometry))
+    return (
+        n0 + nb1 * b1,
+        nb2 * b2 + na3 * a3,
+        d0 + db1 * b1,
+        db2 * b2 + da3 * a3,
+        z0 + zb1 * b1,
+        zb2 * b2 + za3 * a3,
+    )
+
+
+def _check_stress_ends(case: Case, geometry, A_ends) -> None:
+    """Refuse a parameter set whose stress ratio leaves (0, inf) inside the hopper.
+
+    ``sigma_rr/p`` and the converging mean are linear in A and A is monotone in s, so
+    the extremes are at the two ends. The bulk friction (the geometry's measure of
+    K) names the limit that was crossed."""
+    (lo, lo_text), (hi, hi_text) = geometry.bulk_friction_bounds
+    for where, A in zip(("top", "outlet"), A_ends, strict=True):
+        sr = case.d0 + case.d1 * A
+        st = sr + case.n0 + case.n1 * A
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mb = geometry.bulk_friction_of_stresses(sr, st)
+        name = f"bulk friction {geometry.bulk_friction_symbol}"
+        if np.any(mb >= hi) or np.any(sr <= 0):
+            bad = float(np.max(np.where(np.isfinite(mb), mb, np.inf)))
+            raise InputError(
+                f"the parameter set gives {name} = {bad:.4g} >= {hi_text} at the {where}, "
+                f"where K diverges; allowed: {geometry.bulk_friction_symbol} < {hi_text}"
+            )
+        if np.any(mb <= lo) or np.any(st <= 0):
+            raise InputError(
+                f"the parameter set gives {name} = {float(np.min(mb)):.4g} <= {lo_text} at the "
+                f"{where}, where K <= 0; allowed: {geometry.bulk_friction_symbol} > {lo_text}"
+            )
+
+
+def make_case(
+    params: SunSundaresanParameters,
+    r1,
+    nsd: bool,
+    check_stress: bool = True,
+    geometry=None,
+) -> Case:
     """Build and check the constants; refuse parameter sets the solution cannot take.
 
-    With ``check_stress=False`` only the fabric is set up (K and J need mu_b checked)."""
-    c1, c2, c3 = params.c1, params.c2, params.c3
-    b1, b2, a3 = params.b1, params.b2, params.a3 if nsd else 0.0
+    With ``check_stress=False`` only the fabric is set up (K and J need the stress checked).
+    ``geometry`` is a :class:`~hopperflow.Cone` (default, 30 deg) or
+    :class:`~hopperflow.Wedge`; only its kinematics matter here, not its angle."""
+    if geometry is None:
+        geometry = _DEFAULT_GEOMETRY
     if isinstance(r1, np.ndarray) and r1.ndim == 0:
         r1 = float(r1)
+    n0, n1, d0, d1, z0, z1 = _linear_coefficients(params, nsd, geometry)
+    m = geometry.m
     if params.is_scalar and isinstance(r1, float):
-        a, b, c = 3 * c3, SQRT3 * c2, 2 * c1
+        k, sr_hat = geometry.strain_per_log_r, geometry.S_hat_diag[0]
+        a, b, c = 2 * k * params.c3 / sr_hat, k * params.c2, k * params.c1 * sr_hat
         lam, wa = _roots_scalar(a, b, c)
         L = math.log(r1)
         phi_L = -math.expm1(-lam * L) / lam if abs(lam) >= _LAM_TINY else L
         if 1 - wa * phi_L <= 0:
             raise InputError(_DIVERGES)
-        m0, m1 = SQRT3 * b1, 3 * b2 - SQRT3 * a3
-        mb_ends = (m0, m0 + m1 * c * phi_L / (1 - wa * phi_L))
-        case = Case(a, lam, wa, c, L, m0, m1, lam_positive=lam >= _LAM_TINY)
-        if check_stress and -3 < min(mb_ends) and max(mb_ends) < 1.5:  # the usual case
-            mb = max(mb_ends)
-            return case.set_stress(max(2 * (3 + mb) / (3 - 2 * mb) + 2, 3.0))
+        A_L = c * phi_L / (1 - wa * phi_L)
+        A_ends = (0.0, A_L)
+        case = Case(a, lam, wa, c, L, n0, n1, d0, d1, m, lam_positive=lam >= _LAM_TINY)
+        case.z0, case.z1 = z0, z1
+        if check_stress:
+            sr_L = d0 + d1 * A_L  # sigma_rr / p and the converging mean at the outlet
+            st_L = sr_L + n0 + n1 * A_L
+            if d0 > 0 and d0 + n0 > 0 and sr_L > 0 and st_L > 0:  # the usual case
+                K_max = max((d0 + n0) / d0, st_L / sr_L)
+                return case.set_stress(max(m * (K_max + 1), 3.0))
     else:
         arrs = np.broadcast_arrays(
-            *(np.asarray(v, dtype=float) for v in (c1, c2, c3, b1, b2, a3, r1))
+            *(
+                np.asarray(v, dtype=float)
+                for v in (params.c1, params.c2, params.c3, r1, n0, n1, d0, d1, z0, z1)
+            )
         )
-        c1, c2, c3, b1, b2, a3, r1 = arrs
-        a, b, c = 3 * c3, SQRT3 * c2, 2 * c1
+        c1, c2, c3, r1, n0, n1, d0, d1, z0, z1 = arrs
+        k, sr_hat = geometry.strain_per_log_r, geometry.S_hat_diag[0]
+        a, b, c = 2 * k * c3 / sr_hat, k * c2, k * c1 * sr_hat
         lam, wa = _roots_array(a, b, c)
         L = np.log(r1)
         lam_positive = bool((lam >= _LAM_TINY).all())
@@ -222,26 +324,13 @@ def make_case(params: MaterialParameters, r1, nsd: bool, check_stress: bool = Tr
             phi_L = np.where(np.abs(lam) >= _LAM_TINY, -np.expm1(-lam * L) / lam, L)
         if (1 - wa * phi_L <= 0).any():
             raise InputError(_DIVERGES)
-        m0, m1 = SQRT3 * b1, 3 * b2 - SQRT3 * a3
-        mb_ends = (m0, m0 + m1 * c * phi_L / (1 - wa * phi_L))
-        case = Case(a, lam, wa, c, L, m0, m1, lam_positive=lam_positive)
+        A_ends = (np.zeros_like(L), c * phi_L / (1 - wa * phi_L))
+        case = Case(a, lam, wa, c, L, n0, n1, d0, d1, m, lam_positive=lam_positive)
+        case.z0, case.z1 = z0, z1
     if check_stress:
-        # mu_b is linear in A and A is monotone in s: its extremes are at the two ends
-        for where, mb in zip(("top", "outlet"), mb_ends, strict=True):
-            if np.max(mb) >= 1.5:
-                raise InputError(
-                    f"the parameter set gives bulk friction mu_b = "
-                    f"{float(np.max(mb)):.4g} >= 3/2 at the {where}, where K "
-                    "diverges; allowed: mu_b < 3/2"
-                )
-            if np.min(mb) <= -3:
-                raise InputError(
-                    f"the parameter set gives bulk friction mu_b = "
-                    f"{float(np.min(mb)):.4g} <= -3 at the {where}, where "
-                    "K <= 0; allowed: mu_b > -3"
-                )
-        mb = np.maximum(*mb_ends)
-        case.set_stress(np.maximum(2 * (3 + mb) / (3 - 2 * mb) + 2, 3.0))
+        _check_stress_ends(case, geometry, A_ends)
+        K_ends = [1 + (case.n0 + case.n1 * A) / (case.d0 + case.d1 * A) for A in A_ends]
+        case.set_stress(np.maximum(m * (np.maximum(*K_ends) + 1), 3.0))
     return case
 
 
@@ -296,19 +385,20 @@ def _panels(case: Case):
 
 
 def _flow_sums(case: Case, w, sb, g_N, g_D, JL, Jsb):
-    """``N = int G dr`` and ``D = int 2 G r^-5 dr`` (up to a common factor) from
-    ``g_N = G r`` and ``g_D = G r^-4`` at the panel nodes, plus the exact tail."""
+    """``N = int G dr`` and ``D = int m G r^(-2m-1) dr`` (up to a common factor) from
+    ``g_N = G r`` and ``g_D = G r^(-2m)`` at the panel nodes, plus the exact tail."""
+    m = case.m
     if g_N.ndim == 1:  # one case
-        N, D = float(w @ g_N), 2 * float(w @ g_D)
+        N, D = float(w @ g_N), m * float(w @ g_D)
     else:
         N = np.add.reduce(w * g_N, axis=-1)
-        D = 2 * np.add.reduce(w * g_D, axis=-1)
+        D = m * np.add.reduce(w * g_D, axis=-1)
     # Past sb the fabric sits at its fixed point: J = J(sb) + k_inf (s - sb) exactly.
     T = case.L - sb
-    gb = 2 * (Jsb - JL)
+    gb = m * (Jsb - JL)
     exp = math.exp if isinstance(gb, float) else np.exp
-    N = N + exp(gb + T) * hourglass.expm1_ratio(2 * case.k_inf - 1, T)
-    D = D + 2 * exp(gb - 4 * T) * hourglass.expm1_ratio(2 * case.k_inf + 4, T)
+    N = N + exp(gb + T) * expm1_ratio(m * case.k_inf - 1, T)
+    D = D + m * exp(gb - 2 * m * T) * expm1_ratio(m * (case.k_inf + 2), T)
     return N, D
 
 
@@ -320,9 +410,10 @@ def flow_integrals(case: Case, mean_K: bool = False):
     sbs = np.asarray(sb)[..., None]
     J = at_nodes.J(np.concatenate([s, Ls, sbs], axis=-1))  # one pass: nodes, L, sb
     JL = J[..., -2:-1]
-    t = 2 * (J[..., :-2] - JL)
+    m = case.m
+    t = m * (J[..., :-2] - JL)
     x = s - Ls  # = -ln r
-    N, D = _flow_sums(case, w, sb, np.exp(t - x), np.exp(t + 4 * x), JL[..., 0], J[..., -1])
+    N, D = _flow_sums(case, w, sb, np.exp(t - x), np.exp(t + 2 * m * x), JL[..., 0], J[..., -1])
     if not mean_K:
         return N / D, None
     T = case.L - sb
@@ -330,7 +421,7 @@ def flow_integrals(case: Case, mean_K: bool = False):
     return N / D, Kint / np.expm1(case.L)
 
 
-def by_blocks(func, params: MaterialParameters, r1):
+def by_blocks(func, params: SunSundaresanParameters, r1):
     """Evaluate ``func(params, r1) -> array`` over broadcast cases, in blocks of BLOCK."""
     if isinstance(r1, float) and params.is_scalar:
         return func(params, r1)
@@ -385,8 +476,8 @@ def _fine_grid(s: np.ndarray, width: np.ndarray, lam: float, rate: float = _RATE
 def solve_one(case: Case, r: np.ndarray, phi_s: float):
     """One case in one pass: ``V^2``, the fabric ``A(r)`` and ``sigma(r)``.
 
-    ``sigma(r) = phi_s/G(r) int_1^r G (2 V^2 r'^-5 - 1) dr'``, in s with
-    ``G = exp(2 (J - J(L)))``, is integrated cell by cell with the 5-point Gauss-Lobatto
+    ``sigma(r) = phi_s/G(r) int_1^r G (m V^2 r'^(-2m-1) - 1) dr'``, in s with
+    ``G = exp(m (J - J(L)))``, is integrated cell by cell with the 5-point Gauss-Lobatto
     rule, whose end points are the grid points themselves (see :func:`_fine_grid`).
     ``J`` at the panel nodes (for ``V^2``), the grid and the Lobatto nodes comes from
     one evaluation of the closed form.
@@ -401,27 +492,28 @@ def solve_one(case: Case, r: np.ndarray, phi_s: float):
     inner = (s_f[1:] + _LOBATTO_X[:, None] * width).ravel()  # (3, cells): long axis last
     n_p, n_f = s_p.size, s_f.size
     nodes = np.concatenate([s_p, [L, sb], s_f, inner])
-    # G r and G r^-4 at every node, the integrands of N, D and of sigma, with
-    # ln G = 2 (J - J(L)) = 2 k_inf x + 2 (j - j(L)), j = J - k_inf s, x = s - L = -ln r
+    # G r and G r^(-2m) at every node, the integrands of N, D and of sigma, with
+    # ln G = m (J - J(L)) = m k_inf x + m (j - j(L)), j = J - k_inf s, x = s - L = -ln r
+    m = case.m
     phi = case.phi(nodes)
     j2 = case.J_rest(phi)
-    j2 *= 2
+    j2 *= m
     j2 -= j2[n_p]
     # (in place where a buffer is free: fewer fresh arrays keep the working set in cache)
     nodes -= L  # now x
-    g_N = nodes * (2 * case.k_inf - 1)
+    g_N = nodes * (m * case.k_inf - 1)
     g_N += j2
     np.exp(g_N, out=g_N)
     g_D = nodes
-    g_D *= 2 * case.k_inf + 4
+    g_D *= m * (case.k_inf + 2)
     g_D += j2
     np.exp(g_D, out=g_D)
     N, D = _flow_sums(
-        case, w_p, sb, g_N[:n_p], g_D[:n_p], 0.0, float(j2[n_p + 1]) / 2 + case.k_inf * (sb - L)
+        case, w_p, sb, g_N[:n_p], g_D[:n_p], 0.0, float(j2[n_p + 1]) / m + case.k_inf * (sb - L)
     )
     V2 = N / D
-    f = g_D[n_p + 2 :]  # the sigma integrand 2 V^2 G r^-4 - G r, over g_D
-    f *= 2 * V2
+    f = g_D[n_p + 2 :]  # the sigma integrand m V^2 G r^(-2m) - G r, over g_D
+    f *= m * V2
     f -= g_N[n_p + 2 :]
     f_ends = f[:n_f]
     cells = (f_ends[:-1] + f_ends[1:]) * _LOBATTO_W[0]
@@ -442,7 +534,7 @@ def solve_one(case: Case, r: np.ndarray, phi_s: float):
         cum, g_grid, phi_grid = cum[idx], g_grid[idx], phi_grid[idx]
     if not np.minimum.reduce(g_grid) > 0:
         raise SolverError(
-            f"the stress ratio reaches K = {(case.rate - 2) / 2:.4g}: G = exp(-2 int (K - 1) "
+            f"the stress ratio reaches K = {case.rate / m - 1:.4g}: G = exp(-m int (K - 1) "
             "d ln r) underflows along the hopper, so sigma_rr is not representable; "
             "allowed: parameter sets with a smaller K at the outlet (b1, b2, a3) or a smaller r1"
         )

@@ -1,13 +1,24 @@
-"""Material constants of the Sun & Sundaresan (2011) constitutive model.
+"""The Sun & Sundaresan (2011) parameter set of the microstructural constitutive model.
 
-The constants that depend on the particle-particle friction coefficient
-``mu`` follow the fits of Sun & Sundaresan, J. Fluid Mech. 682 (2011)
-590-616, restated in arXiv:1207.1751:
+The constants that depend on the particle-particle friction coefficient ``mu``
+follow the DEM fits of Sun & Sundaresan (2011), restated in Sun & Sundaresan
+(2012, Sec. 2):
 
 .. math::  x(\\mu) = x_1 \\exp(x_2 \\mu) + x_3
 
 The fits were made from DEM for ``0 <= mu <= 1``; outside that range
-:func:`material_parameters` warns with :class:`~hopperflow.ExtrapolationWarning`.
+:func:`sun_sundaresan_parameters` warns with :class:`~hopperflow.ExtrapolationWarning`.
+These constants belong to this one model and this one set of DEM fits; other
+rheologies carry their own parameter sets (e.g. :mod:`hopperflow.materials.mu_i`).
+
+References
+----------
+Sun, J. & Sundaresan, S. (2011). A constitutive model with microstructure evolution
+for flow of rate-independent granular materials. J. Fluid Mech. 682, 590-616.
+doi:10.1017/jfm.2011.251
+
+Sun, J. & Sundaresan, S. (2012). Radial hopper flow prediction using a constitutive
+model with microstructure evolution. arXiv:1207.1751; Powder Technol. 242 (2013) 81-85.
 """
 
 from __future__ import annotations
@@ -21,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _validate
-from .errors import ExtrapolationWarning, InputError
+from .. import _validate
+from ..errors import ExtrapolationWarning, InputError
 
-#: Fit coefficients ``(x1, x2, x3)`` of ``x(mu) = x1*exp(x2*mu) + x3`` (spec §1 table).
+#: Fit coefficients ``(x1, x2, x3)`` of ``x(mu) = x1*exp(x2*mu) + x3`` (Sun & Sundaresan 2011).
 FRICTION_FITS: dict[str, tuple[float, float, float]] = {
     "a3": (1.57, -4.5, -1.7),
     "a4": (-6.0, -2.0, 6.0),
@@ -34,7 +45,7 @@ FRICTION_FITS: dict[str, tuple[float, float, float]] = {
     "phi_c": (0.058, -5.0, 0.582),
 }
 
-#: Constants independent of ``mu`` (spec §1).
+#: Constants independent of ``mu`` (Sun & Sundaresan 2011).
 FIXED_CONSTANTS: dict[str, float] = {
     "alpha": 2.0,
     "a1": 0.0073,
@@ -75,12 +86,12 @@ def friction_fit(name: str, mu):
 
 
 @dataclass(frozen=True)
-class MaterialParameters:
+class SunSundaresanParameters:
     """The full constant set of the model at one friction coefficient (or an array of them).
 
     Fields are floats, or arrays that broadcast together when ``mu`` is an
-    array. Build one with :func:`material_parameters`; change fields with
-    :meth:`replace`. Symbols follow spec §1: stress ``a1..a4``, friction
+    array. Build one with :func:`sun_sundaresan_parameters`; change fields with
+    :meth:`replace`. Symbols follow Sun & Sundaresan (2011): stress ``a1..a4``, friction
     ``b1, b2``, fabric ``c1..c3``, coordination ``d1..d3``, the pressure
     exponent ``alpha``, the jamming point ``Zc``, ``phi_c`` and
     ``f(phi) = Zc + beta1 (phi - phi_c)**beta2``.
@@ -112,14 +123,14 @@ class MaterialParameters:
         object.__setattr__(self, "is_scalar", scalar)
 
     @classmethod
-    def _of_floats(cls, fields: dict) -> MaterialParameters:
+    def _of_floats(cls, fields: dict) -> SunSundaresanParameters:
         """One case from a complete dict of float fields, without the checks of __init__
-        (internal: the fast path of :func:`material_parameters`)."""
+        (internal: the fast path of :func:`sun_sundaresan_parameters`)."""
         obj = object.__new__(cls)
         obj.__dict__.update(fields, is_scalar=True)
         return obj
 
-    def replace(self, **changes) -> MaterialParameters:
+    def replace(self, **changes) -> SunSundaresanParameters:
         """Return a copy with some fields changed (unknown names are refused)."""
         _check_override_names(changes)
         clean = {
@@ -149,7 +160,7 @@ class MaterialParameters:
 
 
 PARAMETER_NAMES = tuple(
-    f.name for f in dataclasses.fields(MaterialParameters) if f.init and f.name != "mu"
+    f.name for f in dataclasses.fields(SunSundaresanParameters) if f.init and f.name != "mu"
 )
 
 
@@ -181,7 +192,7 @@ def check_mu(mu) -> np.ndarray:
     return arr
 
 
-def material_parameters(mu, **overrides) -> MaterialParameters:
+def sun_sundaresan_parameters(mu, **overrides) -> SunSundaresanParameters:
     """The model constants at friction coefficient ``mu``, with optional overrides.
 
     Parameters
@@ -191,19 +202,19 @@ def material_parameters(mu, **overrides) -> MaterialParameters:
         from DEM for ``0 <= mu <= 1``; larger values are extrapolated with an
         :class:`~hopperflow.ExtrapolationWarning`.
     **overrides : float
-        Any field of :class:`MaterialParameters` (except ``mu``) to replace
+        Any field of :class:`SunSundaresanParameters` (except ``mu``) to replace
         the fitted or fixed value, e.g. ``c3=90``.
 
     Returns
     -------
-    MaterialParameters
+    SunSundaresanParameters
 
     Examples
     --------
-    >>> p = material_parameters(0.3)
+    >>> p = sun_sundaresan_parameters(0.3)
     >>> round(p.a3, 4), round(p.b2, 4), round(p.phi_c, 4)
     (-1.293, -2.6355, 0.5949)
-    >>> material_parameters(0.3, c3=90.0).c3
+    >>> sun_sundaresan_parameters(0.3, c3=90.0).c3
     90.0
     """
     if type(mu) is float and MU_FIT_RANGE[0] <= mu <= MU_FIT_RANGE[1]:
@@ -215,11 +226,11 @@ def material_parameters(mu, **overrides) -> MaterialParameters:
         fields = {"mu": mu_val, **FIXED_CONSTANTS}
         for n, (x1, x2, x3) in FRICTION_FITS.items():
             fields[n] = x1 * math.exp(x2 * mu_val) + x3  # math.exp underflows to 0.0 quietly
-        base = MaterialParameters._of_floats(fields)
+        base = SunSundaresanParameters._of_floats(fields)
     else:
         with np.errstate(under="ignore"):
             fitted = {n: x1 * np.exp(x2 * arr) + x3 for n, (x1, x2, x3) in FRICTION_FITS.items()}
-        base = MaterialParameters(mu=arr, **FIXED_CONSTANTS, **fitted)
+        base = SunSundaresanParameters(mu=arr, **FIXED_CONSTANTS, **fitted)
     return base.replace(**overrides) if overrides else base
 
 
@@ -233,7 +244,7 @@ def load_parameter_file(path) -> dict[str, float]:
         c3 = 90.0
         b1 = 0.12
 
-    Returns the overrides as a dict, to pass to :func:`material_parameters`
+    Returns the overrides as a dict, to pass to :func:`sun_sundaresan_parameters`
     or as ``params=`` to :func:`hopperflow.solve`.
     """
     p = Path(path)
@@ -267,17 +278,17 @@ def load_parameter_file(path) -> dict[str, float]:
     return out
 
 
-def resolve_parameters(mu, params=None) -> MaterialParameters:
-    """``params`` may be None, a MaterialParameters or a mapping of overrides at ``mu``."""
+def resolve_parameters(mu, params=None) -> SunSundaresanParameters:
+    """``params`` may be None, a SunSundaresanParameters or a mapping of overrides at ``mu``."""
     if params is None:
-        return material_parameters(mu)
-    if isinstance(params, MaterialParameters):
+        return sun_sundaresan_parameters(mu)
+    if isinstance(params, SunSundaresanParameters):
         return params
     try:
         overrides = dict(params)
     except (TypeError, ValueError):
         raise InputError(
-            "params must be a MaterialParameters or a mapping of "
+            "params must be a SunSundaresanParameters or a mapping of "
             f"overrides; got {type(params).__name__}"
         ) from None
-    return material_parameters(mu, **overrides)
+    return sun_sundaresan_parameters(mu, **overrides)

@@ -9,10 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from ._io import output_dir, write_text_atomic
-from .radial import flow_rate
-from .reproduce import ALPHA_PAPER, HGT_V_HAT_PAPER, MU_PAPER, Reproduction, open_choices
+from .. import __version__
+from .._io import output_dir, write_text_atomic
+from ..radial import flow_rate
+from . import figures as paper_figures
+from .sun_sundaresan_2012 import ALPHA_PAPER, MU_PAPER, Reproduction, hgt_rows, open_choices
 
 FIGURE_CAPTIONS = {
     "figure2": (
@@ -27,22 +28,30 @@ FIGURE_CAPTIONS = {
 }
 
 
-def build_figures(rep: Reproduction, mu_grid=None, r1=None) -> dict:
-    """The three figures as matplotlib Figures, keyed ``figure2, figure3, flow_rate``."""
-    from . import plotting
+def build_figures(by_mu, overrides=None, mu_grid=None) -> dict:
+    """The three figures as matplotlib Figures, keyed ``figure2, figure3, flow_rate``.
+
+    ``by_mu`` maps the friction coefficients 0.1, 0.3 and 1.0 to ``{model: solution}``
+    (as :func:`~hopperflow.validation.sun_sundaresan_2012.solutions` gives, for a cone or
+    a wedge); ``overrides`` are the material-constant overrides they were made with.
+    """
+    from .. import plotting
+    from ..radial import MODELS
 
     mu = np.linspace(0.0, 1.0, 101) if mu_grid is None else np.asarray(mu_grid, dtype=float)
-    r1 = rep.main["nsd"].r1 if r1 is None else r1
-    V = {m: flow_rate(mu, m, r1=r1, params=rep.overrides) for m in ("nsd", "no-nsd", "hgt")}
+    main = by_mu[MU_PAPER]
+    any_sol = next(iter(main.values()))
+    geometry, r1 = any_sol.geometry, any_sol.r1
+    V = {m: flow_rate(mu, m, r1=r1, params=overrides, geometry=geometry) for m in MODELS}
     return {
-        "figure2": plotting.figure2(rep.main),
-        "figure3": plotting.figure3(rep.solutions),
-        "flow_rate": plotting.flow_rate_figure(mu, V, ALPHA_PAPER),
+        "figure2": paper_figures.figure2(main),
+        "figure3": paper_figures.figure3(by_mu),
+        "flow_rate": plotting.flow_rate_figure(mu, V, geometry=geometry),
     }
 
 
 def write_figures(figures: dict, out, formats=("png", "pdf")) -> list[Path]:
-    from .plotting import save_figure
+    from ..plotting import save_figure
 
     out = output_dir(out)
     paths = []
@@ -54,7 +63,7 @@ def write_figures(figures: dict, out, formats=("png", "pdf")) -> list[Path]:
 def _png_bytes(fig) -> bytes:
     from matplotlib import rc_context
 
-    from .plotting import STYLE
+    from ..plotting import STYLE
 
     buf = io.BytesIO()
     with rc_context(STYLE):
@@ -66,6 +75,7 @@ def _rows(rep: Reproduction):
     for r in rep.rows:
         p = r.published
         yield (
+            f"{p.mu:g}",
             p.quantity,
             p.model,
             p.printed,
@@ -74,19 +84,47 @@ def _rows(rep: Reproduction):
             f"{p.tolerance:g}",
             "ok" if r.ok else "MISS",
         )
-    hgt = rep.main["hgt"]
-    yield (
-        "V_hat",
-        "hgt",
-        f"{HGT_V_HAT_PAPER:g}",
-        f"{hgt.V_hat:.4f}",
-        f"{rep.hgt_gap:+.4f}",
-        "-",
-        "gap, not counted",
-    )
+    for mu, value in hgt_rows(rep):
+        yield (
+            f"{mu:g}",
+            "V_hat",
+            "hgt",
+            f"{value:g}",
+            f"{rep.solutions[mu]['hgt'].V_hat:.4f}",
+            f"{rep.hgt_gaps[mu]:+.4f}",
+            "-",
+            "gap, not counted",
+        )
 
 
-HEADER = ("quantity", "model", "published", "computed", "difference", "tolerance", "status")
+HEADER = ("mu", "quantity", "model", "published", "computed", "difference", "tolerance", "status")
+
+
+def provenance(rep: Reproduction) -> list[tuple[str, str]]:
+    """What a reader needs to reproduce the report: versions, date, the constants used."""
+    import datetime
+    import platform
+
+    import matplotlib
+    import scipy
+
+    rows = [
+        ("date (UTC)", datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")),
+        ("hopperflow", __version__),
+        ("Python", platform.python_version()),
+        ("numpy", np.__version__),
+        ("scipy", scipy.__version__),
+        ("matplotlib", matplotlib.__version__),
+        (
+            "overrides",
+            ", ".join(f"{k} = {v:g}" for k, v in (rep.overrides or {}).items()) or "none",
+        ),
+    ]
+    for mu in sorted(rep.solutions):
+        consts = rep.solutions[mu]["nsd"].params.as_dict()
+        text = ", ".join(f"{k} = {v:.6g}" for k, v in consts.items() if k != "mu")
+        rows.append((f"constants at mu = {mu:g}", text))
+    return rows
 
 
 def markdown(rep: Reproduction, figure_files: dict[str, str]) -> str:
@@ -96,8 +134,8 @@ def markdown(rep: Reproduction, figure_files: dict[str, str]) -> str:
         "# hopperflow reproduction report",
         "",
         f"Sun & Sundaresan, *Radial hopper flow prediction using a constitutive model with "
-        f"microstructure evolution* (arXiv:1207.1751): mu = {MU_PAPER}, conical hopper of "
-        f"half-angle {ALPHA_PAPER:g} deg, r1 = {m.r1:g}, phi = {m.phi:.4f}. "
+        f"microstructure evolution* (arXiv:1207.1751): mu = 0.1, {MU_PAPER}, 1.0, conical "
+        f"hopper of half-angle {ALPHA_PAPER:g} deg, r1 = {m.r1:g}, phi = {m.phi:.4f}. "
         f"Computed by hopperflow {__version__}.",
         "",
         "## Published and computed values",
@@ -113,6 +151,10 @@ def markdown(rep: Reproduction, figure_files: dict[str, str]) -> str:
     ]
     lines += ["", "## Choices the paper leaves open", "", "| choice | value used |", "|---|---|"]
     lines += [f"| {_md(name)} | {_md(text)} |" for name, text in open_choices(rep)]
+    if rep.notes:
+        lines += ["", "## Notes", ""] + [f"- {_md(n)}" for n in rep.notes]
+    lines += ["", "## Provenance", "", "| item | value |", "|---|---|"]
+    lines += [f"| {_md(name)} | {_md(text)} |" for name, text in provenance(rep)]
     lines += ["", "## Figures", ""]
     for name, file in figure_files.items():
         lines += [f"![{name}]({file})", "", FIGURE_CAPTIONS[name], ""]
@@ -170,8 +212,8 @@ def html_report(rep: Reproduction, figures: dict) -> str:
     for row in _rows(rep):
         status = row[-1]
         cls = "ok" if status == "ok" else ("miss" if status == "MISS" else "")
-        cells = [f"<td>{e(row[0])}</td>", f"<td>{e(row[1])}</td>"]
-        cells += [f'<td class="num">{e(x)}</td>' for x in row[2:6]]
+        cells = [f"<td>{e(x)}</td>" for x in row[:3]]
+        cells += [f'<td class="num">{e(x)}</td>' for x in row[3:7]]
         cells.append(f'<td class="{cls}">{e(status)}</td>')
         parts.append("<tr>" + "".join(cells) + "</tr>")
     parts += [
@@ -192,6 +234,14 @@ def html_report(rep: Reproduction, figures: dict) -> str:
         '<table id="choices"><thead><tr><th>choice</th><th>value used</th></tr></thead><tbody>',
     ]
     parts += [f"<tr><td>{e(n)}</td><td>{e(t)}</td></tr>" for n, t in open_choices(rep)]
+    parts.append("</tbody></table>")
+    if rep.notes:
+        parts += ["<h2>Notes</h2>", "<ul>", *(f"<li>{e(n)}</li>" for n in rep.notes), "</ul>"]
+    parts += [
+        "<h2>Provenance</h2>",
+        '<table id="provenance"><tbody>',
+    ]
+    parts += [f"<tr><td>{e(n)}</td><td>{e(t)}</td></tr>" for n, t in provenance(rep)]
     parts += ["</tbody></table>", "<h2>Figures</h2>"]
     for name, fig in figures.items():
         data = base64.b64encode(_png_bytes(fig)).decode("ascii")
@@ -208,7 +258,7 @@ def html_report(rep: Reproduction, figures: dict) -> str:
 def write_report(rep: Reproduction, out, formats=("png", "pdf", "svg")) -> list[Path]:
     """Write the figures, ``report.md`` and a self-contained ``report.html`` into ``out``."""
     out = output_dir(out)
-    figures = build_figures(rep)
+    figures = build_figures(rep.solutions, rep.overrides)
     paths = write_figures(figures, out, formats)
     fig_files = {
         name: f"{name}.png" if "png" in formats else f"{name}.{formats[0]}" for name in figures

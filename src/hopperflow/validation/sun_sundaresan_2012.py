@@ -1,25 +1,40 @@
-"""Reproduce the paper's mu = 0.3, 30-degree-hopper results (spec §3).
+"""Reproduce the published results of Sun & Sundaresan (2012) for the 30-degree cone.
 
-Published numbers are from Sun & Sundaresan, arXiv:1207.1751, as restated
-in ``spec/model.md`` §3. Each has the tolerance of about one unit in its last
-printed digit: 0.002 for V_hat and f, 0.05 for K (printed to one decimal),
-0.005 for C (two decimals).
+Published numbers: the mu = 0.3 results of the paper's Table and Figure 2 (flow rates,
+K at the outlet, f at the top and the outlet, C), and the flow rates at mu = 0.1 and
+1.0 of its Figure 3 and text, with the NSD gain in V_hat ("from about 11 % to 26 %").
+Each has the tolerance of about one unit in its last printed digit: 0.002 for V_hat
+and f (0.02 for the HGT 1.83), 0.05 for K (printed to one decimal), 0.005 for C (two
+decimals) and for the gains (whole per cent). HGT's published flow rates do not
+follow from the literal mean K; they are reported with their gap, not counted.
+
+References
+----------
+Sun, J. & Sundaresan, S. (2012). Radial hopper flow prediction using a constitutive
+model with microstructure evolution. arXiv:1207.1751; Powder Technol. 242 (2013) 81-85.
+
+Potapov, A. V. & Campbell, C. S. (1996). Computer simulation of hopper flow.
+Phys. Fluids 8, 2884-2894. doi:10.1063/1.869069
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import radial
-from .discharge import beverloo_coefficient
-from .radial import R1_DEFAULT, RadialSolution, solve
+from .. import radial
+from ..discharge import beverloo_coefficient
+from ..errors import UnboundedFlowWarning
+from ..radial import R1_DEFAULT, RadialSolution, solve
 
 MU_PAPER = 0.3
 ALPHA_PAPER = 30.0
 MU_OTHERS = (0.1, 1.0)
 HGT_V_HAT_PAPER = 1.992
+#: HGT flow rates as published (mu -> V_hat): reported with their gap, not counted.
+HGT_PUBLISHED = {0.1: 2.545, 0.3: HGT_V_HAT_PAPER, 1.0: 1.83}
 DEM_F_RANGE = (0.150, 0.389)  # Potapov & Campbell (1996), 30 deg, polydisperse mu = 0.3
 
 
@@ -31,6 +46,7 @@ class Published:
     tolerance: float
     decimals: int
     note: str = ""
+    mu: float = MU_PAPER
 
     @property
     def printed(self) -> str:
@@ -49,6 +65,12 @@ PUBLISHED = (
     Published("f_bottom", "no-nsd", 0.382, 0.002, 3),
     Published("f_bottom", "nsd", 0.300, 0.002, 3),
     Published("C_small_angle", "no-nsd", 1.22, 0.005, 2, "paper: C >= 1.22 from V_hat = 1.550"),
+    Published("V_hat", "no-nsd", 2.161, 0.002, 3, "Figure 3", mu=0.1),
+    Published("V_hat", "nsd", 2.403, 0.002, 3, "Figure 3", mu=0.1),
+    Published("V_hat", "no-nsd", 1.365, 0.002, 3, "Figure 3", mu=1.0),
+    Published("V_hat", "nsd", 1.718, 0.002, 3, "Figure 3", mu=1.0),
+    Published("NSD_gain", "nsd", 0.11, 0.005, 2, "V_hat(NSD)/V_hat(no NSD) - 1", mu=0.1),
+    Published("NSD_gain", "nsd", 0.26, 0.005, 2, "V_hat(NSD)/V_hat(no NSD) - 1", mu=1.0),
 )
 
 
@@ -101,7 +123,7 @@ def infer_r1() -> R1Inference:
     """
     ranges, point = [], {}
     for p in PUBLISHED:
-        if p.quantity != "V_hat":
+        if p.quantity != "V_hat" or p.mu != MU_PAPER:
             continue
         point[p.model] = _r1_for(p.model, p.value)
         ranges.append(
@@ -116,7 +138,7 @@ def hgt_K_for_V_hat(V_hat: float, r1: float = R1_DEFAULT) -> float:
     """The constant K whose HGT flow rate is ``V_hat`` (to locate the paper's HGT number)."""
     from scipy.optimize import brentq
 
-    from .hourglass import hgt_flow_rate
+    from ..radial.hourglass import hgt_flow_rate
 
     return brentq(lambda K: hgt_flow_rate(K, r1) - V_hat, 1.0, 20.0, xtol=1e-12)
 
@@ -130,6 +152,8 @@ class Reproduction:
     hgt_gap: float
     hgt_K_paper: float
     overrides: dict | None = None  # material-constant overrides the run was made with
+    hgt_gaps: dict | None = None  # mu -> computed minus published HGT V_hat
+    notes: tuple[str, ...] = ()  # warnings raised by the solutions, labelled
 
     @property
     def main(self) -> dict[str, RadialSolution]:
@@ -142,6 +166,8 @@ class Reproduction:
 
 def _value(sols, p: Published) -> float:
     sol = sols[p.model]
+    if p.quantity == "NSD_gain":
+        return sols["nsd"].V_hat / sols["no-nsd"].V_hat - 1
     if p.quantity == "C_small_angle":
         return float(beverloo_coefficient(sol.V_hat, ALPHA_PAPER, "small-angle"))
     return float(getattr(sol, p.quantity))
@@ -262,14 +288,9 @@ def run(r1: float = R1_DEFAULT, phi=None, params=None) -> Reproduction:
 
     ``params`` is an optional mapping of material-constant overrides, applied at each mu.
     """
-    sols = {
-        mu: {
-            model: solve(mu, model, r1=r1, phi=phi, params=params)
-            for model in ("nsd", "no-nsd", "hgt")
-        }
-        for mu in sorted((MU_PAPER, *MU_OTHERS))
-    }
-    rows = tuple(Row(p, _value(sols[MU_PAPER], p)) for p in PUBLISHED)
+    notes: list[str] = []
+    sols = solutions(r1=r1, phi=phi, params=params, notes=notes)
+    rows = tuple(Row(p, _value(sols[p.mu], p)) for p in PUBLISHED)
     hgt = sols[MU_PAPER]["hgt"]
     return Reproduction(
         solutions=sols,
@@ -279,7 +300,28 @@ def run(r1: float = R1_DEFAULT, phi=None, params=None) -> Reproduction:
         hgt_gap=hgt.V_hat - HGT_V_HAT_PAPER,
         hgt_K_paper=hgt_K_for_V_hat(HGT_V_HAT_PAPER, r1),
         overrides=None if params is None else dict(params),
+        hgt_gaps={mu: sols[mu]["hgt"].V_hat - v for mu, v in HGT_PUBLISHED.items()},
+        notes=tuple(notes),
     )
+
+
+def solutions(geometry=None, r1: float = R1_DEFAULT, phi=None, params=None, notes=None):
+    """``{mu: {model: RadialSolution}}`` at the paper's mu = 0.1, 0.3, 1.0 for every model
+    of :data:`hopperflow.MODELS` (the paper's 30-degree cone by default, or a wedge).
+
+    With a list ``notes``, the warnings of the solutions (e.g. K below the smooth-wall
+    limit) are appended to it, labelled by mu and model, instead of being issued."""
+    out = {}
+    for mu in sorted((MU_PAPER, *MU_OTHERS)):
+        out[mu] = {}
+        for model in radial.MODELS:
+            with warnings.catch_warnings(record=notes is not None) as caught:
+                if notes is not None:
+                    warnings.simplefilter("always", UnboundedFlowWarning)
+                out[mu][model] = solve(mu, model, r1=r1, phi=phi, params=params, geometry=geometry)
+            for w in caught or ():
+                notes.append(f"mu = {mu:g}, {model}: {w.message}")
+    return out
 
 
 def open_choices(rep: Reproduction) -> list[tuple[str, str]]:
@@ -316,27 +358,33 @@ def _fraction_above(sol: RadialSolution, K: float) -> float:
     return 100.0 * float(np.mean(sol.K > K))
 
 
+def hgt_rows(rep: Reproduction):
+    """``(mu, published HGT V_hat)`` for every mu of the run that the paper gives HGT at."""
+    return [(mu, HGT_PUBLISHED[mu]) for mu in sorted(rep.solutions) if mu in HGT_PUBLISHED]
+
+
 def format_text(rep: Reproduction) -> str:
     lines = [
-        f"hopperflow reproduce: Sun & Sundaresan (arXiv:1207.1751), mu = {MU_PAPER}, "
+        "hopperflow reproduce: Sun & Sundaresan (arXiv:1207.1751), "
+        f"mu = {', '.join(f'{mu:g}' for mu in sorted(rep.solutions))}, "
         f"alpha = {ALPHA_PAPER:g} deg",
         "",
     ]
     lines.append(
-        f"{'quantity':<15}{'model':<8}{'published':>10}{'computed':>11}{'diff':>10}"
+        f"{'mu':<5}{'quantity':<15}{'model':<8}{'published':>10}{'computed':>11}{'diff':>10}"
         f"{'tol':>8}  status"
     )
     for r in rep.rows:
         p = r.published
         lines.append(
-            f"{p.quantity:<15}{p.model:<8}{p.printed:>10}{r.computed:>11.4f}"
+            f"{p.mu:<5g}{p.quantity:<15}{p.model:<8}{p.printed:>10}{r.computed:>11.4f}"
             f"{r.difference:>+10.4f}{p.tolerance:>8.3f}  {'ok' if r.ok else 'MISS'}"
         )
-    hgt = rep.main["hgt"]
-    lines.append(
-        f"{'V_hat':<15}{'hgt':<8}{HGT_V_HAT_PAPER:>10.3f}{hgt.V_hat:>11.4f}"
-        f"{rep.hgt_gap:>+10.4f}{'-':>8}  gap (not counted, see below)"
-    )
+    for mu, value in hgt_rows(rep):
+        lines.append(
+            f"{mu:<5g}{'V_hat':<15}{'hgt':<8}{value:>10g}{rep.solutions[mu]['hgt'].V_hat:>11.4f}"
+            f"{rep.hgt_gaps[mu]:>+10.4f}{'-':>8}  gap (not counted, see below)"
+        )
     lines += ["", "qualitative findings"]
     for c in rep.checks:
         lines.append(f"  [{'pass' if c.passed else 'FAIL'}] {c.finding}")
@@ -347,6 +395,9 @@ def format_text(rep: Reproduction) -> str:
         f"NSD {f_nsd.f_top:.3f} -> {f_nsd.f_bottom:.3f}; DEM (Potapov & Campbell 1996) "
         f"{DEM_F_RANGE[0]:.3f} -> {DEM_F_RANGE[1]:.3f}"
     )
+    if rep.notes:
+        lines += ["", "notes"]
+        lines += [f"  {n}" for n in rep.notes]
     lines += ["", "choices the paper leaves open"]
     lines += [f"  {name}: {text}" for name, text in open_choices(rep)]
     n_miss = sum(not r.ok for r in rep.rows)
@@ -365,6 +416,7 @@ def to_dict(rep: Reproduction) -> dict:
         "ok": rep.ok,
         "published": [
             {
+                "mu": r.published.mu,
                 "quantity": r.published.quantity,
                 "model": r.published.model,
                 "published": r.published.value,
@@ -381,11 +433,21 @@ def to_dict(rep: Reproduction) -> dict:
             "gap": rep.hgt_gap,
             "K_used": rep.main["hgt"].hgt_K,
             "K_matching_published": rep.hgt_K_paper,
+            "by_mu": {
+                f"{mu:g}": {
+                    "published": value,
+                    "computed": rep.solutions[mu]["hgt"].V_hat,
+                    "gap": rep.hgt_gaps[mu],
+                    "K_used": rep.solutions[mu]["hgt"].hgt_K,
+                }
+                for mu, value in hgt_rows(rep)
+            },
         },
         "checks": [
             {"finding": c.finding, "passed": c.passed, "detail": c.detail} for c in rep.checks
         ],
         "open_choices": dict(open_choices(rep)),
+        "notes": list(rep.notes),
         "models": {
             f"{mu:g}": {k: s.summary() for k, s in d.items()} for mu, d in rep.solutions.items()
         },

@@ -1,0 +1,108 @@
+"""BibTeX for the papers behind each model, correlation and parameter set.
+
+``hopperflow --cite COMMAND ...`` prints the entries a run of that command would use;
+:func:`bibtex` gives them from Python.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from .errors import InputError
+
+#: BibTeX entries by key.
+ENTRIES: dict[str, str] = {
+    "hopperflow": """@software{hopperflow,
+  title = {hopperflow: hopper discharge from a microstructural constitutive model},
+  author = {{hopperflow developers}},
+  version = {0.1.0},
+  year = {2026}
+}""",
+    "sun_sundaresan_2011": """@article{sun_sundaresan_2011,
+  author = {Sun, Jin and Sundaresan, Sankaran},
+  title = {A constitutive model with microstructure evolution for flow of
+           rate-independent granular materials},
+  journal = {Journal of Fluid Mechanics},
+  volume = {682},
+  pages = {590--616},
+  year = {2011},
+  doi = {10.1017/jfm.2011.251}
+}""",
+    "sun_sundaresan_2012": """@article{sun_sundaresan_2012,
+  author = {Sun, Jin and Sundaresan, Sankaran},
+  title = {Radial hopper flow prediction using a constitutive model with
+           microstructure evolution},
+  journal = {Powder Technology},
+  volume = {242},
+  pages = {81--85},
+  year = {2013},
+  eprint = {1207.1751},
+  archivePrefix = {arXiv}
+}""",
+    "savage_1965": """@article{savage_1965,
+  author = {Savage, S. B.},
+  title = {The mass flow of granular materials derived from coupled velocity-stress fields},
+  journal = {British Journal of Applied Physics},
+  volume = {16},
+  number = {12},
+  pages = {1885--1888},
+  year = {1965},
+  doi = {10.1088/0508-3443/16/12/311}
+}""",
+    "davidson_nedderman_1973": """@article{davidson_nedderman_1973,
+  author = {Davidson, J. F. and Nedderman, R. M.},
+  title = {The hour-glass theory of hopper flow},
+  journal = {Transactions of the Institution of Chemical Engineers},
+  volume = {51},
+  pages = {29--35},
+  year = {1973}
+}""",
+    "nedderman_1992": """@book{nedderman_1992,
+  author = {Nedderman, R. M.},
+  title = {Statics and Kinematics of Granular Materials},
+  publisher = {Cambridge University Press},
+  year = {1992},
+  doi = {10.1017/CBO9780511600043}
+}""",
+    "brennen_pearce_1978": """@article{brennen_pearce_1978,
+  author = {Brennen, C. and Pearce, J. C.},
+  title = {Granular material flow in two-dimensional hoppers},
+  journal = {Journal of Applied Mechanics},
+  volume = {45},
+  number = {1},
+  pages = {43--50},
+  year = {1978},
+  doi = {10.1115/1.3424271}
+}""",
+    "beverloo_1961": """@article{beverloo_1961,
+  author = {Beverloo, W. A. and Leniger, H. A. and van de Velde, J.},
+  title = {The flow of granular solids through orifices},
+  journal = {Chemical Engineering Science},
+  volume = {15},
+  number = {3--4},
+  pages = {260--269},
+  year = {1961},
+  doi = {10.1016/0009-2509(61)85030-6}
+}""",
+    "potapov_campbell_1996": """@article{potapov_campbell_1996,
+  author = {Potapov, A. V. and Campbell, C. S.},
+  title = {Computer simulation of hopper flow},
+  journal = {Physics of Fluids},
+  volume = {8},
+  number = {11},
+  pages = {2884--2894},
+  year = {1996},
+  doi = {10.1063/1.869069}
+}""",
+}
+
+
+def bibtex(keys: Iterable[str]) -> str:
+    """The BibTeX entries for ``keys`` (hopperflow itself first), each once, in order."""
+    seen = ["hopperflow"]
+    for key in keys:
+        if key not in ENTRIES:
+            raise InputError(f"unknown reference {key!r}; known: " + ", ".join(ENTRIES))
+        if key not in seen:
+            seen.append(key)
+    return "\n\n".join(ENTRIES[k] for k in seen) + "\n"

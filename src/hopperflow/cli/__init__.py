@@ -1,0 +1,102 @@
+"""Command line: ``hopperflow COMMAND [options]``, one module per command.
+
+A thin layer over the library. Exit status: 0 success; 1 a reproduction missed a
+published number; 2 bad input (one line on stderr naming it and what is allowed);
+3 a solver failure (one line); 130 interrupted. ``hopperflow --cite COMMAND ...``
+prints the BibTeX of what that command would use, without running it.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+
+from ..errors import InputError, SolverError
+from . import _common, discharge, figures, fit, point, reproduce, solve, sweep
+
+#: The command modules, in the order ``--help`` lists them; each has ``add_parser(sub)``.
+COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point)
+
+EPILOG = (
+    "exit status: 0 success, 1 a published number missed (reproduce), 2 bad input, "
+    "3 solver failure, 130 interrupted"
+)
+
+
+def build_parser():
+    from .. import __version__
+
+    parser = _common.Parser(
+        prog="hopperflow",
+        description="Hopper discharge: the Sun & Sundaresan microstructural model in the "
+        "radial flow of conical and wedge hoppers, beside hour-glass theory and Beverloo.",
+        epilog=EPILOG,
+    )
+    parser.add_argument("--version", action="version", version=f"hopperflow {__version__}")
+    parser.add_argument(
+        "--cite",
+        action="store_true",
+        help="print BibTeX for what the command would use, instead of running it",
+    )
+    sub = parser.add_subparsers(
+        dest="command", parser_class=_common.Parser, metavar="COMMAND", title="commands"
+    )
+    for module in COMMANDS:
+        module.add_parser(sub)
+    return parser
+
+
+def _run(argv) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        if args.cite:
+            from ..citations import bibtex
+
+            sys.stdout.write(bibtex(["sun_sundaresan_2011", "sun_sundaresan_2012"]))
+            return 0
+        parser.print_help()
+        return 2
+    if args.cite:
+        from ..citations import bibtex
+
+        sys.stdout.write(bibtex(args.references(args)))
+        return 0
+    return args.run(args)
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``hopperflow`` command; returns the exit status."""
+
+    def one_line_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"hopperflow: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = one_line_warning
+        # numpy's floating-point RuntimeWarnings are not for the user: every result is
+        # checked for finiteness, and a non-finite one ends in the one-line error below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            return _run(argv)
+        except InputError as exc:
+            msg = str(exc)
+            print(
+                msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}",
+                file=sys.stderr,
+            )
+            return 2
+        except (SolverError, FloatingPointError, OverflowError) as exc:
+            detail = (
+                str(exc)
+                if isinstance(exc, SolverError)
+                else (
+                    f"floating-point {exc.__class__.__name__}: the inputs lie outside the range "
+                    "the solver handles"
+                )
+            )
+            print(f"hopperflow: error: {detail}", file=sys.stderr)
+            return 3
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

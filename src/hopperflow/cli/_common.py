@@ -1,0 +1,139 @@
+"""Pieces shared by the command modules: option types, shared options, JSON output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..errors import InputError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: error: {message}")
+
+
+def number(text: str) -> float:
+    """A float option; a one-line error for anything else."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def model_choices() -> tuple[str, ...]:
+    from ..radial import MODELS
+
+    return ("all", *MODELS)
+
+
+def models_of(arg: str) -> list[str]:
+    from ..radial import MODELS
+
+    choices = model_choices()
+    if arg not in choices:
+        raise InputError(f"unknown model {arg!r}; allowed: " + ", ".join(choices))
+    return list(MODELS) if arg == "all" else [arg]
+
+
+def add_model_option(p, default: str = "all", allow_all: bool = True) -> None:
+    from ..radial import MODELS
+
+    names = ("all", *MODELS) if allow_all else tuple(MODELS)
+    p.add_argument(
+        "--model",
+        default=default,
+        metavar="{" + ",".join(names) + "}",
+        help=f"model(s) to use (default: {default})",
+    )
+
+
+def add_geometry_option(p) -> None:
+    p.add_argument(
+        "--geometry",
+        default="cone",
+        metavar="{cone,wedge}",
+        help="hopper geometry: conical, or a wedge with a slot outlet (default: cone)",
+    )
+
+
+def add_params_option(p) -> None:
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        default=None,
+        help="TOML file of material-constant overrides (name = value)",
+    )
+
+
+def add_hgt_options(p) -> None:
+    """The mutually exclusive options of the HGT model."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--hgt-k",
+        type=number,
+        default=None,
+        dest="hgt_K",
+        help="HGT constant K (default: mean of the NSD K profile)",
+    )
+    g.add_argument(
+        "--hgt-delta",
+        type=number,
+        default=None,
+        dest="hgt_delta",
+        help="HGT internal friction angle [deg], K = (1+sin d)/(1-sin d)",
+    )
+
+
+#: Command-line spelling of each model option.
+OPTION_FLAGS = {"hgt_K": "--hgt-k", "hgt_delta": "--hgt-delta"}
+
+
+def model_options(args, models) -> dict:
+    """The model options given on the command line; refuse those no chosen model takes."""
+    from ..radial import MODELS
+
+    given = {k: getattr(args, k, None) for k in OPTION_FLAGS}
+    given = {k: v for k, v in given.items() if v is not None}
+    for key in given:
+        if not any(key in MODELS[m].options for m in models):
+            owners = [m for m in MODELS if key in MODELS[m].options]
+            raise InputError(
+                f"{OPTION_FLAGS[key]} applies to model {'/'.join(owners)} only, "
+                f"not {', '.join(repr(m) for m in models)}"
+            )
+    return given
+
+
+def params_of(args):
+    if getattr(args, "params", None) is None:
+        return None
+    from ..materials.sun_sundaresan import load_parameter_file
+
+    return load_parameter_file(args.params)
+
+
+def geometry_of(args, alpha=None, length=None):
+    """The geometry object named by ``--geometry``, with the half-angle and slot length."""
+    from ..geometry import GEOMETRIES, Wedge
+
+    name = args.geometry
+    if name not in GEOMETRIES:
+        raise InputError(f"unknown geometry {name!r}; allowed: cone, wedge")
+    cls = GEOMETRIES[name]
+    kwargs = {} if alpha is None else {"half_angle_deg": alpha}
+    if length is not None:
+        if cls is not Wedge:
+            raise InputError("--length is the slot length of a wedge; a cone has none")
+        kwargs["length"] = length
+    return cls(**kwargs)
+
+
+def print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=False))
+
+
+def fmt(x) -> str:
+    return "-" if x is None else f"{x:.4f}"

@@ -1,0 +1,118 @@
+"""``hopperflow point``: a material-point run of the 3-D model under a preset flow."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ._common import number, params_of, print_json
+
+HELP = "material-point run of the 3-D model under a preset flow"
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("point", help=HELP, description=HELP + ".")
+    p.add_argument(
+        "--flow", required=True, metavar="{simple-shear,conical-radial,plane-radial,compression}"
+    )
+    p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
+    p.add_argument("--strain", type=number, default=20.0, help="total strain (default 20)")
+    p.add_argument("--phi", type=number, default=None, help="volume fraction (phi_c + 0.005)")
+    p.add_argument("--Z0", type=number, default=None, help="initial Z (default f(phi))")
+    p.add_argument("--no-nsd", action="store_true", help="drop the normal-stress terms")
+    p.add_argument("--norm", default="half", metavar="{half,full}", help="norm of |A|, |S|")
+    p.add_argument("--stiffness", type=number, default=1.0, help="particle k [N/m] (1)")
+    p.add_argument("--diameter", type=number, default=1.0, help="particle d [m] (1)")
+    p.add_argument("--params", metavar="FILE", default=None)
+    p.add_argument("--points", type=int, default=201, help="output points (201)")
+    p.add_argument("--out", metavar="FILE.csv", default=None, help="time series as CSV")
+    p.add_argument("--plot", metavar="FILE", default=None, help="figure (.png, .pdf, .svg)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+    p.set_defaults(run=run, references=references)
+
+
+def references(args) -> list[str]:
+    return ["sun_sundaresan_2011"]
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from .. import point
+
+    if args.out is not None and not args.out.endswith(".csv"):
+        raise InputError(f"--out must end in .csv; got {args.out!r}")
+    if args.plot is not None and Path(args.plot).suffix.lstrip(".") not in ("png", "pdf", "svg"):
+        raise InputError(f"--plot must end in .png, .pdf or .svg; got {args.plot!r}")
+    for target in (args.out, args.plot):
+        if target is not None and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"output directory of {target!r} does not exist")
+    res = point.simulate(
+        args.flow,
+        args.strain,
+        args.mu,
+        params_of(args),
+        nsd=not args.no_nsd,
+        Z0=args.Z0,
+        phi0=args.phi,
+        stiffness=args.stiffness,
+        diameter=args.diameter,
+        norm=args.norm,
+        n_out=args.points,
+    )
+    if args.out is not None:
+        from .._io import write_text_atomic
+
+        cols = res.columns()
+        lines = [",".join(cols)]
+        lines += [
+            ",".join(map(repr, row))
+            for row in zip(*(c.tolist() for c in cols.values()), strict=True)
+        ]
+        write_text_atomic(args.out, "\n".join(lines) + "\n")
+    if args.plot is not None:
+        from ..plotting import plot_point, save_figure
+
+        path = Path(args.plot)
+        save_figure(plot_point(res), path.with_suffix(""), (path.suffix.lstrip("."),))
+    inputs = {
+        "flow": args.flow,
+        "mu": args.mu,
+        "strain": args.strain,
+        "nsd": not args.no_nsd,
+        "norm": args.norm,
+        "phi0": float(res.phi[0]),
+        "Z0": float(res.Z[0]),
+        "stiffness": args.stiffness,
+        "diameter": args.diameter,
+    }
+    final = res.final()
+    if args.json:
+        print_json({"inputs": inputs, "final": final})
+        return 0
+    print(
+        f"{args.flow}, mu = {args.mu:g}, strain = {args.strain:g}, "
+        f"{'with' if not args.no_nsd else 'without'} NSD, norm {args.norm}"
+    )
+    for key in (
+        "A_Shat",
+        "Z",
+        "phi",
+        "eta",
+        "mu_b",
+        "p",
+        "N1",
+        "N2",
+        "N1_over_p",
+        "N2_over_p",
+        "stress_ratio",
+    ):
+        print(f"  {key:<13}{final[key]: .6g}")
+    print(
+        "  A            "
+        + np.array2string(np.array(final["A"]), precision=5, suppress_small=True).replace(
+            "\n", "\n" + " " * 15
+        )
+    )
+    return 0
