@@ -39,9 +39,12 @@ def test_solve_json(capsys):
         "A_rr_bottom",
         "sigma_max",
         "r_at_sigma_max",
+        "Kz_top",
+        "Kz_bottom",
     }
     for m in data["models"].values():
         assert keys <= set(m)
+    assert data["models"]["nsd"]["Kz_bottom"] == pytest.approx(data["models"]["nsd"]["K_bottom"])
     assert data["models"]["hgt"]["K"] == pytest.approx(1.778, abs=5e-4)
     assert data["models"]["nsd"]["V_hat"] == pytest.approx(1.8678, abs=1e-4)
     assert data["inputs"]["r1"] == 10 and data["inputs"]["mu"] == 0.3
@@ -249,3 +252,103 @@ def test_non_finite_result_is_one_line_exit_3(capsys, tmp_path):
     (line,) = err.strip().splitlines()  # numpy's own warnings are not shown
     assert line.startswith("hopperflow: error: the stress ratio reaches K = 29.76")
     assert "underflows along the hopper" in line and "allowed:" in line
+
+
+def test_solve_wedge_json_contract(capsys):
+    code, out, err = run(capsys, "solve", "--mu", "0.3", "--geometry", "wedge", "--json")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert data["inputs"]["geometry"] == "wedge"
+    keys = {"V_hat", "K_top", "K_bottom", "f_top", "f_bottom", "A_rr_bottom", "sigma_max"}
+    keys |= {"r_at_sigma_max", "Kz_top", "Kz_bottom"}
+    for m in ("nsd", "no-nsd", "hgt"):
+        assert keys <= set(data["models"][m])
+    nsd = data["models"]["nsd"]
+    assert nsd["V_hat"] == pytest.approx(2.52997, abs=1e-5)
+    assert nsd["Kz_bottom"] != pytest.approx(nsd["K_bottom"])  # a prediction of its own
+    assert data["models"]["hgt"]["Kz_bottom"] is None
+
+
+def test_discharge_wedge_json(capsys):
+    argv = ["discharge", "--geometry", "wedge", "--mu", "0.3", "--alpha", "30"]
+    argv += ["--outlet-width", "0.1", "--length", "2", "--density", "2500", "--json"]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0
+    data = json.loads(out)
+    for m in ("nsd", "no-nsd", "hgt"):
+        row = data["models"][m]
+        assert {"W", "W_per_length", "C_exact", "C_small_angle"} <= set(row)
+        assert row["W"] == pytest.approx(2 * row["W_per_length"], rel=1e-14)
+        assert row["C_small_angle"] == pytest.approx(row["V_hat"], rel=1e-14)  # at 30 deg
+    assert data["beverloo"]["W"] > 0 and data["inputs"]["length"] == 2
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (
+            ["--outlet-diameter", "0.1", "--length", "1"],
+            "outlet diameter does not apply to a wedge",
+        ),
+        (["--outlet-width", "0.1"], "needs --length"),
+        (["--length", "1"], "needs its outlet width"),
+    ],
+)
+def test_discharge_wedge_bad_input(capsys, extra, needle):
+    argv = ["discharge", "--geometry", "wedge", "--mu", "0.3", "--alpha", "30"]
+    code, out, err = run(capsys, *argv, "--density", "2500", *extra)
+    assert code == 2 and out == "" and needle in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["solve", "--mu", "0.3", "--geometry", "slot"], "unknown geometry 'slot'"),
+        (
+            "discharge --mu 0.3 --alpha 30 --outlet-width 0.1 --density 2500".split(),
+            "outlet width does not apply to a cone",
+        ),
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--density", "2500"], "outlet diameter"),
+        (
+            "discharge --mu 0.3 --alpha 0 --outlet-diameter 0.1 --density 2500".split(),
+            "half-angle",
+        ),
+        (["sweep", "--mu", "0:1:3", "--model", "nsd", "--hgt-k", "2"], "--hgt-k applies"),
+        (["fit", "--C", "1.4", "--density", "2500"], "--density applies to a measured --W"),
+        (["fit", "--W", "20", "--density", "2500", "--geometry", "wedge"], "needs --length"),
+        (["figures", "--geometry", "slot"], "unknown geometry"),
+    ],
+)
+def test_geometry_bad_input_one_line_exit_2(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_wedge_sweep_and_fit(capsys):
+    code, out, _ = run(capsys, "sweep", "--mu", "0.3", "--model", "nsd", "--geometry", "wedge")
+    assert code == 0
+    row = out.splitlines()[1].split(",")
+    assert float(row[4]) == pytest.approx(2.52997, abs=1e-5)
+    code, out, _ = run(capsys, "fit", "--C", row[9], "--geometry", "wedge", "--json")
+    assert code == 0 and json.loads(out)["value"] == pytest.approx(0.3, abs=1e-9)
+
+
+def test_cite_prints_bibtex_of_what_the_command_uses(capsys):
+    code, out, _ = run(capsys, "--cite", "solve", "--mu", "0.3", "--model", "hgt")
+    assert code == 0
+    keys = [line.split("{")[1].rstrip(",") for line in out.splitlines() if line.startswith("@")]
+    assert keys[0] == "hopperflow"
+    assert {"sun_sundaresan_2011", "savage_1965", "davidson_nedderman_1973"} <= set(keys)
+    assert "doi = {10.1017/jfm.2011.251}" in out
+    argv = ["--cite", "discharge", "--mu", "0.3", "--geometry", "wedge", "--alpha", "30"]
+    code, out, _ = run(capsys, *argv, "--density", "2500")
+    assert code == 0 and "brennen_pearce_1978" in out and "beverloo_1961" in out
+
+
+def test_bare_command_lists_the_commands(capsys):
+    code, out, err = run(capsys)
+    assert code == 0 and err == ""
+    for command in ("solve", "discharge", "reproduce", "figures", "sweep", "fit", "point"):
+        assert command in out
+    assert "exit status" in out

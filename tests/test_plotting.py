@@ -114,3 +114,42 @@ def test_bad_format_and_quantity(sols, tmp_path):
         plotting.save_figure(figures.figure2(sols[0.3]), tmp_path / "x", ("jpg",))
     with pytest.raises(InputError, match="unknown quantity"):
         plotting.plot_profiles([sols[0.3]["nsd"]], ("Z",))
+
+
+def _pdf_page_size(path):
+    import re
+
+    box = re.search(rb"/MediaBox \[ *([\d.]+) ([\d.]+) ([\d.]+) ([\d.]+) *\]", path.read_bytes())
+    return float(box.group(3)) / 72, float(box.group(4)) / 72  # inches
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_every_paper_figure_is_one_column_wide(tmp_path, geometry):
+    from hopperflow.validation import sun_sundaresan_2012 as paper
+    from hopperflow.validation.report import build_figures, write_figures
+
+    paths = write_figures(build_figures(paper.solutions(geometry)), tmp_path, ("pdf",))
+    assert len(paths) == 3
+    for path in paths:
+        width, height = _pdf_page_size(path)
+        assert 3.3 < width <= plotting.COLUMN_WIDTH + 1e-6, path.name
+        assert height < 6.5
+
+
+def test_wedge_figure2_adds_the_out_of_plane_ratio():
+    sols = {m: hf.solve(0.3, m, geometry="wedge") for m in hf.MODELS}
+    fig = figures.figure2(sols)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == 5
+    assert "K_z" in axes[4].get_xlabel()
+    assert _labels(axes[4]) == ["with NSD", "without NSD"]  # HGT cannot predict sigma_zz
+
+
+def test_flow_rate_figure_marks_beverloo_for_the_cone_only():
+    mu = np.linspace(0, 1, 11)
+    for geometry, expected in (("cone", 1), ("wedge", 0)):
+        V = {m: hf.flow_rate(mu, m, geometry=geometry) for m in hf.MODELS}
+        ax = plotting.flow_rate_figure(mu, V, geometry=geometry).axes[0]
+        assert sum("Beverloo" in lab for lab in _labels(ax)) == expected
+        # the degree sign as text, not a spaced math superscript
+        assert "$\\alpha$ = 30° [-]" in ax.child_axes[0].get_ylabel()

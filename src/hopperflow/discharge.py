@@ -21,13 +21,10 @@ import numpy as np
 
 from . import _validate
 from .errors import InputError
-from .geometry import BEVERLOO_FORMS, resolve
+from .geometry import BEVERLOO_C, BEVERLOO_FORMS, resolve
 
 #: Standard gravity [m/s^2].
 G_STANDARD = 9.80665
-
-#: Beverloo's measured discharge coefficient [-] (Beverloo et al. 1961).
-BEVERLOO_C = 0.58
 
 #: Empty-annulus coefficient of the Beverloo correlation [-]; "of order 1",
 #: 1.5 is the commonly quoted value for spheres.
@@ -63,7 +60,7 @@ def outlet_size(geometry, outlet_diameter=None, outlet_width=None):
 def _extent(geometry, per_length: bool) -> float:
     if not per_length:
         return geometry.extent
-    if geometry.m != 1:
+    if not geometry.per_length:
         raise InputError("per_length applies to a wedge, not a cone")
     return 1.0
 

@@ -55,6 +55,9 @@ DEFAULT_HALF_ANGLE = 30.0
 
 BEVERLOO_FORMS = ("small-angle", "exact")
 
+#: Beverloo's measured discharge coefficient for circular orifices [-] (Beverloo et al. 1961).
+BEVERLOO_C = 0.58
+
 
 def _half_angle(value) -> float:
     if type(value) is float and 0.0 < value < 90.0:
@@ -88,6 +91,16 @@ class _Geometry:
     outlet_name: ClassVar[str]
     outlet_option: ClassVar[str]
     third_axis: ClassVar[str]
+    #: Rates of this geometry are per unit length (a slot) unless a length is given.
+    per_length: ClassVar[bool]
+    #: sigma_33 equals sigma_thth by symmetry (the cone's Haar-von Karman hypothesis).
+    axisymmetric: ClassVar[bool]
+    #: The measured Beverloo C this geometry's rates are compared with (None: none built in).
+    measured_beverloo_C: ClassVar[float | None]
+    #: The small-angle form of C, as LaTeX, for figure labels.
+    small_angle_latex: ClassVar[str]
+    #: Citation keys (:mod:`hopperflow.citations`) of this geometry's radial analysis.
+    references: ClassVar[tuple[str, ...]]
 
     def __post_init__(self):
         object.__setattr__(self, "half_angle_deg", _half_angle(self.half_angle_deg))
@@ -176,6 +189,11 @@ class Cone(_Geometry):
     outlet_name: ClassVar[str] = "outlet diameter"
     outlet_option: ClassVar[str] = "outlet_diameter"
     third_axis: ClassVar[str] = "phi"
+    per_length: ClassVar[bool] = False
+    axisymmetric: ClassVar[bool] = True
+    measured_beverloo_C: ClassVar[float | None] = BEVERLOO_C
+    small_angle_latex: ClassVar[str] = r"\pi\hat V / (4\sqrt{2\sin\alpha})"
+    references: ClassVar[tuple[str, ...]] = ("sun_sundaresan_2012",)
 
     bulk_friction_bounds: ClassVar[tuple] = ((-3.0, "-3"), (1.5, "3/2"))
 
@@ -225,6 +243,11 @@ class Wedge(_Geometry):
     outlet_name: ClassVar[str] = "outlet width"
     outlet_option: ClassVar[str] = "outlet_width"
     third_axis: ClassVar[str] = "z"
+    per_length: ClassVar[bool] = True
+    axisymmetric: ClassVar[bool] = False
+    measured_beverloo_C: ClassVar[float | None] = None
+    small_angle_latex: ClassVar[str] = r"\hat V/\sqrt{2\sin\alpha}"
+    references: ClassVar[tuple[str, ...]] = ("brennen_pearce_1978",)
 
     def __post_init__(self):
         super().__post_init__()

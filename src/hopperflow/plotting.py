@@ -17,7 +17,6 @@ from matplotlib import rc_context
 from matplotlib.figure import Figure
 
 from ._io import write_atomic
-from .discharge import BEVERLOO_C
 from .errors import InputError
 from .geometry import resolve as resolve_geometry
 from .radial import MODELS, RadialSolution
@@ -60,11 +59,14 @@ STYLE = {
     "legend.frameon": False,
     "savefig.dpi": 300,
     "savefig.bbox": "tight",
+    "savefig.pad_inches": 0.02,
     "svg.hashsalt": "hopperflow",
     "pdf.fonttype": 42,
     "svg.fonttype": "path",
 }
-COLUMN_WIDTH = 3.5  # in
+COLUMN_WIDTH = 3.5  # in, the width of every saved figure at most (one column)
+#: The figure's own width: the column less the padding savefig adds on both sides.
+FIGURE_WIDTH = COLUMN_WIDTH - 2 * STYLE["savefig.pad_inches"]
 
 
 def plot_profile(ax, solution: RadialSolution, quantity: str, **style):
@@ -97,7 +99,7 @@ def plot_profiles(
     n = len(quantities)
     rows = (n + 1) // 2
     with rc_context(STYLE):
-        fig = Figure(figsize=(COLUMN_WIDTH, 1.75 * rows + 0.45), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 1.75 * rows + 0.45), layout="constrained")
         axes = fig.subplots(rows, 2, sharey=True, squeeze=False).ravel()
         for i, (ax, q) in enumerate(zip(axes, quantities, strict=False)):
             for sol in sols:
@@ -123,45 +125,48 @@ def shared_legend(fig: Figure, axes) -> None:
             labels.setdefault(lab, lab)
     order = [MODEL_STYLE[m]["label"] for m in MODEL_STYLE if MODEL_STYLE[m]["label"] in handles]
     order += [lab for lab in handles if lab not in order]
-    fig.legend([handles[lab] for lab in order], order, loc="outside upper center", ncol=len(order))
+    # at most two entries a row: the legend must not make the figure wider than a column
+    ncol = len(order) if len(order) <= 3 else 2
+    fig.legend([handles[lab] for lab in order], order, loc="outside upper center", ncol=ncol)
 
 
 def flow_rate_figure(
     mu: np.ndarray,
     V_hat: Mapping[str, np.ndarray],
     alpha_deg=None,
-    measured_C: float = BEVERLOO_C,
+    measured_C: float | None = None,
     geometry=None,
 ) -> Figure:
-    """V_hat against mu per model, with the Beverloo C (small-angle form) as a second axis."""
+    """V_hat against mu per model, with the Beverloo C (small-angle form) as a second axis.
+
+    ``measured_C`` is drawn as a line; by default Beverloo's 0.58 for a cone (a circular
+    orifice) and none for a wedge, for which no slot value is built in."""
     geometry = resolve_geometry(geometry, alpha_deg)
     alpha_deg = geometry.half_angle_deg
+    if measured_C is None:
+        measured_C = geometry.measured_beverloo_C
     factor = float(geometry.beverloo_coefficient(1.0, "small-angle"))  # C = factor * V_hat
     with rc_context(STYLE):
-        fig = Figure(figsize=(COLUMN_WIDTH, 2.6), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.6), layout="constrained")
         ax = fig.subplots()
         for model, V in V_hat.items():
             ax.plot(mu, V, **MODEL_STYLE[model])
-        V_meas = measured_C / factor
-        ax.axhline(
-            V_meas,
-            color="0.3",
-            linewidth=0.8,
-            linestyle="-.",
-            label=rf"measured $C \approx {measured_C:g}$ (Beverloo)",
-        )
+        if measured_C is not None:
+            ax.axhline(
+                measured_C / factor,
+                color="0.3",
+                linewidth=0.8,
+                linestyle="-.",
+                label=rf"measured $C \approx {measured_C:g}$ (Beverloo)",
+            )
         ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
         ax.set_ylabel(rf"$\hat V = V/\sqrt{{g r_0^{2 * geometry.m + 1}}}$ [-]")
-        ax.set_xlim(float(np.min(mu)), float(np.max(mu)))
+        lo, hi = float(np.min(mu)), float(np.max(mu))
+        ax.set_xlim(lo - 0.02 * (hi - lo), hi)  # keeps the two 0 tick labels apart
         top = max(float(np.max(v)) for v in V_hat.values())
         ax.set_ylim(0, 1.08 * top)
         sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda c: c / factor))
-        coef = (
-            r"\pi\hat V / (4\sqrt{2\sin\alpha})"
-            if geometry.m == 2
-            else r"\hat V/\sqrt{2\sin\alpha}"
-        )
-        sec.set_ylabel(rf"$C = {coef}$, $\alpha = {alpha_deg:g}^\circ$ [-]")
+        sec.set_ylabel(rf"$C = {geometry.small_angle_latex}$, $\alpha$ = {alpha_deg:g}° [-]")
         ax.legend(loc="upper right")
     return fig
 
@@ -191,7 +196,7 @@ def plot_point(result) -> Figure:
     normal-stress differences against strain, four panels."""
     x = result.strain
     with rc_context(STYLE):
-        fig = Figure(figsize=(COLUMN_WIDTH, 3.6), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 3.6), layout="constrained")
         (a, b), (c, d) = fig.subplots(2, 2, sharex=True)
         for (i, j), ls in zip(
             [(0, 0), (1, 1), (2, 2), (0, 1)], ["-", "--", ":", "-."], strict=True

@@ -56,7 +56,7 @@ def _run(argv) -> int:
             sys.stdout.write(bibtex(["sun_sundaresan_2011", "sun_sundaresan_2012"]))
             return 0
         parser.print_help()
-        return 2
+        return 0
     if args.cite:
         from ..citations import bibtex
 

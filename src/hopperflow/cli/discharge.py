@@ -44,7 +44,7 @@ def run(args) -> int:
     geometry = geometry_of(args, alpha=args.alpha, length=args.length)
     outlet = {"outlet_diameter": args.outlet_diameter, "outlet_width": args.outlet_width}
     size = dis.outlet_size(geometry, **outlet)  # refuse a wrong or missing outlet first
-    if geometry.m == 1 and args.length is None:
+    if geometry.per_length and args.length is None:
         raise InputError("a wedge needs --length (the slot length [m]) for W in kg/s")
     sols, params = solutions(args, geometry)
     g = dis.G_STANDARD if args.g is None else args.g
@@ -52,7 +52,7 @@ def run(args) -> int:
     k_bev = dis.BEVERLOO_K if args.beverloo_k is None else args.beverloo_k
     phi = next(iter(sols.values())).phi
     r0 = geometry.arch_radius(size)
-    per_length = geometry.m == 1
+    per_length = geometry.per_length
     models = {}
     for name, s in sols.items():
         W = dis.discharge_rate(s.V_hat, args.density, phi, g=g, geometry=geometry, **outlet)

@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
 
 def references(args) -> list[str]:
     keys = ["sun_sundaresan_2011", "sun_sundaresan_2012", "savage_1965", "potapov_campbell_1996"]
-    return keys + (["brennen_pearce_1978"] if args.geometry == "wedge" else [])
+    return keys + list(geometry_of(args).references)
 
 
 def formats(text: str) -> tuple[str, ...]:

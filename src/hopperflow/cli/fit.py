@@ -72,7 +72,7 @@ def run(args) -> int:
             if value is not None:
                 raise InputError(f"{flag} applies to a measured --W, not to --C; leave it out")
     geometry = geometry_of(args, alpha=args.alpha, length=args.length)
-    if args.W is not None and geometry.m == 1 and args.length is None:
+    if args.W is not None and geometry.per_length and args.length is None:
         raise InputError("a measured --W of a wedge needs --length (the slot length [m])")
     common = {
         "model": args.model,

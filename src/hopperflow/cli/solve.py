@@ -99,8 +99,7 @@ def references(args) -> list[str]:
     keys = ["sun_sundaresan_2011"]
     for m in models_of(args.model):
         keys += MODELS[m].references
-    if args.geometry == "wedge":
-        keys.append("brennen_pearce_1978")
+    keys += geometry_of(args).references
     return keys
 
 

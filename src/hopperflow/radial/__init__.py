@@ -129,14 +129,21 @@ def _warn_unbounded(K, geometry, r1) -> None:
     bound with r1 (Savage 1965; the K = 3/2 cone, K = 2 wedge limit of HGT)."""
     limit = (1 + geometry.m) / geometry.m
     K = np.asarray(K)
-    if K.size and float(np.min(K)) < limit:
-        warnings.warn(
-            f"K = {float(np.min(K)):.4g} < {limit:g} at the outlet of the smooth {geometry.name}: "
-            "the walls cannot carry the weight, so V_hat grows without bound with r1 "
-            f"(here r1 = {_validate._show(r1)})",
-            UnboundedFlowWarning,
-            stacklevel=4,  # the caller of solve or end_values, past their decorator
-        )
+    low = K < limit
+    if not low.any():
+        return
+    if K.size == 1:
+        where = f"K = {float(K.min()):.4g} < {limit:g}"
+        case = f"here r1 = {float(np.max(r1)):g}"
+    else:
+        where = f"K down to {float(K.min()):.4g} < {limit:g}"
+        case = f"{int(low.sum())} of {K.size} cases"
+    warnings.warn(
+        f"{where} at the outlet of the smooth {geometry.name}: the walls cannot carry the "
+        f"weight, so V_hat grows without bound with r1 ({case})",
+        UnboundedFlowWarning,
+        stacklevel=4,  # the caller of solve or end_values, past their decorator
+    )
 
 
 @_validate.underflow_to_zero

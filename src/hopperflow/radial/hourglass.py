@@ -172,7 +172,7 @@ def profiles(params, r1: float, geometry, phi: float, r, hgt_K=None, hgt_delta=N
         "eta": None,
         "K": Ks,
         # Haar-von Karman in the cone; the classical theory says nothing of sigma_zz
-        "Kz": Ks.copy() if geometry.m == 2 else None,
+        "Kz": Ks.copy() if geometry.axisymmetric else None,
         "sigma_rr": hgt_stress(r, K, r1, phi, V, geometry),
         "hgt_K": K,
         "hgt_K_source": source,

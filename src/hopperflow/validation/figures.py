@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from matplotlib import rc_context
 from matplotlib.figure import Figure
 
-from ..plotting import COLUMN_WIDTH, STYLE, label_panel, plot_profile, plot_profiles, shared_legend
+from ..plotting import FIGURE_WIDTH, STYLE, label_panel, plot_profile, plot_profiles, shared_legend
 from ..radial import RadialSolution
 
 
@@ -22,7 +22,7 @@ def figure2(solutions: Mapping[str, RadialSolution]) -> Figure:
     the microstructural model predicts it, classical theories cannot.
     """
     quantities = ["K", "A_rr", "f", "sigma_rr"]
-    if any(s.geometry.m == 1 for s in solutions.values()):
+    if not all(s.geometry.axisymmetric for s in solutions.values()):
         quantities.append("Kz")
     return plot_profiles(solutions, quantities)
 
@@ -31,7 +31,7 @@ def figure3(by_mu: Mapping[float, Mapping[str, RadialSolution]], mus=(0.1, 1.0))
     """Paper's Fig. 3: K at two mu (a, b), sigma_rr at the same mu (c, d)."""
     lo, hi = mus
     with rc_context(STYLE):
-        fig = Figure(figsize=(COLUMN_WIDTH, 4.0), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 4.0), layout="constrained")
         axes = fig.subplots(2, 2, sharey=True).ravel()
         for ax, (mu, q), letter in zip(
             axes, [(lo, "K"), (hi, "K"), (lo, "sigma_rr"), (hi, "sigma_rr")], "abcd", strict=True
