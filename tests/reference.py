@@ -26,45 +26,68 @@ def fits(mu):
     }
 
 
-def K_of_A(A, c, nsd):
-    eta = c["b1"] + SQRT3 * c["b2"] * A
-    mu_b = SQRT3 * (eta - (c["a3"] * A if nsd else 0.0))
-    return (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+def K_of_A(A, c, nsd, geometry="cone"):
+    """K from the fabric, as the radial papers write it (cone: Sun & Sundaresan 2012;
+    wedge: the plane-strain form sigma_rr = p (1 - eta + e), sigma_thth = p (1 + eta + e))."""
+    if geometry == "cone":
+        eta = c["b1"] + SQRT3 * c["b2"] * A
+        mu_b = SQRT3 * (eta - (c["a3"] * A if nsd else 0.0))
+        return (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+    eta = c["b1"] + 2 * c["b2"] * A
+    e = 2 / 3 * c["a3"] * A if nsd else 0.0
+    return (1 + eta + e) / (1 - eta + e)
 
 
-def rhs(r, y, V, c, nsd, phi):
+def dA_dr(r, A, c, geometry="cone"):
+    if geometry == "cone":
+        return -(2 * c["c1"] + SQRT3 * c["c2"] * A + 3 * c["c3"] * A * A) / r
+    return -(c["c1"] + c["c2"] * A + 2 * c["c3"] * A * A) / r
+
+
+def _m(geometry):
+    return 2 if geometry == "cone" else 1
+
+
+def rhs(r, y, V, c, nsd, phi, geometry="cone"):
     A, sig = y
-    dA = -(2 * c["c1"] + SQRT3 * c["c2"] * A + 3 * c["c3"] * A * A) / r
-    K = K_of_A(A, c, nsd)
-    dsig = 2 * phi * V * V / r**5 + 2 * (K - 1) * sig / r - phi
-    return [dA, dsig]
+    m = _m(geometry)
+    K = K_of_A(A, c, nsd, geometry)
+    dsig = m * phi * V * V / r ** (2 * m + 1) + m * (K - 1) * sig / r - phi
+    return [dA_dr(r, A, c, geometry), dsig]
 
 
-def shoot(V, mu, r1, nsd, phi=0.6, over=None):
+def shoot(V, mu, r1, nsd, phi=0.6, over=None, geometry="cone"):
     """sigma at r = 1 after integrating down from the free top surface; ``over``
     replaces some of the constants (a3, b1, b2, c1, c2, c3)."""
     c = {**fits(mu), **(over or {})}
     sol = solve_ivp(
-        rhs, (r1, 1.0), [0.0, 0.0], args=(V, c, nsd, phi), method="DOP853", rtol=1e-13, atol=1e-15
+        rhs,
+        (r1, 1.0),
+        [0.0, 0.0],
+        args=(V, c, nsd, phi, geometry),
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
     )
     return sol.y[1, -1]
 
 
-def V_hat_shooting(mu, r1, nsd, over=None):
+def V_hat_shooting(mu, r1, nsd, over=None, geometry="cone"):
     # sigma(1) is affine in V^2 (the momentum equation is linear): two shots fix it
-    s0, s1 = shoot(0.0, mu, r1, nsd, over=over), shoot(1.0, mu, r1, nsd, over=over)
+    s0 = shoot(0.0, mu, r1, nsd, over=over, geometry=geometry)
+    s1 = shoot(1.0, mu, r1, nsd, over=over, geometry=geometry)
     return np.sqrt(-s0 / (s1 - s0))
 
 
-def sigma_shooting(mu, r1, nsd, r, phi=0.6, over=None):
+def sigma_shooting(mu, r1, nsd, r, phi=0.6, over=None, geometry="cone"):
     """sigma_rr on the points r, integrated down from the free top with V_hat from
     shooting; sigma(1) = 0 then holds to the shooting error."""
-    V = V_hat_shooting(mu, r1, nsd, over)
+    V = V_hat_shooting(mu, r1, nsd, over, geometry)
     sol = solve_ivp(
         rhs,
         (r1, 1.0),
         [0.0, 0.0],
-        args=(V, {**fits(mu), **(over or {})}, nsd, phi),
+        args=(V, {**fits(mu), **(over or {})}, nsd, phi, geometry),
         method="DOP853",
         rtol=1e-13,
         atol=1e-15,
@@ -76,7 +99,7 @@ def sigma_shooting(mu, r1, nsd, r, phi=0.6, over=None):
 def fabric_numerical(r, r1, mu=0.3):
     c = fits(mu)
     sol = solve_ivp(
-        lambda x, y: [rhs(x, [y[0], 0.0], 1.0, c, True, 0.5)[0]],
+        lambda x, y: [dA_dr(x, y[0], c)],
         (r1, 1.0),
         [0.0],
         method="DOP853",
@@ -105,11 +128,12 @@ def hgt_numerical(K, r1, phi=0.6):
     return V, sol.sol
 
 
-def V_hat_mpmath(mu, r1, nsd, dps=20):
+def V_hat_mpmath(mu, r1, nsd, dps=20, geometry="cone"):
     """V_hat to ~dps digits: mpmath's Taylor-series ODE solver on the fabric and the
-    integrating-factor integrals, V^2 = int G dr / int 2 G r^-5 dr, all in s = ln(r1/r)."""
+    integrating-factor integrals, V^2 = int G dr / int m G r^(-2m-1) dr, in s = ln(r1/r)."""
     import mpmath as mp
 
+    m = _m(geometry)
     with mp.workdps(dps):
         mu = mp.mpf(mu)
 
@@ -124,13 +148,19 @@ def V_hat_mpmath(mu, r1, nsd, dps=20):
 
         def F(s, y):
             A, J, _, _ = y
-            mu_b = s3 * (b1 + s3 * b2 * A - a3 * A)
-            K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+            if m == 2:
+                mu_b = s3 * (b1 + s3 * b2 * A - a3 * A)
+                K = (1 + mu_b / 3) / (1 - 2 * mu_b / 3)
+                dA = 2 * c1 + s3 * c2 * A + 3 * c3 * A * A
+            else:
+                eta, e = b1 + 2 * b2 * A, 2 * a3 * A / 3
+                K = (1 + eta + e) / (1 - eta + e)
+                dA = c1 + c2 * A + 2 * c3 * A * A
             return [
-                2 * c1 + s3 * c2 * A + 3 * c3 * A * A,
+                dA,
                 K - 1,
-                mp.exp(2 * J + (L - s)),
-                2 * mp.exp(2 * J - 4 * (L - s)),
+                mp.exp(m * J + (L - s)),
+                m * mp.exp(m * J - 2 * m * (L - s)),
             ]
 
         y = mp.odefun(F, 0, [mp.mpf(0)] * 4)(L)
