@@ -21,6 +21,12 @@ constants were fitted with).
 
     \\dot Z = d_1(A:S - \\chi|S|) + d_2|D|(f(\\phi) - Z) + d_3\\,\\mathrm{tr}D,\\qquad
     \\dot\\phi = -\\phi\\,\\mathrm{tr}D
+
+References
+----------
+Sun, J. & Sundaresan, S. (2011). A constitutive model with microstructure evolution
+for flow of rate-independent granular materials. J. Fluid Mech. 682, 590-616.
+doi:10.1017/jfm.2011.251
 """
 
 from __future__ import annotations

@@ -259,7 +259,7 @@ def steady_simple_shear(
     mu: float = 0.3, params=None, nsd: bool = True, norm: str = "half", strain: float = 60.0
 ) -> dict:
     """Steady simple shear: A:S_hat, eta, mu_b and the normal-stress differences over p,
-    with chi of spec §1 for comparison (the source states A:S_hat = chi there)."""
+    with chi of Sun & Sundaresan (2011) for comparison (who state A:S_hat = chi there)."""
     res = simulate("simple-shear", strain, mu, params, nsd=nsd, norm=norm, n_out=3)
     drift = abs(res.A_Shat[-1] - res.A_Shat[-2])
     chi = float(res.params.chi)

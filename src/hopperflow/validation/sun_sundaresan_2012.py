@@ -54,7 +54,7 @@ class Published:
         return f"{self.value:.{self.decimals}f}"
 
 
-#: spec §3 table (arXiv:1207.1751, mu = 0.3, alpha_h = 30 deg).
+#: Published values (Sun & Sundaresan 2012: mu = 0.3 table and Figure 2; Figure 3 and text).
 PUBLISHED = (
     Published("V_hat", "no-nsd", 1.550, 0.002, 3),
     Published("V_hat", "nsd", 1.867, 0.002, 3),
@@ -184,7 +184,7 @@ def _unimodal(y) -> bool:
 
 
 def qualitative_checks(sols: dict[float, dict[str, RadialSolution]]) -> list[Check]:
-    """The qualitative findings of spec §3, each evaluated on computed solutions."""
+    """The qualitative findings of Sun & Sundaresan (2012), each evaluated on computed solutions."""
     m = sols[MU_PAPER]
     nsd, no, hgt = m["nsd"], m["no-nsd"], m["hgt"]
     out = []
@@ -325,7 +325,7 @@ def solutions(geometry=None, r1: float = R1_DEFAULT, phi=None, params=None, note
 
 
 def open_choices(rep: Reproduction) -> list[tuple[str, str]]:
-    """Every choice the spec leaves OPEN, with the value used."""
+    """Every choice the paper leaves open, with the value used."""
     m = rep.main
     inf = rep.r1
     return [
