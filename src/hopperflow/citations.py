@@ -74,6 +74,22 @@ ENTRIES: dict[str, str] = {
   year = {1978},
   doi = {10.1115/1.3424271}
 }""",
+    "jenike_1961": """@techreport{jenike_1961,
+  author = {Jenike, A. W.},
+  title = {Gravity Flow of Bulk Solids},
+  institution = {Utah Engineering Experiment Station, University of Utah},
+  type = {Bulletin},
+  number = {108},
+  year = {1961}
+}""",
+    "jenike_1964": """@techreport{jenike_1964,
+  author = {Jenike, A. W.},
+  title = {Storage and Flow of Solids},
+  institution = {Utah Engineering Experiment Station, University of Utah},
+  type = {Bulletin},
+  number = {123},
+  year = {1964}
+}""",
     "beverloo_1961": """@article{beverloo_1961,
   author = {Beverloo, W. A. and Leniger, H. A. and van de Velde, J.},
   title = {The flow of granular solids through orifices},

@@ -223,3 +223,72 @@ def plot_point(result) -> Figure:
         for ax in (c, d):
             ax.set_xlabel(f"strain ({result.flow}) [-]")
     return fig
+
+
+#: One colour per effective angle of internal friction in the Jenike charts.
+_DELTA_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
+
+
+def mass_flow_limit_figure(phi_w_deg, limits: Mapping[float, tuple]) -> Figure:
+    """Jenike's design chart: the steepest cone wall for mass flow against the wall
+    friction angle, one colour per delta; the exact existence limit of the radial stress
+    field solid, the closed form theta_c dashed.
+
+    ``limits`` maps delta [deg] to ``(exact, closed)`` arrays over ``phi_w_deg``."""
+    phi_w = np.asarray(phi_w_deg, dtype=float)
+    with rc_context(STYLE):
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
+        ax = fig.subplots()
+        for (delta, (exact, closed)), colour in zip(limits.items(), _DELTA_COLOURS, strict=False):
+            ax.plot(phi_w, exact, color=colour, label=rf"$\delta$ = {delta:g}°")
+            ax.plot(
+                phi_w,
+                np.where(np.asarray(closed) > 0, closed, np.nan),
+                color=colour,
+                linestyle="--",
+                linewidth=0.9,
+            )
+        ax.plot([], [], color="0.3", label="exact (field exists)")
+        ax.plot([], [], color="0.3", linestyle="--", linewidth=0.9, label=r"closed form $\theta_c$")
+        ax.set_xlabel(r"wall friction angle $\phi_w$ [°]")
+        ax.set_ylabel(r"cone half-angle $\alpha$ [°]")
+        ax.set_xlim(float(phi_w.min()), float(phi_w.max()))
+        ax.set_ylim(0, None)
+        ax.text(0.97, 0.95, "funnel flow", transform=ax.transAxes, ha="right", va="top")
+        ax.text(0.03, 0.05, "mass flow", transform=ax.transAxes, ha="left", va="bottom")
+        ax.legend(loc="lower left", bbox_to_anchor=(0.0, 0.1))
+    return fig
+
+
+def flow_factor_figure(alpha_deg, phi_w_deg, ff, exact, delta_deg: float, closed=None) -> Figure:
+    """Contours of Jenike's flow factor ff over the cone half-angle and the wall friction
+    angle, for one delta; the mass-flow limit (exact) bounds the region. Where the exact
+    limit is not resolved (NaN: its fold lies at s0 < 1e-5, within ~1e-5 deg of theta_c),
+    the shading follows the closed form ``closed`` if given."""
+    alpha = np.asarray(alpha_deg, dtype=float)
+    phi_w = np.asarray(phi_w_deg, dtype=float)
+    edge = np.asarray(exact, dtype=float)
+    if closed is not None:
+        edge = np.where(np.isfinite(edge), edge, np.maximum(np.asarray(closed, float), 0.0))
+    with rc_context(STYLE):
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
+        ax = fig.subplots()
+        levels = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.8, 2.0, 2.5, 3.0]
+        cs = ax.contour(alpha, phi_w, ff, levels=levels, colors="0.15", linewidths=0.8)
+        ax.clabel(cs, fmt="%g", fontsize=5.5, inline=True)
+        ax.plot(exact, phi_w, color="#D55E00", label="mass-flow limit (exact)")
+        ax.fill_betweenx(
+            phi_w,
+            np.nan_to_num(exact, nan=0.0),
+            alpha.max(),
+            color="0.9",
+            zorder=0,
+            label="no mass-flow field",
+        )
+        ax.set_xlabel(r"cone half-angle $\alpha$ [°]")
+        ax.set_ylabel(r"wall friction angle $\phi_w$ [°]")
+        ax.set_xlim(float(alpha.min()), float(alpha.max()))
+        ax.set_ylim(float(phi_w.min()), float(phi_w.max()))
+        ax.set_title(rf"flow factor ff, $\delta$ = {delta_deg:g}°", loc="left")
+        ax.legend(loc="upper right")
+    return fig

@@ -1,0 +1,202 @@
+"""``hopperflow jenike`` and ``hopperflow jenike-chart``: Jenike's radial stress field."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from ._common import add_geometry_option, geometry_of, number, print_json
+
+HELP = "Jenike's radial stress field: wall stresses, mass-flow limits, flow factor, outlet"
+CHART_HELP = "Jenike's design charts: the cone mass-flow limit, and flow-factor contours"
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("jenike", help=HELP, description=HELP + ".")
+    p.add_argument(
+        "--delta", type=number, required=True, help="effective angle of internal friction [deg]"
+    )
+    p.add_argument("--phi-w", type=number, required=True, help="wall friction angle [deg]")
+    p.add_argument(
+        "--alpha",
+        type=number,
+        default=None,
+        help="hopper half-angle [deg] (default: 1 deg below the cone's mass-flow limit)",
+    )
+    add_geometry_option(p)
+    p.add_argument(
+        "--flow-function",
+        metavar="FILE",
+        default=None,
+        help="TOML: sigma1 = [...], sigma_c = [...] [Pa], or a = ..., b = ... "
+        "(sigma_c = a sigma1 + b); gives the critical stress and B_min",
+    )
+    p.add_argument("--density", type=number, default=None, help="bulk density [kg/m^3] (B_min)")
+    p.add_argument("--g", type=number, default=None, help="gravity [m/s^2] (9.80665)")
+    p.add_argument(
+        "--H",
+        type=number,
+        default=None,
+        dest="H",
+        help="arching function H(alpha) (default 2 + alpha/60 for a cone; a wedge needs it)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(run=run, references=references)
+
+    c = sub.add_parser("jenike-chart", help=CHART_HELP, description=CHART_HELP + ".")
+    c.add_argument("--out", metavar="DIR", default="figures", help="output directory (figures)")
+    c.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
+    c.add_argument("--deltas", default="30,40,50,60", help="delta values [deg] of the limit chart")
+    c.add_argument(
+        "--delta", type=number, default=50.0, help="delta [deg] of the flow-factor chart (50)"
+    )
+    c.add_argument("--points", type=int, default=30, help="grid points per axis (30)")
+    c.set_defaults(run=run_chart, references=references)
+
+
+def references(args) -> list[str]:
+    return ["jenike_1961", "jenike_1964", "nedderman_1992"]
+
+
+def run(args) -> int:
+    import math
+
+    from .. import discharge
+    from ..stress_field import jenike as J
+
+    geometry = geometry_of(args)
+    if args.density is not None and args.flow_function is None:
+        raise InputError("--density applies with --flow-function (for B_min); leave it out")
+    if args.g is not None and args.flow_function is None:
+        raise InputError("--g applies with --flow-function (for B_min); leave it out")
+    if args.flow_function is not None and args.density is None:
+        raise InputError("--flow-function needs --density (the bulk density [kg/m^3])")
+    flow_function = (
+        J.FlowFunction.from_toml(args.flow_function) if args.flow_function is not None else None
+    )
+    notes = []
+    limit = None
+    if geometry.axisymmetric:
+        limit = J.mass_flow_limit(args.delta, args.phi_w)
+    else:
+        J._check_inputs(args.delta, args.phi_w)
+        notes.append(
+            "wedge: the radial stress field exists for every half-angle tested, so it gives "
+            "no plane-flow mass-flow limit; none is reported (no criterion is cited here)"
+        )
+    alpha = args.alpha
+    if alpha is None:
+        if limit is None:
+            raise InputError("a wedge needs --alpha (the half-angle [deg])")
+        alpha = round(limit.exact_deg - 1.0, 6)
+        notes.append(f"alpha not given: {alpha:g} deg, 1 deg below the exact limit")
+    geometry = geometry_of(args, alpha=alpha)
+    fld = J.field(args.delta, args.phi_w, alpha, geometry)
+    if limit is not None and fld.other_s_axis is not None:
+        notes.append(
+            f"alpha lies between the closed-form ({limit.closed_form_deg:.4f} deg) and the exact "
+            f"({limit.exact_deg:.4f} deg) limits: a second field exists, s_axis = "
+            f"{fld.other_s_axis:.6g}; the one continuous from small alpha is reported"
+        )
+    H = args.H if args.H is not None else (J.H_cone(alpha) if geometry.axisymmetric else None)
+    ff = J.flow_factor(fld, H)
+    if ff is None:
+        notes.append("flow factor needs Jenike's plane-flow H(alpha): give --H for a wedge")
+    out = {
+        "inputs": {
+            "delta_deg": args.delta,
+            "phi_w_deg": args.phi_w,
+            "alpha_deg": alpha,
+            "geometry": geometry.name,
+            "H": H,
+            "flow_function": args.flow_function,
+            "density": args.density,
+            "units": "stresses over rho_b g r",
+        },
+        "s_axis": fld.s_axis,
+        "s_wall": fld.s_wall,
+        "wall_normal_stress": fld.wall_normal_stress,
+        "wall_shear_stress": fld.wall_shear_stress,
+        "flow_factor": ff,
+        "mass_flow_limit_deg": {
+            "exact": None if limit is None else limit.exact_deg,
+            "closed_form": None if limit is None else limit.closed_form_deg,
+        },
+    }
+    if flow_function is not None:
+        if ff is None:
+            raise InputError("B_min needs the flow factor: give --H for a wedge")
+        g = discharge.G_STANDARD if args.g is None else args.g
+        outlet = J.critical_outlet(flow_function, ff, args.density, H, g)
+        out["critical_stress"] = outlet.critical_stress
+        out["B_min"] = outlet.B_min
+        out["arches"] = outlet.arches
+        notes.append(outlet.note)
+    out["notes"] = notes
+    if args.json:
+        print_json(out)
+        return 0
+    print(
+        f"Jenike field, {geometry.describe()} at alpha = {alpha:g} deg, delta = {args.delta:g} "
+        f"deg, phi_w = {args.phi_w:g} deg (stresses over rho_b g r)"
+    )
+    print(f"  s at the axis {fld.s_axis:.6g}, at the wall {fld.s_wall:.6g}")
+    print(
+        f"  wall normal stress {fld.wall_normal_stress:.6g}, shear {fld.wall_shear_stress:.6g} "
+        f"(ratio {fld.wall_shear_stress / fld.wall_normal_stress:.6f} = tan "
+        f"{math.degrees(math.atan(fld.wall_shear_stress / fld.wall_normal_stress)):.4f} deg)"
+    )
+    if limit is not None:
+        print(
+            f"  mass-flow limit: exact {limit.exact_deg:.6f} deg, closed form "
+            f"{limit.closed_form_deg:.6f} deg"
+        )
+    if ff is not None:
+        print(f"  flow factor ff = {ff:.4f} (H = {H:.4g})")
+    if flow_function is not None:
+        if out["B_min"] is None:
+            print("  B_min: none (see note)")
+        else:
+            print(
+                f"  critical stress {out['critical_stress'] or 0:.6g} Pa, B_min = "
+                f"{out['B_min']:.4g} m"
+            )
+    for note in notes:
+        print(f"  note: {note}")
+    return 0
+
+
+def run_chart(args) -> int:
+    import numpy as np
+
+    from .._io import output_dir
+    from ..plotting import flow_factor_figure, mass_flow_limit_figure, save_figure
+    from ..stress_field import jenike as J
+    from .figures import formats
+
+    fmts = formats(args.format)
+    try:
+        deltas = [float(x) for x in args.deltas.split(",") if x.strip()]
+    except ValueError:
+        raise InputError(f"--deltas must be a comma list of angles; got {args.deltas!r}") from None
+    if not deltas:
+        raise InputError("--deltas must name at least one angle")
+    if isinstance(args.points, bool) or not 5 <= args.points <= 200:
+        raise InputError(f"--points must lie in [5, 200]; got {args.points}")
+    for d in (*deltas, args.delta):
+        J._angle("delta", d, 19.5, 90.0)
+    out = output_dir(args.out)
+    n = args.points
+    limits = {}
+    top = 0.95 * min(deltas)
+    phi_w = np.linspace(0.0, top, n)
+    for d in deltas:
+        limits[d] = J.mass_flow_limits(d, phi_w)
+    paths = save_figure(mass_flow_limit_figure(phi_w, limits), out / "jenike_limits", fmts)
+    phi_w2 = np.linspace(0.0, 0.9 * args.delta, n)
+    ex, _ = J.mass_flow_limits(args.delta, phi_w2)
+    alpha = np.linspace(1.0, float(np.nanmax(ex)) + 1.0, n)
+    ff, exact, closed = J.flow_factor_table(args.delta, alpha, phi_w2)
+    fig = flow_factor_figure(alpha, phi_w2, ff, exact, args.delta, closed)
+    paths += save_figure(fig, out / "jenike_flow_factor", fmts)
+    for p in paths:
+        print(p)
+    return 0
