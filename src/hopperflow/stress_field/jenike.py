@@ -210,16 +210,17 @@ class _Problem:
         try:
             shot = _shooting.shoot(self.rhs, self.start, s0, alpha, rtol=rtol)
         except SolverError:
-            if s0.size == 1:
-                return np.array([np.nan])
+            if s0.size <= 3:  # members that run into a characteristic: no field
+                return np.full(s0.size, np.nan)
             return np.concatenate([self.F(alpha, x, rtol) for x in np.array_split(s0, 2)])
         s, psi = shot.y
         reached = (self.k - np.cos(2 * psi) > 10 * _FROZEN) & (s > 2 * _S_FLOOR)
         return np.where(reached, psi - self.psi_w, np.nan)
 
     def roots(self, alpha: float):
-        """Brackets ``(lo, hi)`` in s0 of the roots of F(alpha, .), largest s0 first."""
-        F = self.F(alpha, S0_SCAN)
+        """Brackets ``(lo, hi)`` in s0 of the roots of F(alpha, .), largest s0 first (from a
+        scan at a loose tolerance: signs only; :meth:`solve_root` works at the full one)."""
+        F = self.F(alpha, S0_SCAN, rtol=1e-7)
         out = []
         for i in range(S0_SCAN.size - 1, 0, -1):
             a, b = F[i - 1], F[i]
@@ -472,15 +473,18 @@ def field(delta_deg, phi_w_deg, alpha_deg, geometry="cone", n: int = 201) -> Jen
     JenikeField
     """
     prob = _problem(delta_deg, phi_w_deg, geometry)
-    geometry = resolve_geometry(geometry)
     alpha_deg = _angle("alpha (hopper half-angle)", alpha_deg, 0.0, 90.0)
+    geometry = resolve_geometry(resolve_geometry(geometry).name, alpha_deg)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 3 <= n <= 10**6:
         raise InputError(f"n (profile points) must be an integer in [3, 1e6]; got {n!r}")
     alpha = math.radians(alpha_deg)
     brackets = prob.roots(alpha)
+    if prob.n and alpha > math.radians(closed_form_limit(prob.delta, prob.phi_w)):
+        # the two-root window: the roots straddle the fold's s0, and close to the fold
+        # they lie closer together than the scan's spacing
+        brackets = _window_brackets(prob, alpha, geometry, alpha_deg)
     if not brackets:
-        where = _no_field_message(prob, geometry, alpha_deg)
-        raise InputError(where)
+        raise InputError(_no_field_message(prob, geometry, alpha_deg))
     s0 = prob.solve_root(alpha, *brackets[0])
     other = prob.solve_root(alpha, *brackets[1]) if len(brackets) > 1 else None
     shot = _shooting.shoot(prob.rhs, prob.start, np.array([s0]), alpha, dense=True)
@@ -506,6 +510,28 @@ def field(delta_deg, phi_w_deg, alpha_deg, geometry="cone", n: int = 201) -> Jen
         other,
         _sol=shot.sol.sol,
     )
+
+
+def _window_brackets(prob, alpha: float, geometry, alpha_deg):
+    """Brackets of the default root (above the fold's s0) and of the other (below)."""
+    try:
+        alpha_f, s_f = prob.fold()
+    except SolverError:
+        return prob.roots(alpha)
+    if alpha > alpha_f:
+        return []
+    F_f = prob.F(alpha, s_f)[0]
+    if not F_f > 0:  # at the fold itself, to the integration error
+        return [(s_f * (1 - 1e-9), s_f * (1 + 1e-9))]
+    above = S0_SCAN[S0_SCAN > s_f]
+    below = S0_SCAN[S0_SCAN < s_f][::-1]
+    out = []
+    for side, key in ((above, "hi"), (below, "lo")):
+        for x in side:
+            if prob.F(alpha, x)[0] < 0:
+                out.append((s_f, x) if key == "hi" else (x, s_f))
+                break
+    return out
 
 
 def _no_field_message(prob, geometry, alpha_deg) -> str:
