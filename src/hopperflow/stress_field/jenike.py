@@ -261,7 +261,8 @@ class _Problem:
         """The largest ``F(alpha, s0)`` over s0 in [lo, hi] (Newton on dF/ds0, bisection on
         its sign as the safeguard): ``(s0, F, dF/dalpha)`` at the maximum."""
         for _ in range(60):
-            shot = _shooting.shoot(self.rhs, self.start, _shooting.stencil(s0), alpha)
+            # a loose tolerance while far off: the fold's Newton refines at the full one
+            shot = _shooting.shoot(self.rhs, self.start, _shooting.stencil(s0), alpha, rtol=1e-8)
             vals = shot.y[1] - self.psi_w
             F_s, F_ss = _shooting.differences(vals, s0)
             if F_s > 0:
@@ -271,8 +272,9 @@ class _Problem:
             new = s0 - F_s / F_ss if F_ss < 0 else 0.5 * (lo + hi)
             if not lo < new < hi:
                 new = 0.5 * (lo + hi)
-            # the maximum's value is quadratic in the error of s0: 1e-8 gives F to ~1e-15
-            if abs(new - s0) <= 1e-8 * s0:
+            # the maximum's value is quadratic in the error of s0: 1e-5 gives F to ~1e-10,
+            # a start the fold's Newton converges from in two or three steps
+            if abs(new - s0) <= 1e-5 * s0:
                 return s0, float(vals[1]), float(shot.dy[1][1])
             s0 = new
         raise SolverError("the search for the largest psi(alpha) over s0 did not converge")
@@ -286,9 +288,10 @@ class _Problem:
         if guess is None:
             guess = self._fold_start()
         x = np.array(guess, dtype=float)
+        rtol = 1e-8  # until the steps are small; then the full tolerance
         for _ in range(30):
             alpha, s0 = x
-            shot = _shooting.shoot(self.rhs, self.start, _shooting.stencil(s0), alpha)
+            shot = _shooting.shoot(self.rhs, self.start, _shooting.stencil(s0), alpha, rtol=rtol)
             vals = shot.y[1] - self.psi_w
             if not np.isfinite(vals).all():
                 raise SolverError("the stress field failed on the way to the mass-flow limit")
@@ -300,8 +303,11 @@ class _Problem:
             if abs(step[1]) > 0.2 * s0:  # keep s0 near the maximum it started from
                 step *= 0.2 * s0 / abs(step[1])
             x = x + step
-            if abs(step[0]) < 1e-12 and abs(step[1]) < 1e-8 * s0:
+            converged = abs(step[0]) < 1e-12 and abs(step[1]) < 1e-8 * s0
+            if converged and rtol is None:
                 return float(x[0]), float(x[1])
+            if abs(step[0]) < 1e-7:
+                rtol = None
         raise SolverError("the search for the mass-flow limit (the fold in s0) did not converge")
 
     def _fold_start(self):
