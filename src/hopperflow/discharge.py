@@ -188,24 +188,15 @@ def beverloo_rate(
     ``W = C rho phi sqrt(g) L (B - k d)**(3/2)``. ``particle_diameter = 0`` (the
     default) drops the empty-annulus correction. The half-angle plays no part.
     """
+    from .correlations import beverloo_core
+
     geometry = resolve(geometry)
     rho = _validate.positive("density", density, " kg/m^3")
     phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
     D = outlet_size(geometry, outlet_diameter, outlet_width)
-    C = _validate.positive("Beverloo C", C)
-    g = _validate.positive("g", g, " m/s^2")
-    d = _validate.as_finite("particle diameter", particle_diameter)
-    if np.any(d < 0):
-        raise InputError(f"particle diameter must be >= 0 m; got {particle_diameter!r}")
-    k = _validate.as_finite("Beverloo k", k)
-    if np.any(k < 0):
-        raise InputError(f"Beverloo k must be >= 0; got {_validate._show(k)}")
-    eff = D - k * d
-    if np.any(eff <= 0):
-        raise InputError(
-            f"{geometry.outlet_name} must exceed k * particle diameter for Beverloo's "
-            f"correlation; got {geometry.outlet_name} - k d = {float(np.min(eff)):g} m"
-        )
-    W = C * rho * phi * np.sqrt(g) * eff ** (geometry.m + 0.5) * _extent(geometry, per_length)
+    W = beverloo_core(
+        rho * phi, D, particle_diameter, C, k, g, geometry.m + 0.5, geometry.outlet_name
+    )
+    W = W * _extent(geometry, per_length)
     _finite_or_range("W", W)
     return _validate.maybe_scalar(W)

@@ -1,0 +1,217 @@
+"""Classic discharge correlations for hoppers and bins, each with only its own parameters.
+
+All rates are mass flow rates [kg/s] from the bulk density ``rho_b`` [kg/m^3] of the
+flowing material, outlet sizes and particle diameters in metres, angles in degrees.
+
+References
+----------
+Beverloo, W. A., Leniger, H. A. & van de Velde, J. (1961). The flow of granular solids
+through orifices. Chem. Eng. Sci. 15, 260-269. doi:10.1016/0009-2509(61)85030-6
+
+Rose, H. E. & Tanaka, T. (1956). Rate of discharge of granular materials from bins and
+hoppers. The Engineer 202, 465-469; as quoted by Nedderman (1992), ch. 10.
+
+Brown, R. L. & Richards, J. C. (1970). Principles of Powder Mechanics. Pergamon, Oxford;
+the minimum-energy rate as given by Nedderman (1992), ch. 10.
+
+Nedderman, R. M. (1992). Statics and Kinematics of Granular Materials, ch. 10.
+Cambridge University Press. doi:10.1017/CBO9780511600043
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _validate
+from .errors import InputError
+from .geometry import BEVERLOO_C
+
+#: Beverloo's empty-annulus coefficient [-]: "of order 1", 1.5 for spheres.
+BEVERLOO_K = 1.5
+#: Standard gravity [m/s^2].
+G_STANDARD = 9.80665
+#: Rose & Tanaka's stagnant-zone angle when it is not known [deg] (Nedderman 1992).
+BETA_D_DEFAULT = 45.0
+
+
+def _effective(size, particle_diameter, k, name):
+    size = _validate.positive(name, size, " m")
+    d = _validate.as_finite("particle diameter", particle_diameter)
+    if np.any(d < 0):
+        raise InputError(f"particle diameter must be >= 0 m; got {_validate._show(d)}")
+    k = _validate.as_finite("Beverloo k", k)
+    if np.any(k < 0):
+        raise InputError(f"Beverloo k must be >= 0; got {_validate._show(k)}")
+    eff = size - k * d
+    if np.any(eff <= 0):
+        raise InputError(
+            f"{name} must exceed k * particle diameter; got {name} - k d = {float(np.min(eff)):g} m"
+        )
+    return eff
+
+
+def _finite(W):
+    if not np.all(np.isfinite(W)):
+        raise InputError("the rate overflows for these inputs; give physical sizes and densities")
+    return _validate.maybe_scalar(W)
+
+
+def beverloo_core(rho_b, size, particle_diameter, C, k, g, exponent, name):
+    """``C rho_b sqrt(g) (size - k d)^exponent``, checked: the one Beverloo formula that
+    the circular, the slot and the geometry-driven forms share."""
+    rho = _validate.positive("bulk density", rho_b, " kg/m^3")
+    C = _validate.positive("Beverloo C", C)
+    g = _validate.positive("g", g, " m/s^2")
+    eff = _effective(size, particle_diameter, k, name)
+    return C * rho * np.sqrt(g) * eff**exponent
+
+
+def beverloo(
+    bulk_density, outlet_diameter, particle_diameter=0.0, C=BEVERLOO_C, k=BEVERLOO_K, g=G_STANDARD
+):
+    """Beverloo's correlation for a circular orifice in a flat-bottomed bin.
+
+    .. math::  W = C \\rho_b \\sqrt{g}\\,(D_o - k d)^{5/2}
+
+    Parameters
+    ----------
+    bulk_density : float
+        ``rho_b`` [kg/m^3].
+    outlet_diameter : float
+        ``D_o`` [m].
+    particle_diameter : float
+        ``d`` [m]; 0 drops the empty annulus.
+    C, k : float
+        Discharge coefficient (0.58 measured) and empty-annulus coefficient (1.5) [-].
+    g : float
+        [m/s^2].
+
+    Notes
+    -----
+    Valid for ``D_o`` above about 6 particle diameters (smaller orifices jam) and below
+    about a third of the bin diameter; ``C`` from 0.55 to 0.65 for most materials.
+
+    Examples
+    --------
+    >>> round(beverloo(1500.0, 0.1), 4)   # 0.58 * 1500 * sqrt(9.80665) * 0.1**2.5
+    8.6155
+    """
+    W = beverloo_core(
+        bulk_density, outlet_diameter, particle_diameter, C, k, g, 2.5, "outlet diameter"
+    )
+    return _finite(W)
+
+
+def beverloo_slot(
+    bulk_density,
+    outlet_width,
+    length,
+    particle_diameter=0.0,
+    C=BEVERLOO_C,
+    k=BEVERLOO_K,
+    g=G_STANDARD,
+):
+    """Beverloo's correlation in its slot form, ``W = C rho_b sqrt(g) L (B - k d)^(3/2)``.
+
+    ``outlet_width`` is ``B`` [m], ``length`` the slot length ``L`` [m]. The coefficient of
+    slots is not the circular orifice's 0.58; the default keeps that value only so the
+    two forms can be compared: give the slot's own C where it is known.
+
+    Examples
+    --------
+    >>> round(beverloo_slot(1500.0, 0.1, 1.0), 4)
+    86.1548
+    """
+    L = _validate.positive("slot length", length, " m")
+    W = beverloo_core(bulk_density, outlet_width, particle_diameter, C, k, g, 1.5, "outlet width")
+    return _finite(L * W)
+
+
+def rose_tanaka_factor(alpha_deg, beta_d_deg=BETA_D_DEFAULT):
+    """Rose & Tanaka's hopper factor: the rate of a conical hopper over Beverloo's.
+
+    .. math::  F = (\\tan\\alpha\\,\\tan\\beta_d)^{-0.35}\\quad (\\alpha < 90^\\circ - \\beta_d),
+               \\qquad F = 1 \\text{ otherwise}
+
+    ``alpha_deg`` is the half-angle from the vertical [deg]; ``beta_d_deg`` the angle of
+    the stagnant-zone boundary (45 deg when unknown). F tends to 1, the flat-bottomed
+    bin, as the wall goes horizontal.
+
+    Examples
+    --------
+    >>> round(rose_tanaka_factor(30.0), 4)   # (tan 30 tan 45)^-0.35
+    1.212
+    """
+    a = _validate.in_open_interval("alpha (hopper half-angle)", alpha_deg, 0, 90, " deg")
+    b = _validate.in_open_interval("beta_d (stagnant-zone angle)", beta_d_deg, 0, 90, " deg")
+    F = (np.tan(np.radians(a)) * np.tan(np.radians(b))) ** -0.35
+    return _validate.maybe_scalar(np.where(a < 90.0 - b, F, 1.0))
+
+
+def rose_tanaka(
+    bulk_density,
+    outlet_diameter,
+    alpha_deg,
+    particle_diameter=0.0,
+    beta_d_deg=BETA_D_DEFAULT,
+    C=BEVERLOO_C,
+    k=BEVERLOO_K,
+    g=G_STANDARD,
+):
+    """Beverloo times Rose & Tanaka's hopper factor (:func:`rose_tanaka_factor`) [kg/s]."""
+    F = rose_tanaka_factor(alpha_deg, beta_d_deg)
+    return _finite(F * beverloo(bulk_density, outlet_diameter, particle_diameter, C, k, g))
+
+
+def brown_richards(bulk_density, outlet_diameter, alpha_deg, g=G_STANDARD):
+    """Brown & Richards' minimum-energy rate of a conical hopper, the arch on the outlet.
+
+    .. math::  W = \\frac{\\pi}{6}\\rho_b\\sqrt{g}\\,D_o^{5/2}\\,
+               \\frac{1 - \\cos^{3/2}\\alpha}{\\sin^{5/2}\\alpha}
+
+    As the wall goes horizontal (``alpha -> 90 deg``) it tends to the flat-bottomed
+    ``(pi/6) rho_b sqrt(g) D_o^(5/2)``, a Beverloo C of pi/6 = 0.524.
+
+    Examples
+    --------
+    >>> round(brown_richards(1500.0, 0.1, 30.0), 4)
+    8.5387
+    """
+    rho = _validate.positive("bulk density", bulk_density, " kg/m^3")
+    D = _validate.positive("outlet diameter", outlet_diameter, " m")
+    a = np.radians(
+        _validate.in_open_interval("alpha (hopper half-angle)", alpha_deg, 0, 90, " deg")
+    )
+    g = _validate.positive("g", g, " m/s^2")
+    shape = (1 - np.cos(a) ** 1.5) / np.sin(a) ** 2.5
+    return _finite(math.pi / 6 * rho * np.sqrt(g) * D**2.5 * shape)
+
+
+def hgt_delta(bulk_density, outlet_size, delta_deg, geometry, r1=math.inf, g=G_STANDARD):
+    """Hour-glass theory (Savage 1965; Davidson & Nedderman 1973) with the Mohr-Coulomb
+    ``K = (1 + sin delta)/(1 - sin delta)``, for a cone or a wedge, any ``r1`` [-] up to
+    ``inf`` (then ``V_hat^2 = (K + 1)/(m K - m - 1)``).
+
+    ``outlet_size`` is the outlet diameter (cone) or width (wedge) [m]; a wedge's rate is
+    for its ``length``. Returns ``(W [kg/s], V_hat)``.
+    """
+    from .radial.hourglass import K_from_friction_angle, hgt_flow_rate
+
+    rho = float(_validate.positive("bulk density", bulk_density, " kg/m^3"))
+    g = float(_validate.positive("g", g, " m/s^2"))
+    K = float(K_from_friction_angle(delta_deg))
+    m = geometry.m
+    if r1 == math.inf:
+        if m * K - m - 1 <= 0:
+            raise InputError(
+                f"delta = {delta_deg:g} deg gives K = {K:.4g} <= {(1 + m) / m:g}: a smooth "
+                f"{geometry.name} of infinite height has no finite HGT rate"
+            )
+        V = math.sqrt((K + 1) / (m * K - m - 1))
+    else:
+        V = float(hgt_flow_rate(K, r1, geometry))
+    r0 = float(geometry.arch_radius(outlet_size))
+    W = rho * geometry.flux_factor() * V * geometry.velocity_scale(r0, g) * geometry.extent
+    return _finite(W), V
