@@ -12,10 +12,21 @@ import sys
 import warnings
 
 from ..errors import InputError, SolverError
-from . import _common, discharge, figures, fit, jenike, point, reproduce, solve, sweep
+from . import (
+    _common,
+    compare,
+    discharge,
+    figures,
+    fit,
+    jenike,
+    point,
+    reproduce,
+    solve,
+    sweep,
+)
 
 #: The command modules, in the order ``--help`` lists them; each has ``add_parser(sub)``.
-COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point, jenike)
+COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point, jenike, compare)
 
 EPILOG = (
     "exit status: 0 success, 1 a published number missed (reproduce), 2 bad input, "

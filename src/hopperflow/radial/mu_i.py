@@ -118,5 +118,3 @@ def hgt_limit(r1=R1_DEFAULT, geometry=None, params: MuIParameters = JOP_2006_GLA
     """The ``d/r0 -> 0`` limit: HGT with ``K(mu_s)``."""
     geometry = _DEFAULT_GEOMETRY if geometry is None else geometry
     return float(hgt_flow_rate(float(K_of_mu(params.mu_s, geometry)), r1, geometry))
-
-

@@ -1,0 +1,347 @@
+"""Every hopper theory on one hopper: W and Beverloo's C side by side.
+
+For one hopper (cone or wedge, half-angle, outlet) and one material (particle density,
+friction coefficient, diameter), :func:`compare` evaluates each theory that applies
+and reduces its rate to Beverloo's coefficient with the same bulk density its W used,
+
+.. math::  C = \\frac{W}{\\rho_b\\sqrt g\\,(D_o - k d)^{5/2}}\\ \\text{(cone)},\\qquad
+           C = \\frac{W}{\\rho_b\\sqrt g\\,L\\,(B - k d)^{3/2}}\\ \\text{(wedge)},
+
+``rho_b = phi rho_p`` and the documented ``k`` (1.5 by default). Theories that are not
+available for the inputs are left out with the reason, never approximated.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate, correlations
+from .discharge import BEVERLOO_K, G_STANDARD, discharge_rate, outlet_size
+from .errors import InputError, UnboundedFlowWarning
+from .geometry import resolve as resolve_geometry
+from .materials.mu_i import JOP_2006_GLASS_BEADS
+from .materials.sun_sundaresan import sun_sundaresan_parameters
+from .radial import MODELS, R1_DEFAULT, flow_rate
+from .radial import mu_i as mu_i_model
+
+#: The theories :func:`compare` knows, in the order they are reported.
+THEORIES = (
+    "nsd",
+    "no-nsd",
+    "hgt",
+    "hgt-delta",
+    "rough-nsd",
+    "rough-no-nsd",
+    "mu-i",
+    "beverloo",
+    "rose-tanaka",
+    "brown-richards",
+    "dem",
+)
+
+
+@dataclass(frozen=True)
+class Theory:
+    """One theory's rate: ``W`` [kg/s], ``C`` [-] and what it assumed."""
+
+    W: float
+    C: float
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Comparison:
+    inputs: dict
+    theories: dict[str, Theory]
+    left_out: dict[str, str] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {
+            "inputs": self.inputs,
+            "theories": {
+                k: {"W": t.W, "C": t.C, "notes": list(t.notes)} for k, t in self.theories.items()
+            },
+            "left_out": dict(self.left_out),
+        }
+
+
+def _c_scale(bulk_density, size, particle_diameter, k, g, geometry):
+    """``rho_b sqrt(g) (size - k d)^(m + 1/2)`` times the extent: C = W / this."""
+    return (
+        correlations.beverloo_core(
+            bulk_density, size, particle_diameter, 1.0, k, g, geometry.m + 0.5, geometry.outlet_name
+        )
+        * geometry.extent
+    )
+
+
+def compare(
+    mu,
+    alpha_deg,
+    particle_diameter,
+    density,
+    geometry="cone",
+    outlet_diameter=None,
+    outlet_width=None,
+    length=None,
+    phi=None,
+    r1=R1_DEFAULT,
+    delta_deg=None,
+    beta_d_deg=correlations.BETA_D_DEFAULT,
+    k=BEVERLOO_K,
+    g=G_STANDARD,
+) -> Comparison:
+    """W and C of every theory that applies, for one hopper and one material.
+
+    Parameters
+    ----------
+    mu : float
+        Particle friction coefficient [-] (the microstructural model's input).
+    alpha_deg : float
+        Hopper half-angle [deg].
+    particle_diameter : float
+        [m]; sets Beverloo's empty annulus and mu(I)'s ``d/r0``.
+    density : float
+        Particle density [kg/m^3]; ``rho_b = phi rho_p``.
+    geometry : 'cone' or 'wedge'
+    outlet_diameter, outlet_width, length : float
+        The cone's outlet diameter, or the wedge's slot width and length [m].
+    phi : float, optional
+        Solids volume fraction; default ``phi_c(mu)`` of Sun & Sundaresan (2011).
+    r1 : float
+        Top radius over the arch radius of the radial theories.
+    delta_deg : float, optional
+        Effective angle of internal friction for HGT with Mohr-Coulomb K (``hgt-delta``;
+        left out without it).
+    beta_d_deg, k, g : float
+        Rose & Tanaka's stagnant-zone angle (45), Beverloo's k (1.5), gravity.
+    """
+    name = geometry if isinstance(geometry, str) else resolve_geometry(geometry).name
+    geo = resolve_geometry(name, alpha_deg)
+    if length is not None:
+        if not geo.per_length:
+            raise InputError("length is the slot length of a wedge; a cone has none")
+        geo = type(geo)(geo.half_angle_deg, length=length)
+    elif geo.per_length:
+        raise InputError("a wedge needs its slot length (length / --length) for W in kg/s")
+    size = float(outlet_size(geo, outlet_diameter, outlet_width))
+    d = float(_validate.as_finite("particle diameter", particle_diameter))
+    if d <= 0:
+        raise InputError(f"particle diameter must be > 0 m; got {particle_diameter!r}")
+    rho_p = float(_validate.positive("density", density, " kg/m^3"))
+    g = float(_validate.positive("g", g, " m/s^2"))
+    params = sun_sundaresan_parameters(mu)
+    phi = float(params.phi_c) if phi is None else phi
+    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+    rho_b = rho_p * phi
+    scale = float(_c_scale(rho_b, size, d, k, g, geo))
+    r0 = float(geo.arch_radius(size))
+    outlet = {geo.outlet_option: size}
+    theories: dict[str, Theory] = {}
+    left_out: dict[str, str] = {}
+    common = (f"rho_b = phi rho_p = {rho_b:.5g} kg/m^3", f"C with k = {k:g}")
+
+    def radial(name, V, notes):
+        W = float(discharge_rate(V, rho_p, phi, g=g, geometry=geo, **outlet))
+        theories[name] = Theory(W, W / scale, (*notes, *common))
+
+    smooth = ("smooth walls, gravity along -r", f"r1 = {r1:g}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnboundedFlowWarning)
+        for model in MODELS:
+            V = float(flow_rate(mu, model, r1=r1, geometry=geo))
+            extra = ("K: arithmetic mean of the NSD profile",) if model == "hgt" else ()
+            radial(model, V, (*smooth, *extra, MODELS[model].description))
+    for w in caught:
+        for model in MODELS:
+            theories[model] = Theory(
+                theories[model].W, theories[model].C, (*theories[model].notes, str(w.message))
+            )
+    if delta_deg is None:
+        left_out["hgt-delta"] = "needs the effective angle of internal friction (delta)"
+    else:
+        W, V = correlations.hgt_delta(rho_b, size, delta_deg, geo, r1=r1, g=g)
+        theories["hgt-delta"] = Theory(
+            float(W), float(W) / scale, (*smooth, f"K from delta = {delta_deg:g} deg", *common)
+        )
+    for rough in ("rough-nsd", "rough-no-nsd"):
+        left_out[rough] = "the rough-wall analysis is not implemented in this version"
+    d_over_r0 = d / r0
+    try:
+        sol = mu_i_model.solve(d_over_r0, r1=r1, geometry=geo, phi=phi)
+        radial(
+            "mu-i",
+            sol.V_hat,
+            (*smooth, f"{JOP_2006_GLASS_BEADS.name}", f"d/r0 = {d_over_r0:.4g}"),
+        )
+    except InputError as exc:
+        left_out["mu-i"] = str(exc)
+    if geo.per_length:
+        W = float(correlations.beverloo_slot(rho_b, size, geo.length, d, k=k, g=g))
+        theories["beverloo"] = Theory(
+            W, W / scale, ("slot form, C = 0.58 (circular value)", *common)
+        )
+        left_out["rose-tanaka"] = "a hopper factor for conical hoppers; not for slots"
+        left_out["brown-richards"] = "the minimum-energy rate given here is for cones"
+    else:
+        W = float(correlations.beverloo(rho_b, size, d, k=k, g=g))
+        theories["beverloo"] = Theory(W, W / scale, ("flat-bottomed bin, C = 0.58", *common))
+        W = float(correlations.rose_tanaka(rho_b, size, alpha_deg, d, beta_d_deg, k=k, g=g))
+        theories["rose-tanaka"] = Theory(
+            W, W / scale, (f"beta_d = {beta_d_deg:g} deg", "hopper factor times Beverloo", *common)
+        )
+        W = float(correlations.brown_richards(rho_b, size, alpha_deg, g=g))
+        theories["brown-richards"] = Theory(
+            W, W / scale, ("minimum energy, arch on the outlet, no empty annulus", *common)
+        )
+    left_out["dem"] = "no DEM run given"
+    ordered = {k2: theories[k2] for k2 in THEORIES if k2 in theories}
+    inputs = {
+        "mu": mu,
+        "geometry": geo.name,
+        "alpha_deg": geo.half_angle_deg,
+        geo.outlet_option: size,
+        "length": geo.length if geo.per_length else None,
+        "particle_diameter": d,
+        "density": rho_p,
+        "phi": phi,
+        "bulk_density": rho_b,
+        "r1": r1,
+        "r0": r0,
+        "delta_deg": delta_deg,
+        "beta_d_deg": beta_d_deg,
+        "k": k,
+        "g": g,
+    }
+    return Comparison(inputs, ordered, left_out)
+
+
+def format_text(cmp: Comparison) -> str:
+    inp = cmp.inputs
+    size_key = "outlet_diameter" if "outlet_diameter" in inp else "outlet_width"
+    lines = [
+        f"mu = {inp['mu']:g}, {inp['alpha_deg']:g}-degree {inp['geometry']}, "
+        f"{size_key.replace('_', ' ')} = {inp[size_key]:g} m, d = {inp['particle_diameter']:g} m, "
+        f"rho_p = {inp['density']:g} kg/m^3, phi = {inp['phi']:.4f}",
+        f"{'theory':<16}{'W [kg/s]':>14}{'C':>9}  assumptions",
+    ]
+    for name, t in cmp.theories.items():
+        lines.append(f"{name:<16}{t.W:>14.5g}{t.C:>9.4f}  " + "; ".join(t.notes[:3]))
+    for name, why in cmp.left_out.items():
+        lines.append(f"{name:<16}{'-':>14}{'-':>9}  left out: {why}")
+    return "\n".join(lines)
+
+
+def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
+    """C of each theory over mu in [0, 1] for the same hopper (theories that do not
+    depend on mu are constant)."""
+    mu = np.linspace(0.0, 1.0, 41) if mu_grid is None else np.asarray(mu_grid, dtype=float)
+    inp = cmp.inputs
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnboundedFlowWarning)
+        for m in mu:
+            c = compare(
+                float(m),
+                inp["alpha_deg"],
+                inp["particle_diameter"],
+                inp["density"],
+                inp["geometry"],
+                inp.get("outlet_diameter"),
+                inp.get("outlet_width"),
+                inp["length"],
+                inp["phi"],
+                inp["r1"],
+                inp["delta_deg"],
+                inp["beta_d_deg"],
+                inp["k"],
+                inp["g"],
+            )
+            for name, t in c.theories.items():
+                out.setdefault(name, []).append(t.C)
+    return {"mu": mu, **{k: np.array(v) for k, v in out.items()}}
+
+
+def figure(curves: dict, mu_value: float):
+    """C against mu for every theory, the compared mu marked."""
+    from matplotlib import rc_context
+    from matplotlib.figure import Figure
+
+    from .plotting import FIGURE_WIDTH, MODEL_STYLE, STYLE
+
+    extra = {
+        "hgt-delta": ("#56B4E9", "-."),
+        "mu-i": ("#CC79A7", "-"),
+        "beverloo": ("0.2", "-"),
+        "rose-tanaka": ("#E69F00", "--"),
+        "brown-richards": ("0.5", ":"),
+    }
+    with rc_context(STYLE):
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
+        ax = fig.subplots()
+        for name, C in curves.items():
+            if name == "mu":
+                continue
+            style = MODEL_STYLE.get(name)
+            if style is None:
+                colour, ls = extra.get(name, ("0.4", "-"))
+                style = {"color": colour, "linestyle": ls, "label": name}
+            ax.plot(curves["mu"], C, **style)
+        ax.axvline(mu_value, color="0.7", linewidth=0.6)
+        ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
+        ax.set_ylabel(r"Beverloo coefficient $C$ [-]")
+        ax.set_xlim(-0.02, 1.0)
+        ax.set_ylim(0, None)
+        fig.legend(loc="outside upper center", ncol=2)
+    return fig
+
+
+def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
+    """The C-against-mu figure, ``compare.md`` and a self-contained ``compare.html``."""
+    import base64
+    import html
+
+    from ._io import output_dir, write_text_atomic
+    from .plotting import save_figure
+    from .validation.report import _CSS, _png_bytes
+
+    out = output_dir(out)
+    curves = C_against_mu(cmp)
+    fig = figure(curves, cmp.inputs["mu"])
+    paths = save_figure(fig, out / "compare_C", formats)
+    head = ("theory", "W [kg/s]", "C", "assumptions")
+    rows = [(n, f"{t.W:.5g}", f"{t.C:.4f}", "; ".join(t.notes)) for n, t in cmp.theories.items()]
+    rows += [(n, "-", "-", "left out: " + why) for n, why in cmp.left_out.items()]
+    inputs = ", ".join(f"{k} = {v}" for k, v in cmp.inputs.items() if v is not None)
+    md = ["# hopperflow comparison", "", inputs, "", "| " + " | ".join(head) + " |"]
+    md += ["|" + "---|" * len(head)]
+    md += ["| " + " | ".join(x.replace("|", "\\|") for x in r) + " |" for r in rows]
+    md += ["", "![C against mu](compare_C.png)", ""]
+    paths.append(write_text_atomic(out / "compare.md", "\n".join(md) + "\n"))
+    e = html.escape
+    page = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8"><title>hopperflow comparison</title>',
+        f"<style>{_CSS}</style></head><body><h1>hopperflow comparison</h1>",
+        f"<p>{e(inputs)}</p>",
+        '<table id="theories"><thead><tr>' + "".join(f"<th>{h}</th>" for h in head),
+        "</tr></thead><tbody>",
+    ]
+    page += ["<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in rows]
+    data = base64.b64encode(_png_bytes(fig)).decode("ascii")
+    page += [
+        "</tbody></table>",
+        f'<figure><img alt="C against mu" src="data:image/png;base64,{data}">',
+        "<figcaption>Beverloo coefficient of every theory against the particle friction "
+        "coefficient, for this hopper; the vertical line marks the compared mu.</figcaption>",
+        "</figure></body></html>",
+        "",
+    ]
+    paths.append(write_text_atomic(out / "compare.html", "\n".join(page)))
+    return paths
+
+
+__all__ = ["THEORIES", "Comparison", "Theory", "compare", "format_text"]
