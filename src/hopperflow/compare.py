@@ -236,33 +236,27 @@ def format_text(cmp: Comparison) -> str:
 
 
 def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
-    """C of each theory over mu in [0, 1] for the same hopper (theories that do not
-    depend on mu are constant)."""
+    """C of each theory over mu in [0, 1] for the same hopper: the microstructural models
+    and their HGT vary with mu (vectorised); the others do not take mu and keep the value
+    of the comparison (their C does not depend on the bulk density either)."""
     mu = np.linspace(0.0, 1.0, 41) if mu_grid is None else np.asarray(mu_grid, dtype=float)
     inp = cmp.inputs
-    out = {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UnboundedFlowWarning)
-        for m in mu:
-            c = compare(
-                float(m),
-                inp["alpha_deg"],
-                inp["particle_diameter"],
-                inp["density"],
-                inp["geometry"],
-                inp.get("outlet_diameter"),
-                inp.get("outlet_width"),
-                inp["length"],
-                inp["phi"],
-                inp["r1"],
-                inp["delta_deg"],
-                inp["beta_d_deg"],
-                inp["k"],
-                inp["g"],
-            )
-            for name, t in c.theories.items():
-                out.setdefault(name, []).append(t.C)
-    return {"mu": mu, **{k: np.array(v) for k, v in out.items()}}
+    geo = resolve_geometry(inp["geometry"], inp["alpha_deg"])
+    if geo.per_length:
+        geo = type(geo)(geo.half_angle_deg, length=inp["length"])
+    size = inp[geo.outlet_option]
+    scale = float(
+        _c_scale(1.0, size, inp["particle_diameter"], inp["k"], inp["g"], geo)
+    )  # per unit bulk density: C = W / (rho_b * scale)
+    r0 = float(geo.arch_radius(size))
+    factor = geo.flux_factor() * geo.velocity_scale(r0, inp["g"]) * geo.extent / scale
+    out = {"mu": mu}
+    for name, t in cmp.theories.items():
+        if name in MODELS:
+            out[name] = factor * np.asarray(flow_rate(mu, name, r1=inp["r1"], geometry=geo))
+        else:
+            out[name] = np.full(mu.shape, t.C)
+    return out
 
 
 def figure(curves: dict, mu_value: float):

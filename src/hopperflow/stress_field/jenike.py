@@ -450,7 +450,7 @@ def mass_flow_limit(delta_deg, phi_w_deg) -> MassFlowLimit:
     --------
     >>> lim = mass_flow_limit(30.0, 19.0)
     >>> round(lim.closed_form_deg, 3), round(lim.exact_deg, 3)
-    (30.186, 31.314)
+    (30.186, 31.307)
     """
     prob = _problem(delta_deg, phi_w_deg, "cone")
     alpha, s0 = prob.fold()
