@@ -267,11 +267,11 @@ def figure(curves: dict, mu_value: float):
     from .plotting import FIGURE_WIDTH, MODEL_STYLE, STYLE
 
     extra = {
-        "hgt-delta": ("#56B4E9", "-."),
-        "mu-i": ("#CC79A7", "-"),
-        "beverloo": ("0.2", "-"),
-        "rose-tanaka": ("#E69F00", "--"),
-        "brown-richards": ("0.5", ":"),
+        "hgt-delta": ("#56B4E9", "-.", r"HGT, K($\delta$)"),
+        "mu-i": ("#CC79A7", "-", r"$\mu(I)$, glass beads"),
+        "beverloo": ("0.2", "-", "Beverloo"),
+        "rose-tanaka": ("#E69F00", "--", "Rose & Tanaka"),
+        "brown-richards": ("0.5", ":", "Brown & Richards"),
     }
     with rc_context(STYLE):
         fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
@@ -281,8 +281,8 @@ def figure(curves: dict, mu_value: float):
                 continue
             style = MODEL_STYLE.get(name)
             if style is None:
-                colour, ls = extra.get(name, ("0.4", "-"))
-                style = {"color": colour, "linestyle": ls, "label": name}
+                colour, ls, label = extra.get(name, ("0.4", "-", name))
+                style = {"color": colour, "linestyle": ls, "label": label}
             ax.plot(curves["mu"], C, **style)
         ax.axvline(mu_value, color="0.7", linewidth=0.6)
         ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
