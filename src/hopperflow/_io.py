@@ -17,15 +17,38 @@ def write_atomic(target, write, mode: str = "wb") -> Path:
     target = Path(target)
     if not target.parent.is_dir():
         raise InputError(f"output directory {str(target.parent)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    if target.is_dir():
+        raise InputError(f"output file {str(target)!r} is a directory; give a file name")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    except OSError as exc:
+        raise InputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
             write(fh)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, target)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise InputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return target
+
+
+def check_writable(target) -> Path:
+    """Refuse, before any work, an output file that cannot be written (a missing or
+    unwritable directory, or a directory where the file should be)."""
+    target = Path(target)
+    probe = target.parent / f".{target.name}.probe"
+    try:
+        write_atomic(probe, lambda fh: None)
+    except InputError as exc:
+        raise InputError(str(exc).replace(str(probe), str(target))) from None
+    probe.unlink(missing_ok=True)
+    if target.is_dir():
+        raise InputError(f"output file {str(target)!r} is a directory; give a file name")
     return target
 
 
@@ -42,6 +65,7 @@ def output_dir(path) -> Path:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create output directory {str(p)!r}: {exc.strerror}") from None
+    check_writable(p / "probe")
     return p
 
 

@@ -107,6 +107,19 @@ class PointResult:
         return cols
 
 
+#: Strains accepted by :func:`simulate` (below, the first step underflows; above, the
+#: run takes minutes).
+STRAIN_RANGE = (1e-9, 1e5)
+#: Largest number of output points.
+MAX_POINTS = 1_000_000
+#: Right-hand-side evaluations after which a run is stopped.
+MAX_EVALUATIONS = 2_000_000
+
+
+class _TooMuchWork(Exception):
+    pass
+
+
 def _velocity_gradient(flow):
     """(name, callable t -> L) from a preset name, a constant 3x3 array or a callable."""
     if isinstance(flow, str):
@@ -177,8 +190,16 @@ def simulate(
     name, L_of_t = _velocity_gradient(flow)
     _validate.choice("norm", norm, cm.NORMS)
     strain = float(_validate.positive("strain", strain))
-    if not isinstance(n_out, (int, np.integer)) or n_out < 2:
-        raise InputError(f"n_out must be an integer >= 2; got {n_out!r}")
+    if not STRAIN_RANGE[0] <= strain <= STRAIN_RANGE[1]:
+        raise InputError(
+            f"strain must lie in [{STRAIN_RANGE[0]:g}, {STRAIN_RANGE[1]:g}]; got {strain:g}"
+        )
+    if isinstance(n_out, bool) or not isinstance(n_out, (int, np.integer)):
+        raise InputError(f"output points (n_out, --points) must be an integer; got {n_out!r}")
+    if not 2 <= n_out <= MAX_POINTS:
+        raise InputError(
+            f"output points (n_out, --points) must lie in [2, {MAX_POINTS}]; got {n_out}"
+        )
     params = resolve_parameters(mu, params)
     phi0 = params.phi_c + 0.005 if phi0 is None else phi0
     phi0 = float(_validate.in_open_interval("phi (solids volume fraction)", phi0, 0, 1))
@@ -191,7 +212,12 @@ def simulate(
         else float(_validate.as_finite("Z0", Z0))
     )
 
+    calls = [0]
+
     def rhs(t, y):  # the unchecked cores: the state is checked at the end, L_of_t checks L
+        calls[0] += 1
+        if calls[0] > MAX_EVALUATIONS:  # bounded work, whatever the inputs
+            raise _TooMuchWork
         A = y[:9].reshape(3, 3)
         L = L_of_t(t)
         return np.concatenate(
@@ -208,8 +234,21 @@ def simulate(
 
     t_out = np.linspace(0.0, strain, n_out)
     y0 = np.concatenate([A0.ravel(), [Z0, phi0]])
-    with np.errstate(under="ignore"):
-        sol = solve_ivp(rhs, (0.0, strain), y0, method="LSODA", t_eval=t_out, rtol=rtol, atol=1e-12)
+    try:
+        with np.errstate(under="ignore", over="raise", invalid="raise"):
+            sol = solve_ivp(
+                rhs, (0.0, strain), y0, method="LSODA", t_eval=t_out, rtol=rtol, atol=1e-12
+            )
+    except _TooMuchWork:
+        raise SolverError(
+            f"material-point integration needed more than {MAX_EVALUATIONS:g} evaluations; "
+            "the initial state or the constants make the fabric law too stiff"
+        ) from None
+    except FloatingPointError:
+        raise SolverError(
+            "material-point integration overflowed: the initial state or the constants "
+            "drive the fabric or Z out of range"
+        ) from None
     if not sol.success:
         raise SolverError(f"material-point integration failed: {sol.message}")
     y = sol.y.T

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 import shutil
 import sys
+import warnings
 
 import numpy as np
 
 from . import _validate
 from ._io import write_atomic
-from .errors import InputError
+from .errors import InputError, UnboundedFlowWarning
 from .geometry import resolve as resolve_geometry
 from .radial import MODELS, R1_DEFAULT, end_values
 
@@ -117,6 +118,25 @@ def sweep(
             )
     R1, MU = (a.ravel() for a in np.meshgrid(r1, mu, indexing="ij"))
     cols: dict[str, list] = {c: [] for c in COLUMNS}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnboundedFlowWarning)
+        _fill(cols, MU, R1, models, params, geometry, given, progress)
+    if caught:  # one line for the whole sweep, not one per block and model
+        limit = (1 + geometry.m) / geometry.m
+        pairs = zip(cols["model"], cols["K_bottom"], strict=True)
+        low = sorted({str(m[0]) for m, K in pairs if (K < limit).any()})
+        n = int(sum(int((K < limit).sum()) for K in cols["K_bottom"]))
+        total = sum(len(x) for x in cols["mu"])
+        warnings.warn(
+            f"K < {limit:g} at the outlet of the smooth {geometry.name} in {n} of {total} rows "
+            f"(models {', '.join(low)}): there V_hat grows without bound with r1",
+            UnboundedFlowWarning,
+            stacklevel=2,
+        )
+    return {k: np.concatenate([np.atleast_1d(x) for x in v]) for k, v in cols.items()}
+
+
+def _fill(cols, MU, R1, models, params, geometry, given, progress) -> None:
     for model in models:
         extra = {k: v for k, v in given.items() if k in MODELS[model].options}
         for start in range(0, MU.size, CHUNK):
@@ -136,7 +156,6 @@ def sweep(
             cols["C_exact"].append(geometry.beverloo_coefficient(V, "exact"))
             if progress is not None:
                 progress(n)
-    return {k: np.concatenate([np.atleast_1d(x) for x in v]) for k, v in cols.items()}
 
 
 def _chunks(columns: dict):

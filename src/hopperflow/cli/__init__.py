@@ -30,7 +30,7 @@ COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point, jenike, com
 
 EPILOG = (
     "exit status: 0 success, 1 a published number missed (reproduce), 2 bad input, "
-    "3 solver failure, 130 interrupted"
+    "3 solver failure, 130 interrupted, 141 output pipe closed"
 )
 
 
@@ -77,36 +77,58 @@ def _run(argv) -> int:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``hopperflow`` command; returns the exit status."""
+    """Entry point of the ``hopperflow`` command; returns the exit status.
 
-    def one_line_warning(message, category, filename, lineno, file=None, line=None):
-        print(f"hopperflow: warning: {message}", file=sys.stderr)
-
-    with warnings.catch_warnings():
-        warnings.showwarning = one_line_warning
+    Warnings are held back until the command has succeeded and then printed once each,
+    one line apiece; a command that fails prints only its one-line error."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         # numpy's floating-point RuntimeWarnings are not for the user: every result is
         # checked for finiteness, and a non-finite one ends in the one-line error below
         warnings.simplefilter("ignore", RuntimeWarning)
-        try:
-            return _run(argv)
-        except InputError as exc:
-            msg = str(exc)
-            print(
-                msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}",
-                file=sys.stderr,
+        code = _guarded(argv)
+    if code in (0, 1):
+        seen = set()
+        for w in caught:
+            text = str(w.message)
+            if text not in seen:
+                seen.add(text)
+                print(f"hopperflow: warning: {text}", file=sys.stderr)
+    return code
+
+
+def _guarded(argv) -> int:
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:
+        print("hopperflow: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # the reader went away (| head): quiet, like the usual Unix tools; stdout is
+        # pointed at devnull so that the interpreter's final flush does not complain
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    except InputError as exc:
+        msg = " ".join(str(exc).split())  # one line, whatever the message held
+        print(
+            msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}",
+            file=sys.stderr,
+        )
+        return 2
+    except (SolverError, FloatingPointError, OverflowError, _common.NonFiniteOutput) as exc:
+        detail = (
+            str(exc)
+            if isinstance(exc, (SolverError, _common.NonFiniteOutput))
+            else (
+                f"floating-point {exc.__class__.__name__}: the inputs lie outside the range "
+                "the solver handles"
             )
-            return 2
-        except (SolverError, FloatingPointError, OverflowError) as exc:
-            detail = (
-                str(exc)
-                if isinstance(exc, SolverError)
-                else (
-                    f"floating-point {exc.__class__.__name__}: the inputs lie outside the range "
-                    "the solver handles"
-                )
-            )
-            print(f"hopperflow: error: {detail}", file=sys.stderr)
-            return 3
+        )
+        print(f"hopperflow: error: {' '.join(detail.split())}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

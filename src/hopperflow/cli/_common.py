@@ -131,8 +131,19 @@ def geometry_of(args, alpha=None, length=None):
     return cls(**kwargs)
 
 
+class NonFiniteOutput(Exception):
+    """A result that would print as NaN or inf: the command ends with exit status 3."""
+
+
 def print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, allow_nan=False))
+    try:
+        text = json.dumps(obj, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteOutput(
+            "a result came out non-finite (NaN or inf); the inputs lie outside the range "
+            "where the answer is finite"
+        ) from None
+    print(text)
 
 
 def fmt(x) -> str:

@@ -45,9 +45,11 @@ def run(args) -> int:
         raise InputError(f"--out must end in .csv; got {args.out!r}")
     if args.plot is not None and Path(args.plot).suffix.lstrip(".") not in ("png", "pdf", "svg"):
         raise InputError(f"--plot must end in .png, .pdf or .svg; got {args.plot!r}")
+    from .._io import check_writable
+
     for target in (args.out, args.plot):
-        if target is not None and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"output directory of {target!r} does not exist")
+        if target is not None:
+            check_writable(target)
     res = point.simulate(
         args.flow,
         args.strain,

@@ -57,6 +57,10 @@ def run(args) -> int:
     models = models_of(args.model)
     if args.out is not None and not args.out.endswith((".csv", ".json")):
         raise InputError(f"--out must end in .csv or .json; got {args.out!r}")
+    if args.out is not None:
+        from .._io import check_writable
+
+        check_writable(args.out)
     geometry = geometry_of(args, alpha=args.alpha)
     options = model_options(args, models)
     mu = sw.parse_values("mu", args.mu)
