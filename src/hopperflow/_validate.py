@@ -31,6 +31,8 @@ def as_finite(name: str, value) -> np.ndarray:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a finite number; got {value!r}") from None
+    if arr.size == 0:
+        raise InputError(f"{name} must be a finite number; got an empty array")
     if not (np.isfinite(arr)).all():
         raise InputError(f"{name} must be a finite number; got {_show(value)}")
     return arr

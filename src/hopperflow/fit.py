@@ -55,21 +55,22 @@ def _measured(C, W, form, measurement, geometry):
     return "W", float(_validate.positive("measured W", W, " kg/s"))
 
 
-def _solve(residual, lo, hi, name, measured, target, describe):
+def _solve(predicted, lo, hi, name, measured, target, describe):
+    """The x in [lo, hi] where ``predicted(x) = measured`` (Brent)."""
     from scipy.optimize import brentq
 
-    f_lo, f_hi = residual(lo), residual(hi)
-    if f_lo == 0:
+    p_lo, p_hi = predicted(lo), predicted(hi)
+    if p_lo == measured:
         return lo
-    if f_hi == 0:
+    if p_hi == measured:
         return hi
-    if np.sign(f_lo) == np.sign(f_hi):
-        a, b = sorted((f_lo + measured, f_hi + measured))
+    if np.sign(p_lo - measured) == np.sign(p_hi - measured):
+        a, b = sorted((p_lo, p_hi))
         raise InputError(
             f"no {name} in [{lo:g}, {hi:g}] fits {target} = {measured:g}: "
             f"the model gives {target} from {a:.4g} to {b:.4g} there ({describe})"
         )
-    return brentq(residual, lo, hi, xtol=1e-13, rtol=1e-13)
+    return brentq(lambda x: predicted(x) - measured, lo, hi, xtol=1e-13, rtol=1e-13)
 
 
 def _predictor(model, geometry, target, measurement, phi, options):
@@ -216,7 +217,7 @@ def _fit(
         describe = f"{where}, mu = {fixed:g}"
     lo, hi = (float(b) for b in bounds)
     x = _solve(
-        lambda x: float(predict(*case(x))[1]) - measured,
+        lambda x: float(predict(*case(x))[1]),
         lo,
         hi,
         unknown,

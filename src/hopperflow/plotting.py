@@ -198,24 +198,28 @@ def plot_point(result) -> Figure:
     with rc_context(STYLE):
         fig = Figure(figsize=(FIGURE_WIDTH, 3.6), layout="constrained")
         (a, b), (c, d) = fig.subplots(2, 2, sharex=True)
-        for (i, j), ls in zip(
-            [(0, 0), (1, 1), (2, 2), (0, 1)], ["-", "--", ":", "-."], strict=True
+        # 0-based like the CSV columns A_00 ... and the preset's frame; Okabe-Ito colours
+        for (i, j), ls, colour in zip(
+            [(0, 0), (1, 1), (2, 2), (0, 1)],
+            ["-", "--", ":", "-."],
+            ["#0072B2", "#D55E00", "#009E73", "#CC79A7"],
+            strict=True,
         ):
-            a.plot(x, result.A[:, i, j], linestyle=ls, label=f"$A_{{{i + 1}{j + 1}}}$")
+            a.plot(x, result.A[:, i, j], linestyle=ls, color=colour, label=f"$A_{{{i}{j}}}$")
         a.set_ylabel("fabric $A$ [-]")
         a.legend(ncol=2)
         b.plot(x, result.Z, color="k")
         b.axhline(float(result.params.Zc), color="0.5", linewidth=0.8, linestyle=":", label="$Z_c$")
         b.set_ylabel("coordination number $Z$ [-]")
         b.legend()
-        c.plot(x, result.eta, label=r"$\eta$")
-        c.plot(x, result.mu_b, linestyle="--", label=r"$\mu_b = \tau/P$")
+        c.plot(x, result.eta, color="#0072B2", label=r"$\eta$")
+        c.plot(x, result.mu_b, color="#D55E00", linestyle="--", label=r"$\mu_b = \tau/P$")
         c.set_ylabel("friction [-]")
         c.legend()
         n1 = result._over_p(result.N1)
         n2 = result._over_p(result.N2)
-        d.plot(x, n1, label="$N_1/p$")
-        d.plot(x, n2, linestyle="--", label="$N_2/p$")
+        d.plot(x, n1, color="#0072B2", label="$N_1/p$")
+        d.plot(x, n2, color="#D55E00", linestyle="--", label="$N_2/p$")
         d.set_ylabel("normal-stress differences [-]")
         d.legend()
         for ax, letter in zip((a, b, c, d), "abcd", strict=True):

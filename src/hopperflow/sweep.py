@@ -31,6 +31,8 @@ COLUMNS = (
 
 #: Cases per progress step; each step is one vectorised call.
 CHUNK = 50_000
+#: Values one sweep axis may have (the whole sweep is capped in rows by the command).
+MAX_VALUES = 5_000_000
 
 
 def parse_values(name: str, text: str) -> np.ndarray:
@@ -52,15 +54,19 @@ def parse_values(name: str, text: str) -> np.ndarray:
                 raise ValueError
             start, stop = float(parts[0]), float(parts[1])
             count = int(parts[2])
-            if count < 1 or (count == 1 and start != stop):
-                raise InputError(
-                    f"--{name}: count in {text!r} must be >= 2 (or 1 with start = stop)"
-                )
-            values = np.linspace(start, stop, count)
         else:
             values = np.array([float(x) for x in text.split(",")])
     except ValueError:
         raise InputError(f"--{name}: cannot read {text!r}; give {allowed}") from None
+    if ":" in text:
+        if count < 1 or (count == 1 and start != stop):
+            raise InputError(f"--{name}: count in {text!r} must be >= 2 (or 1 with start = stop)")
+        if count > MAX_VALUES:
+            raise InputError(
+                f"--{name}: count {count} is more than the {MAX_VALUES} values a sweep axis "
+                "may have; split the sweep"
+            )
+        values = np.linspace(start, stop, count)
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise InputError(f"--{name}: {text!r} holds a non-finite value; give {allowed}")
     return values

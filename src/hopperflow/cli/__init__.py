@@ -54,6 +54,8 @@ def build_parser():
     )
     for module in COMMANDS:
         module.add_parser(sub)
+    for sp in sub.choices.values():  # every command documents the exit status
+        sp.epilog = EPILOG
     return parser
 
 

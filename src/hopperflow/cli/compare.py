@@ -26,16 +26,19 @@ def add_parser(sub) -> None:
         "--delta", type=number, default=None, help="internal friction angle [deg] for hgt-delta"
     )
     p.add_argument(
-        "--beta-d", type=number, default=45.0, help="Rose-Tanaka stagnant-zone angle [deg] (45)"
+        "--beta-d",
+        type=number,
+        default=None,
+        help="Rose-Tanaka stagnant-zone angle [deg], cone only (default 45)",
     )
-    p.add_argument("--beverloo-k", type=number, default=1.5, help="Beverloo k (1.5)")
+    p.add_argument("--beverloo-k", type=number, default=1.5, help="Beverloo k (default 1.5)")
     p.add_argument("--g", type=number, default=9.80665, help="gravity [m/s^2] (9.80665)")
     p.add_argument(
         "--tan-phi-w", type=number, default=None, help="wall friction (rough-wall theories)"
     )
     p.add_argument("--dem", metavar="DIR", nargs="+", default=None, help="DEM run directories")
     p.add_argument("--out", metavar="DIR", default=None, help="also write a figure and report")
-    p.add_argument("--format", default="png,pdf", help="figure formats with --out (png,pdf)")
+    p.add_argument("--format", default=None, help="figure formats with --out (default png,pdf)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(run=run, references=references)
 
@@ -71,10 +74,14 @@ def run(args) -> int:
                 raise InputError(f"--dem {d!r} is not a hopperflow DEM run directory (no run.json)")
         raise InputError("--dem: reading DEM runs is not implemented in this version")
     fmts = None
+    if args.format is not None and args.out is None:
+        raise InputError("--format applies with --out (the figure); leave it out")
+    if args.beta_d is not None and args.geometry == "wedge":
+        raise InputError("--beta-d is Rose & Tanaka's cone factor; a wedge does not use it")
     if args.out is not None:
         from .figures import formats
 
-        fmts = formats(args.format)
+        fmts = formats(args.format or "png,pdf")
     c = cmp_mod.compare(
         args.mu,
         args.alpha,
@@ -87,7 +94,7 @@ def run(args) -> int:
         args.phi,
         R1_DEFAULT if args.r1 is None else args.r1,
         args.delta,
-        args.beta_d,
+        45.0 if args.beta_d is None else args.beta_d,
         args.beverloo_k,
         args.g,
     )

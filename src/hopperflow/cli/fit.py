@@ -28,14 +28,14 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--form",
-        default="small-angle",
+        default=None,
         metavar="{small-angle,exact}",
         help="form the measured C was reduced with (default small-angle)",
     )
     add_model_option(p, default="nsd", allow_all=False)
     add_geometry_option(p)
     add_hgt_options(p)
-    p.add_argument("--mu", type=number, default=0.3, help="friction when fitting r1 (0.3)")
+    p.add_argument("--mu", type=number, default=None, help="friction when fitting r1 (default 0.3)")
     p.add_argument("--r1", type=number, default=None, help="top radius when fitting mu (10)")
     p.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
     p.add_argument("--outlet-diameter", type=number, default=None, help="cone, with --W [m]")
@@ -60,6 +60,10 @@ def run(args) -> int:
 
     if args.unknown not in ("mu", "r1"):
         raise InputError(f"--for must be mu or r1; got {args.unknown!r}")
+    if args.W is not None and args.form is not None:
+        raise InputError("--form applies to a measured --C, not to --W; leave it out")
+    if args.unknown == "mu" and args.mu is not None:
+        raise InputError("--mu is what --for mu fits; leave it out (or use --for r1)")
     if args.C is not None:
         for flag, value in (
             ("--density", args.density),
@@ -77,7 +81,7 @@ def run(args) -> int:
     common = {
         "model": args.model,
         "geometry": geometry,
-        "form": args.form,
+        "form": args.form or "small-angle",
         "density": args.density,
         "outlet_diameter": args.outlet_diameter,
         "outlet_width": args.outlet_width,
@@ -90,7 +94,7 @@ def run(args) -> int:
     else:
         if args.r1 is not None:
             raise InputError("--r1 is what --for r1 fits; leave it out")
-        res = fit.fit_r1(args.C, args.W, mu=args.mu, **common)
+        res = fit.fit_r1(args.C, args.W, mu=0.3 if args.mu is None else args.mu, **common)
     if args.json:
         print_json(asdict(res))
     else:

@@ -44,9 +44,16 @@ def add_parser(sub) -> None:
     c = sub.add_parser("jenike-chart", help=CHART_HELP, description=CHART_HELP + ".")
     c.add_argument("--out", metavar="DIR", default="figures", help="output directory (figures)")
     c.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
-    c.add_argument("--deltas", default="30,40,50,60", help="delta values [deg] of the limit chart")
     c.add_argument(
-        "--delta", type=number, default=50.0, help="delta [deg] of the flow-factor chart (50)"
+        "--deltas",
+        default="30,40,50,60",
+        help="delta values [deg] of the limit chart (default 30,40,50,60)",
+    )
+    c.add_argument(
+        "--delta",
+        type=number,
+        default=50.0,
+        help="delta [deg] of the flow-factor chart (default 50)",
     )
     c.add_argument("--points", type=int, default=30, help="grid points per axis (30)")
     c.set_defaults(run=run_chart, references=references)

@@ -13,17 +13,27 @@ HELP = "material-point run of the 3-D model under a preset flow"
 def add_parser(sub) -> None:
     p = sub.add_parser("point", help=HELP, description=HELP + ".")
     p.add_argument(
-        "--flow", required=True, metavar="{simple-shear,conical-radial,plane-radial,compression}"
+        "--flow",
+        required=True,
+        metavar="{simple-shear,conical-radial,plane-radial,compression}",
+        help="preset velocity gradient, unit rate of its natural strain",
     )
     p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
     p.add_argument("--strain", type=number, default=20.0, help="total strain (default 20)")
     p.add_argument("--phi", type=number, default=None, help="volume fraction (phi_c + 0.005)")
     p.add_argument("--Z0", type=number, default=None, help="initial Z (default f(phi))")
     p.add_argument("--no-nsd", action="store_true", help="drop the normal-stress terms")
-    p.add_argument("--norm", default="half", metavar="{half,full}", help="norm of |A|, |S|")
-    p.add_argument("--stiffness", type=number, default=1.0, help="particle k [N/m] (1)")
-    p.add_argument("--diameter", type=number, default=1.0, help="particle d [m] (1)")
-    p.add_argument("--params", metavar="FILE", default=None)
+    p.add_argument(
+        "--norm", default="half", metavar="{half,full}", help="norm of |A|, |S| (default half)"
+    )
+    p.add_argument("--stiffness", type=number, default=1.0, help="particle k [N/m] (default 1)")
+    p.add_argument("--diameter", type=number, default=1.0, help="particle d [m] (default 1)")
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        default=None,
+        help="TOML file of material-constant overrides (name = value)",
+    )
     p.add_argument("--points", type=int, default=201, help="output points (201)")
     p.add_argument("--out", metavar="FILE.csv", default=None, help="time series as CSV")
     p.add_argument("--plot", metavar="FILE", default=None, help="figure (.png, .pdf, .svg)")

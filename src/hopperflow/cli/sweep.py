@@ -20,8 +20,9 @@ from ._common import (
 
 HELP = "V_hat, K, f and C over ranges of mu and r1 (CSV or JSON)"
 
-#: Rows a sweep may have: ~100 bytes each in CSV, and the columns held in memory.
-MAX_ROWS = 20_000_000
+#: Rows a sweep may have: its columns are held in memory (~100 bytes a row) before they
+#: are written; 5e6 rows take ~0.5 GB.
+MAX_ROWS = 5_000_000
 
 
 def add_parser(sub) -> None:
@@ -68,8 +69,8 @@ def run(args) -> int:
     n_rows = len(mu) * len(r1) * len(models)
     if n_rows > MAX_ROWS:
         raise InputError(
-            f"the sweep has {n_rows:.3g} rows; at most {MAX_ROWS:.0e} fit in memory: "
-            "give fewer --mu or --r1 values, or split the sweep"
+            f"the sweep has {n_rows:.3g} rows; at most {MAX_ROWS:.0e} are held in memory: "
+            "refused; give fewer --mu or --r1 values, or split the sweep"
         )
     params = params_of(args)
     start = time.monotonic()

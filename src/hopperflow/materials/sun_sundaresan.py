@@ -82,7 +82,10 @@ def friction_fit(name: str, mu):
     """
     _validate.choice("friction-dependent constant", name, tuple(FRICTION_FITS))
     x1, x2, x3 = FRICTION_FITS[name]
-    return _validate.maybe_scalar(x1 * np.exp(x2 * np.asarray(mu, dtype=float)) + x3)
+    mu = check_mu(mu)
+    value = x1 * np.exp(x2 * mu) + x3
+    _validate.finite_result(f"{name}(mu)", value)
+    return _validate.maybe_scalar(value)
 
 
 @dataclass(frozen=True)
@@ -291,4 +294,10 @@ def resolve_parameters(mu, params=None) -> SunSundaresanParameters:
             "params must be a SunSundaresanParameters or a mapping of "
             f"overrides; got {type(params).__name__}"
         ) from None
+    if "mu" in overrides:
+        raise InputError(
+            "params cannot override mu: give the friction coefficient as mu itself; "
+            "allowed overrides: " + ", ".join(PARAMETER_NAMES)
+        )
+    _check_override_names(overrides)
     return sun_sundaresan_parameters(mu, **overrides)

@@ -215,8 +215,9 @@ def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd", geometry=None):
 
 
 def internal_friction(K):
-    """Internal friction of 2-D hopper DEM, ``f = (K - 1) / (2 sqrt(K))`` [-]."""
-    return _validate.maybe_scalar(_friction_of_K(np.asarray(K, dtype=float)))
+    """Internal friction of 2-D hopper DEM, ``f = (K - 1) / (2 sqrt(K))`` [-], ``K > 0``."""
+    K = _validate.positive("K (stress ratio)", K)
+    return _validate.maybe_scalar(_friction_of_K(K))
 
 
 def _friction_of_K(K: np.ndarray) -> np.ndarray:

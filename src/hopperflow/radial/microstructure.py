@@ -101,12 +101,22 @@ def radial_stress(A_rr, params: SunSundaresanParameters, nsd: bool = True, geome
         :meth:`hopperflow.geometry.Cone.bulk_friction`).
     """
     geometry = _geometry(geometry)
-    A = np.asarray(A_rr, dtype=float)
+    A = _validate.as_finite("A_rr (radial fabric)", A_rr)
+    if not isinstance(params, SunSundaresanParameters):
+        raise InputError(
+            f"params must be a SunSundaresanParameters; got {type(params).__name__} "
+            "(build one with sun_sundaresan_parameters(mu))"
+        )
     s0, s1 = _core.stress_coefficients(params, nsd, geometry)
     sig = [s0[i] + s1[i] * A for i in range(3)]
     eta = params.b1 + 2 * params.b2 * A / geometry.S_hat_diag[0]
     conv = geometry.converging_axes
     s_conv = sum(sig[i] for i in conv) / len(conv)
+    if np.any(sig[0] <= 0) or np.any(s_conv <= 0):
+        raise InputError(
+            "A_rr gives a non-positive normal stress (K outside (0, inf)); allowed: fabrics "
+            "for which sigma_rr/p and sigma_thth/p stay > 0"
+        )
     return {
         "sigma_rr": sig[0],
         "sigma_thth": sig[1],
