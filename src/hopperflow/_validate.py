@@ -93,3 +93,36 @@ def underflow_to_zero(func):
             return func(*args, **kwargs)
 
     return wrapper
+
+
+def _all_finite(x) -> bool:
+    if isinstance(x, dict):
+        return all(_all_finite(v) for v in x.values())
+    if isinstance(x, tuple | list):
+        return all(_all_finite(v) for v in x)
+    if isinstance(x, float | np.ndarray | np.floating):
+        return bool(np.all(np.isfinite(x)))
+    return True
+
+
+def public(func):
+    """Guard a public function: numpy floating-point errors (when the caller raises them)
+    and non-finite results become a one-line SolverError naming the function; InputError
+    and SolverError pass through."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            out = func(*args, **kwargs)
+        except (FloatingPointError, OverflowError, ZeroDivisionError):
+            raise SolverError(
+                f"{func.__name__}: the inputs lie outside the range where the result is finite"
+            ) from None
+        if not _all_finite(out):
+            raise SolverError(
+                f"{func.__name__} came out non-finite; the inputs lie outside the range "
+                "where the result is finite"
+            )
+        return out
+
+    return wrapper

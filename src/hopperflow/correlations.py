@@ -68,6 +68,7 @@ def beverloo_core(rho_b, size, particle_diameter, C, k, g, exponent, name):
     return C * rho * np.sqrt(g) * eff**exponent
 
 
+@_validate.public
 def beverloo(
     bulk_density, outlet_diameter, particle_diameter=0.0, C=BEVERLOO_C, k=BEVERLOO_K, g=G_STANDARD
 ):
@@ -104,6 +105,7 @@ def beverloo(
     return _finite(W)
 
 
+@_validate.public
 def beverloo_slot(
     bulk_density,
     outlet_width,
@@ -129,6 +131,7 @@ def beverloo_slot(
     return _finite(L * W)
 
 
+@_validate.public
 def rose_tanaka_factor(alpha_deg, beta_d_deg=BETA_D_DEFAULT):
     """Rose & Tanaka's hopper factor: the rate of a conical hopper over Beverloo's.
 
@@ -150,6 +153,7 @@ def rose_tanaka_factor(alpha_deg, beta_d_deg=BETA_D_DEFAULT):
     return _validate.maybe_scalar(np.where(a < 90.0 - b, F, 1.0))
 
 
+@_validate.public
 def rose_tanaka(
     bulk_density,
     outlet_diameter,
@@ -165,6 +169,7 @@ def rose_tanaka(
     return _finite(F * beverloo(bulk_density, outlet_diameter, particle_diameter, C, k, g))
 
 
+@_validate.public
 def brown_richards(bulk_density, outlet_diameter, alpha_deg, g=G_STANDARD):
     """Brown & Richards' minimum-energy rate of a conical hopper, the arch on the outlet.
 
@@ -189,6 +194,7 @@ def brown_richards(bulk_density, outlet_diameter, alpha_deg, g=G_STANDARD):
     return _finite(math.pi / 6 * rho * np.sqrt(g) * D**2.5 * shape)
 
 
+@_validate.public
 def hgt_delta(bulk_density, outlet_size, delta_deg, geometry, r1=math.inf, g=G_STANDARD):
     """Hour-glass theory (Savage 1965; Davidson & Nedderman 1973) with the Mohr-Coulomb
     ``K = (1 + sin delta)/(1 - sin delta)``, for a cone or a wedge, any ``r1`` [-] up to

@@ -65,6 +65,7 @@ def _extent(geometry, per_length: bool) -> float:
     return 1.0
 
 
+@_validate.public
 def arch_radius(outlet_diameter=None, alpha_deg=None, *, geometry=None, outlet_width=None):
     """Radius of the free-fall arch, ``r0 = size / (2 sin alpha)`` [m].
 
@@ -77,6 +78,7 @@ def arch_radius(outlet_diameter=None, alpha_deg=None, *, geometry=None, outlet_w
     return geometry.arch_radius(outlet_size(geometry, outlet_diameter, outlet_width))
 
 
+@_validate.public
 def discharge_rate(
     V_hat,
     density,
@@ -150,6 +152,7 @@ def _finite_or_range(name, value) -> None:
         )
 
 
+@_validate.public
 def beverloo_coefficient(V_hat, alpha_deg=None, form: str = "small-angle", *, geometry=None):
     """Beverloo coefficient ``C`` implied by a radial flow rate.
 
@@ -169,6 +172,7 @@ def beverloo_coefficient(V_hat, alpha_deg=None, form: str = "small-angle", *, ge
     return resolve(geometry, alpha_deg).beverloo_coefficient(V_hat, form)
 
 
+@_validate.public
 def beverloo_rate(
     density,
     phi,

@@ -64,6 +64,7 @@ FIXED_CONSTANTS: dict[str, float] = {
 MU_FIT_RANGE = (0.0, 1.0)
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def friction_fit(name: str, mu):
     """Evaluate one friction-dependent constant, ``x1 exp(x2 mu) + x3``.
@@ -195,6 +196,7 @@ def check_mu(mu) -> np.ndarray:
     return arr
 
 
+@_validate.public
 def sun_sundaresan_parameters(mu, **overrides) -> SunSundaresanParameters:
     """The model constants at friction coefficient ``mu``, with optional overrides.
 

@@ -146,6 +146,7 @@ def _warn_unbounded(K, geometry, r1) -> None:
     )
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, geometry=None, **options):
     """Dimensionless discharge rate ``V_hat = V / sqrt(g r0**(2m+1))`` of the radial flow.
@@ -202,6 +203,7 @@ def flow_rate(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, geometry=None,
     return _validate.maybe_scalar(V)
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd", geometry=None):
     """Arithmetic mean over ``r_hat`` in [1, r1] of the K profile (the paper's HGT K)."""
@@ -214,6 +216,7 @@ def mean_K(mu, r1=R1_DEFAULT, params=None, model: str = "nsd", geometry=None):
     )
 
 
+@_validate.public
 def internal_friction(K):
     """Internal friction of 2-D hopper DEM, ``f = (K - 1) / (2 sqrt(K))`` [-], ``K > 0``."""
     K = _validate.positive("K (stress ratio)", K)
@@ -371,6 +374,7 @@ def _grid(r1: float, n: int) -> np.ndarray:
     return r
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def solve(
     mu,
@@ -456,6 +460,7 @@ def solve(
     return sol
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def end_values(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, geometry=None, **options):
     """``V_hat`` and the stress ratios at the top and at the outlet, vectorised.

@@ -38,6 +38,7 @@ from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
 from ._common import check_r1, expm1_ratio
 
 
+@_validate.public
 def K_from_friction_angle(delta_deg):
     """Stress ratio at incipient Mohr-Coulomb yield, ``(1 + sin d) / (1 - sin d)``.
 
@@ -71,6 +72,7 @@ def check_K(K) -> np.ndarray:
     return arr
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def hgt_flow_rate(K, r1, geometry=None):
     """Dimensionless flow rate ``V_hat`` of the hour-glass theory.
@@ -107,6 +109,7 @@ def hgt_flow_rate(K, r1, geometry=None):
     return _validate.maybe_scalar(V)
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def hgt_stress(r, K, r1, phi, V_hat=None, geometry=None):
     """Radial stress profile ``sigma_rr / (rho g r0)`` of the hour-glass theory.

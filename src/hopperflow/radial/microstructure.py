@@ -54,6 +54,7 @@ def _geometry(geometry):
     return _DEFAULT_GEOMETRY if geometry is None else resolve_geometry(geometry)
 
 
+@_validate.public
 @_validate.underflow_to_zero
 def fabric_profile(
     r, r1=R1_DEFAULT, params: SunSundaresanParameters | None = None, mu=None, geometry=None
@@ -89,6 +90,7 @@ def fabric_profile(
     return _validate.maybe_scalar(case.A(np.log(r1 / r)))
 
 
+@_validate.public
 def radial_stress(A_rr, params: SunSundaresanParameters, nsd: bool = True, geometry=None):
     """Normal stresses over the pressure in radial flow, from the fabric ``A_rr``.
 
@@ -128,6 +130,7 @@ def radial_stress(A_rr, params: SunSundaresanParameters, nsd: bool = True, geome
     }
 
 
+@_validate.public
 def stress_ratio(A_rr, params: SunSundaresanParameters, nsd: bool = True, geometry=None):
     """Friction, bulk friction and stress ratio from the fabric of the radial flow.
 

@@ -58,7 +58,8 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 from pathlib import Path
 
 import numpy as np
@@ -107,6 +108,7 @@ def _check_inputs(delta_deg, phi_w_deg):
     return delta, float(phi_w)
 
 
+@_validate.public
 def closed_form_limit(delta_deg, phi_w_deg) -> float:
     """The closed-form cone mass-flow limit ``theta_c`` [deg] (see the module docstring).
 
@@ -401,7 +403,7 @@ class JenikeField:
     s_phph: np.ndarray | None
     s_axis: float
     other_s_axis: float | None = None
-    _sol: object = field(default=None, compare=False)
+    _sol: object = dataclass_field(default=None, compare=False)
 
     def __repr__(self) -> str:
         return (
@@ -439,6 +441,7 @@ def _problem(delta_deg, phi_w_deg, geometry):
     return _Problem(delta, phi_w, resolve_geometry(geometry))
 
 
+@_validate.public
 def mass_flow_limit(delta_deg, phi_w_deg) -> MassFlowLimit:
     """The steepest cone half-angle that still carries a radial (mass-flow) stress field.
 
@@ -458,6 +461,7 @@ def mass_flow_limit(delta_deg, phi_w_deg) -> MassFlowLimit:
     return MassFlowLimit(prob.delta, prob.phi_w, math.degrees(alpha), theta_c, s0)
 
 
+@_validate.public
 def field(delta_deg, phi_w_deg, alpha_deg, geometry="cone", n: int = 201) -> JenikeField:
     """Jenike's radial stress field for a cone or a wedge.
 
@@ -625,6 +629,7 @@ def H_cone(alpha_deg) -> float:
     return 2.0 + float(alpha_deg) / 60.0
 
 
+@_validate.public
 def flow_factor(fld: JenikeField, H=None) -> float | None:
     """Jenike's flow factor ``ff = sigma_1(wall) / sigma_1'(arch)``,
 
@@ -722,6 +727,7 @@ class Outlet:
     note: str
 
 
+@_validate.public
 def critical_outlet(
     flow_function: FlowFunction, ff: float, density: float, H: float, g: float = 9.80665
 ) -> Outlet:

@@ -1,0 +1,265 @@
+"""Fuzzing: generated command lines for every subcommand, and the public API.
+
+Every command line must end within a time limit with exit 0 and finite, parseable
+output, or with exit 2/3 and exactly one line on stderr, never a traceback, and leave
+no files behind. Every public function must return finite values or raise InputError /
+SolverError. Seeded: a failure reproduces.
+"""
+
+import json
+import math
+import os
+import random
+import signal
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import hopperflow as hf
+from hopperflow import InputError, SolverError, correlations
+from hopperflow.cli import main
+from hopperflow.stress_field import jenike as J
+
+SEED = 20261215
+TIME_LIMIT = 20  # s, one command line
+
+BAD_NUMBERS = [
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "1e-150",
+    "0",
+    "-0",
+    "-1",
+    "-1e-9",
+    "",
+    "abc",
+    "1e999",
+    "0x10",
+    "1,5",
+    " ",
+    "9" * 400,
+    "3.0.1",
+    "--",
+    "1e5",
+    "1e-5",
+    "90",
+    "180",
+    "1e6",
+    "2",
+]
+
+BASES = {
+    "solve": ["solve", "--mu", "0.3"],
+    "solve-json": ["solve", "--mu", "0.3", "--json", "--geometry", "wedge"],
+    "discharge": [
+        "discharge",
+        "--mu",
+        "0.3",
+        "--alpha",
+        "30",
+        "--outlet-diameter",
+        "0.1",
+        "--density",
+        "2500",
+        "--json",
+    ],
+    "discharge-wedge": [
+        "discharge",
+        "--geometry",
+        "wedge",
+        "--mu",
+        "0.3",
+        "--alpha",
+        "30",
+        "--outlet-width",
+        "0.1",
+        "--length",
+        "1",
+        "--density",
+        "2500",
+    ],
+    "sweep": ["sweep", "--mu", "0:1:4", "--r1", "2,10"],
+    "fit": ["fit", "--C", "1.4"],
+    "fit-W": ["fit", "--W", "20", "--density", "2500", "--outlet-diameter", "0.1", "--json"],
+    "point": ["point", "--flow", "simple-shear", "--mu", "0.3", "--strain", "2", "--json"],
+    "jenike": ["jenike", "--delta", "40", "--phi-w", "20", "--alpha", "20", "--json"],
+    "compare": [
+        "compare",
+        "--mu",
+        "0.3",
+        "--alpha",
+        "30",
+        "--outlet-diameter",
+        "0.04",
+        "--particle-diameter",
+        "0.004",
+        "--density",
+        "2500",
+        "--json",
+    ],
+}
+# commands that are slow when they succeed: fuzzed with bad values only (they refuse fast)
+SLOW = {
+    "reproduce": ["reproduce", "--out"],
+    "figures": ["figures", "--format"],
+    "jenike-chart": ["jenike-chart", "--points"],
+}
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Timeout
+
+
+def _numbers_in(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _numbers_in(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _numbers_in(v)
+    elif isinstance(obj, float):
+        yield obj
+
+
+def _cases():
+    rng = random.Random(SEED)
+    cases = []
+    for name, base in BASES.items():
+        options = [i for i, tok in enumerate(base) if tok.startswith("--") and tok != "--json"]
+        for _ in range(16):
+            argv = list(base)
+            i = rng.choice(options)
+            if i + 1 < len(argv) and not argv[i + 1].startswith("--"):
+                argv[i + 1] = rng.choice(BAD_NUMBERS)
+            else:
+                argv.insert(i + 1, rng.choice(BAD_NUMBERS))
+            if rng.random() < 0.2:  # an option the command does not have, or twice
+                argv += rng.choice([["--frobnicate", "1"], argv[i : i + 2], ["--model", "x"]])
+            cases.append((name, argv))
+    for name, base in SLOW.items():
+        for value in ("nan", "/proc/x", "", "jpg", "-1", "1e9"):
+            cases.append((name, [*base, value]))
+    cases += [
+        ("solve", ["solve"]),
+        ("bare", []),
+        ("unknown", ["frobnicate"]),
+        ("geometry", ["solve", "--mu", "0.3", "--geometry", "sphere"]),
+    ]
+    return cases
+
+
+CASES = _cases()
+
+
+def test_fuzz_suite_is_seeded_and_large():
+    assert len(CASES) > 150 and CASES == _cases()
+
+
+@pytest.mark.parametrize("name, argv", CASES, ids=[f"{n}-{i}" for i, (n, _) in enumerate(CASES)])
+def test_command_line_ends_cleanly(name, argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(TIME_LIMIT)
+    try:
+        code = main(argv)
+    except _Timeout:
+        pytest.fail(f"{argv} ran longer than {TIME_LIMIT} s")
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and "Traceback" not in out
+    if code == 0:
+        assert "nan" not in out.lower().split() and " inf" not in out.lower()
+        if "--json" in argv and out.strip():
+            data = json.loads(out)
+            assert all(math.isfinite(x) for x in _numbers_in(data))
+    else:
+        assert code in (1, 2, 3) if name == "reproduce" else code in (2, 3), (code, err)
+        assert out == "" or name == "reproduce"
+        assert len(err.strip().splitlines()) == 1, err
+        # nothing half-written: a failing command leaves the directory as it found it
+        assert sorted(os.listdir(tmp_path)) == [], os.listdir(tmp_path)
+
+
+# ------------------------------------------------------------------ the public API
+_weird = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-1e6, max_value=1e6),
+    st.sampled_from([0.0, -0.0, 1e-300, 1e300, -1e300, 1e-9, 0.3, 30.0, 89.999999, 90.0]),
+    st.just([]),
+    st.just([1.0, float("nan")]),
+    st.just("abc"),
+    st.just(None),
+    st.just(np.array([object()])),
+    st.lists(st.floats(min_value=-10, max_value=100), min_size=1, max_size=4),
+)
+
+API = [
+    ("flow_rate", lambda a, b: hf.flow_rate(a, r1=b)),
+    ("flow_rate hgt", lambda a, b: hf.flow_rate(0.3, "hgt", r1=b, hgt_K=a)),
+    ("solve", lambda a, b: hf.solve(a, r1=b, n=11)),
+    ("solve wedge", lambda a, b: hf.solve(0.3, "no-nsd", phi=a, geometry=hf.Wedge(30), n=11)),
+    ("end_values", lambda a, b: hf.end_values(a, "nsd", r1=b)),
+    ("discharge_rate", lambda a, b: hf.discharge_rate(a, 2500.0, 0.6, b, 30.0)),
+    ("discharge_rate angle", lambda a, b: hf.discharge_rate(1.5, 2500.0, 0.6, 0.1, a)),
+    ("beverloo_coefficient", lambda a, b: hf.beverloo_coefficient(a, b, "exact")),
+    ("beverloo_rate", lambda a, b: hf.beverloo_rate(2500.0, 0.6, a, particle_diameter=b)),
+    ("internal_friction", lambda a, b: hf.internal_friction(a)),
+    ("stress_ratio", lambda a, b: hf.stress_ratio(a, hf.sun_sundaresan_parameters(0.3))),
+    ("hgt_flow_rate", lambda a, b: hf.hgt_flow_rate(a, b)),
+    ("hgt_stress", lambda a, b: hf.hgt_stress(a, 2.0, 10.0, 0.6)),
+    ("K_from_friction_angle", lambda a, b: hf.K_from_friction_angle(a)),
+    ("friction_fit", lambda a, b: hf.friction_fit("b2", a)),
+    ("parameters", lambda a, b: hf.sun_sundaresan_parameters(a, c3=b)),
+    ("fabric_profile", lambda a, b: hf.fabric_profile(a, 10.0)),
+    ("mean_K", lambda a, b: hf.mean_K(a, r1=b)),
+    ("beverloo correlation", lambda a, b: correlations.beverloo(a, b)),
+    ("rose_tanaka", lambda a, b: correlations.rose_tanaka_factor(a, b)),
+    ("brown_richards", lambda a, b: correlations.brown_richards(1500.0, a, b)),
+    ("cone", lambda a, b: hf.Cone(a).flux_factor()),
+    ("closed_form_limit", lambda a, b: J.closed_form_limit(a, b)),
+]
+
+
+def _finite(x):
+    if isinstance(x, dict):
+        return all(_finite(v) for v in x.values())
+    if isinstance(x, tuple | list):
+        return all(_finite(v) for v in x)
+    if isinstance(x, hf.RadialSolution):
+        return _finite([x.V_hat, x.K, x.sigma_rr, x.f, x.mu_b])
+    if hasattr(x, "as_dict"):
+        return _finite(x.as_dict())
+    if isinstance(x, float | int | np.ndarray | np.number):
+        return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
+    return True
+
+
+@pytest.mark.parametrize("name, call", API, ids=[n for n, _ in API])
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(a=_weird, b=_weird)
+def test_public_api_gives_finite_values_or_a_project_error(name, call, a, b):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            out = call(a, b)
+        except (InputError, SolverError):
+            return
+    assert _finite(out), (name, a, b, out)
