@@ -195,6 +195,9 @@ def test_critical_outlet_of_a_table(tmp_path):
     f = tmp_path / "ff.toml"
     f.write_text("sigma1 = [1000.0, 3000.0, 6000.0]\nsigma_c = [900.0, 1500.0, 2100.0]\n")
     fn = J.FlowFunction.from_toml(f)
+    pairs = tmp_path / "pairs.toml"
+    pairs.write_text("points = [[1000.0, 900.0], [3000.0, 1500.0], [6000.0, 2100.0]]\n")
+    assert J.FlowFunction.from_toml(pairs) == fn
     out = J.critical_outlet(fn, 1.5, 1200.0, 2.3)
     # by hand: h = sigma_c - sigma_1/1.5 is +233.3 at 1000, -500 at 3000 Pa: crossing at
     # 1000 + 2000 * 233.3/733.3 = 1636.4 Pa, where sigma_c = 1090.9 Pa

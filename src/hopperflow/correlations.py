@@ -65,7 +65,8 @@ def beverloo_core(rho_b, size, particle_diameter, C, k, g, exponent, name):
     C = _validate.positive("Beverloo C", C)
     g = _validate.positive("g", g, " m/s^2")
     eff = _effective(size, particle_diameter, k, name)
-    return C * rho * np.sqrt(g) * eff**exponent
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow: refused by the callers
+        return C * rho * np.sqrt(g) * eff**exponent
 
 
 @_validate.public
@@ -128,7 +129,8 @@ def beverloo_slot(
     """
     L = _validate.positive("slot length", length, " m")
     W = beverloo_core(bulk_density, outlet_width, particle_diameter, C, k, g, 1.5, "outlet width")
-    return _finite(L * W)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _finite(L * W)
 
 
 @_validate.public
@@ -191,7 +193,9 @@ def brown_richards(bulk_density, outlet_diameter, alpha_deg, g=G_STANDARD):
     )
     g = _validate.positive("g", g, " m/s^2")
     shape = (1 - np.cos(a) ** 1.5) / np.sin(a) ** 2.5
-    return _finite(math.pi / 6 * rho * np.sqrt(g) * D**2.5 * shape)
+    with np.errstate(over="ignore", invalid="ignore"):
+        W = math.pi / 6 * rho * np.sqrt(g) * D**2.5 * shape
+    return _finite(W)
 
 
 @_validate.public

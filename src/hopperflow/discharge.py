@@ -138,8 +138,9 @@ def discharge_rate(
     g = _validate.positive("g", g, " m/s^2")
     r0 = geometry.arch_radius(outlet_size(geometry, outlet_diameter, outlet_width))
     extent = _extent(geometry, per_length)
-    W = rho * phi * geometry.flux_factor() * V * geometry.velocity_scale(np.asarray(r0), g)
-    W = W * extent
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is an input error below
+        W = rho * phi * geometry.flux_factor() * V * geometry.velocity_scale(np.asarray(r0), g)
+        W = W * extent
     _finite_or_range("W", W)
     return _validate.maybe_scalar(W)
 
@@ -201,6 +202,7 @@ def beverloo_rate(
     W = beverloo_core(
         rho * phi, D, particle_diameter, C, k, g, geometry.m + 0.5, geometry.outlet_name
     )
-    W = W * _extent(geometry, per_length)
+    with np.errstate(over="ignore", invalid="ignore"):
+        W = W * _extent(geometry, per_length)
     _finite_or_range("W", W)
     return _validate.maybe_scalar(W)

@@ -685,7 +685,8 @@ class FlowFunction:
 
     @classmethod
     def from_toml(cls, path) -> FlowFunction:
-        """Read ``sigma1 = [...]`` and ``sigma_c = [...]`` [Pa], or ``a = ...`` and ``b = ...``."""
+        """Read ``sigma1 = [...]`` and ``sigma_c = [...]`` [Pa], ``points = [[sigma1, sigma_c],
+        ...]``, or ``a = ...`` and ``b = ...``."""
         p = Path(path)
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -700,11 +701,21 @@ class FlowFunction:
         keys = set(data)
         if keys == {"sigma1", "sigma_c"}:
             return cls.table(data["sigma1"], data["sigma_c"])
+        if keys == {"points"}:  # [[sigma1, sigma_c], ...]
+            pts = data["points"]
+            if not isinstance(pts, list) or not all(
+                isinstance(q, list) and len(q) == 2 for q in pts
+            ):
+                raise InputError(
+                    f"flow function file {str(p)!r}: points must be [[sigma1, sigma_c], ...]"
+                )
+            return cls.table([q[0] for q in pts], [q[1] for q in pts])
         if keys == {"a", "b"}:
             return cls.line(data["a"], data["b"])
         raise InputError(
-            f"flow function file {str(p)!r} must hold either sigma1 = [...] and sigma_c = [...] "
-            f"or a = ... and b = ... (sigma_c = a sigma1 + b); got keys {sorted(keys)}"
+            f"flow function file {str(p)!r} must hold sigma1 = [...] and sigma_c = [...], "
+            "points = [[sigma1, sigma_c], ...], or a = ... and b = ... (sigma_c = a sigma1 + b); "
+            f"got keys {sorted(keys)}"
         )
 
     def __call__(self, sigma1):

@@ -1,0 +1,257 @@
+"""One test per class of defect the hardening issue found (each would have caught it)."""
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import hopperflow as hf
+from hopperflow import InputError, point
+from hopperflow.cli import build_parser, main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _one_line_error(code, out, err, expected_code=2):
+    assert code == expected_code and out == ""
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+# 1. hangs
+@pytest.mark.parametrize("strain", ["1e-150", "1e-300", "1e9"])
+def test_point_refuses_strains_it_cannot_finish(capsys, strain):
+    _one_line_error(
+        *run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--strain", strain)
+    )
+
+
+def test_point_extreme_initial_state_ends(capsys):
+    code, _, err = run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--Z0", "1e300")
+    assert code in (0, 3) and "Traceback" not in err
+    with pytest.raises(hf.SolverError):
+        point.simulate("simple-shear", 5.0, 0.3, params={"c2": -1e12})
+
+
+# 2. output paths
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", "--mu", "0:1:3", "--out", "/proc/x.csv"],
+        ["sweep", "--mu", "0:1:3", "--out", "{dir}.csv"],
+        ["point", "--flow", "simple-shear", "--mu", "0.3", "--out", "{dir}.csv"],
+        ["point", "--flow", "simple-shear", "--mu", "0.3", "--plot", "{dir}.png"],
+        ["figures", "--out", "/proc/nowhere"],
+        ["reproduce", "--out", "/proc/nowhere"],
+    ],
+)
+def test_unwritable_outputs_are_one_line_errors(capsys, tmp_path, argv):
+    d = tmp_path / "existing"
+    (tmp_path / "existing.csv").mkdir()
+    (tmp_path / "existing.png").mkdir()
+    argv = [a.replace("{dir}", str(d)) for a in argv]
+    _one_line_error(*run(capsys, *argv))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["existing.csv", "existing.png"]
+
+
+# 3. non-finite results
+def test_overflowing_results_are_refused(capsys):
+    argv = ["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "1e308"]
+    for extra in ([], ["--json"]):
+        code, out, err = run(capsys, *argv, "--density", "2500", *extra)
+        _one_line_error(code, out, err)
+        assert "overflows" in err
+
+
+# 4. pipes and interrupts
+def _command():
+    script = Path(sys.executable).parent / "hopperflow"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "hopperflow"]
+
+
+def test_closed_pipe_is_quiet():
+    cmd = " ".join([*_command(), "sweep", "--mu", "0:1:20000", "--model", "nsd"])
+    res = subprocess.run(
+        f"{cmd} | head -c 20", shell=True, capture_output=True, text=True, timeout=120
+    )
+    assert res.stdout.startswith("model,mu") and "Traceback" not in res.stderr
+    assert "BrokenPipe" not in res.stderr
+
+
+def test_interrupt_exits_130_without_a_partial_file(capsys, tmp_path, monkeypatch):
+    from hopperflow import sweep
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "stream", interrupted)
+    out = tmp_path / "s.csv"
+    code, _, err = run(capsys, "sweep", "--mu", "0:1:5", "--out", str(out))
+    assert code == 130 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+# 5. unbounded work
+def test_huge_sweeps_are_refused_before_allocating(capsys):
+    code, out, err = run(capsys, "sweep", "--mu", "0:1:1000000000")
+    _one_line_error(code, out, err)
+    assert "split the sweep" in err
+    code, out, err = run(capsys, "sweep", "--mu", "0:1:4000000", "--r1", "2,3")
+    _one_line_error(code, out, err)
+    assert "refused" in err
+    _one_line_error(
+        *run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--points", "1e9")
+    )
+
+
+# 6. options that would be ignored
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["fit", "--W", "25", "--density", "2500", "--outlet-diameter", "0.1", "--g", "0"], "g"),
+        (
+            [
+                "discharge",
+                "--mu",
+                "0.3",
+                "--alpha",
+                "30",
+                "--outlet-diameter",
+                "0.1",
+                "--density",
+                "2500",
+                "--beverloo-k",
+                "-1",
+            ],
+            "Beverloo k",
+        ),
+        (["sweep", "--mu", "0:1:3", "--model", "nsd", "--hgt-k", "2"], "--hgt-k"),
+        (["fit", "--C", "1.4", "--g", "9"], "--g applies"),
+        (
+            [
+                "fit",
+                "--W",
+                "20",
+                "--density",
+                "2500",
+                "--outlet-diameter",
+                "0.1",
+                "--form",
+                "exact",
+            ],
+            "--form applies",
+        ),
+        (["fit", "--C", "1.4", "--mu", "0.2"], "--mu is what --for mu fits"),
+        (
+            [
+                "compare",
+                "--mu",
+                "0.3",
+                "--alpha",
+                "30",
+                "--outlet-diameter",
+                "0.04",
+                "--particle-diameter",
+                "0.004",
+                "--density",
+                "2500",
+                "--format",
+                "png",
+            ],
+            "--format",
+        ),
+    ],
+)
+def test_options_take_effect_or_are_refused(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    _one_line_error(code, out, err)
+    assert needle in err
+
+
+def test_fit_uses_the_given_gravity(capsys):
+    argv = ["fit", "--W", "25", "--density", "2500", "--outlet-diameter", "0.1", "--json"]
+    _, a, _ = run(capsys, *argv)
+    _, b, _ = run(capsys, *argv, "--g", "4.0")
+    assert json.loads(a)["value"] != json.loads(b)["value"]
+
+
+# 7. the Python API
+def test_api_refuses_what_makes_no_sense():
+    with pytest.raises(InputError, match="cannot override mu"):
+        hf.solve(0.3, params={"mu": 0.5})
+    with pytest.raises(InputError, match="empty"):
+        hf.flow_rate([])
+    with pytest.raises(InputError, match="K"):
+        hf.internal_friction(-1.0)
+    # no cancellation at tiny angles: 2 pi (1 - cos a) = pi a^2 there
+    a = math.radians(1e-9)
+    C = hf.beverloo_coefficient(1.0, 1e-9, "exact")
+    assert C == pytest.approx(math.pi * a * a / (2 * math.sin(a)) ** 2.5, rel=1e-9) and C > 0
+
+
+# 8. messages
+def test_messages_name_the_option_and_the_range(capsys):
+    code, out, err = run(capsys, "fit", "--C", "1e20")
+    _one_line_error(code, out, err)
+    assert "from 0 to 0" not in err and "1.349" in err
+    code, out, err = run(capsys, "sweep", "--mu", "0:1:1")
+    _one_line_error(code, out, err)
+    assert "count" in err and "cannot read" not in err
+    code, out, err = run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--points", "1")
+    assert "--points" in err
+
+
+# 9. help
+def test_every_option_has_help_with_its_default_and_the_exit_codes():
+    parser = build_parser()
+    assert "exit status" in parser.format_help()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sp in sub.choices.items():
+        assert sp.description, name
+        assert "exit status" in sp.format_help(), name
+        for action in sp._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help, (name, action.option_strings)
+            d = action.default
+            if d not in (None, False):
+                assert "default" in action.help or str(d) in action.help, (name, action.dest)
+
+
+# 10. figures
+def test_point_figure_labels_match_the_csv_and_use_fixed_colours():
+    from hopperflow.plotting import plot_point
+
+    res = point.simulate("simple-shear", 2.0, 0.3, n_out=20)
+    ax = plot_point(res).axes[0]
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert labels == ["$A_{00}$", "$A_{11}$", "$A_{22}$", "$A_{01}$"]
+    assert ax.get_lines()[0].get_color() == "#0072B2"
+
+
+# 11. first run
+def test_first_run_outputs_are_ignored_and_repr_is_short():
+    ignore = (Path(__file__).parents[1] / ".gitignore").read_text()
+    for entry in ("/figs/", "/report/", "/sweep.csv", "/run.csv", "/run.png"):
+        assert entry in ignore
+    assert len(repr(hf.solve(0.3))) < 200
+
+
+# 12. report provenance
+def test_report_records_constants_versions_and_date(tmp_path):
+    import numpy
+
+    from hopperflow.validation import report
+    from hopperflow.validation import sun_sundaresan_2012 as paper
+
+    report.write_report(paper.run(), tmp_path, ("png",))
+    page = (tmp_path / "report.html").read_text()
+    assert "Provenance" in page and f"<td>numpy</td><td>{numpy.__version__}</td>" in page
+    assert "date (UTC)" in page and "c3 = 100" in page
