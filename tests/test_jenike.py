@@ -210,7 +210,7 @@ def test_critical_outlet_of_a_table(tmp_path):
     [
         ("sigma1 = [1, 2]\nsigma_c = [5, 3]\n", "non-monotone"),
         ("sigma1 = [2, 1]\nsigma_c = [1, 2]\n", "increase strictly"),
-        ("sigma1 = [1, 2]\n", "must hold either"),
+        ("sigma1 = [1, 2]\n", "must hold sigma1"),
         ("a = -1\nb = 3\n", "slope a must be >= 0"),
         ("sigma1 = [", "not valid TOML"),
     ],
