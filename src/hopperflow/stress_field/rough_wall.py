@@ -1,0 +1,498 @@
+"""Wall friction for the microstructural model: the fixed-point fabric under shear, the
+quasi-static radial stress field across the hopper, and the flow rate it implies.
+
+**Kinematics.** With ``v_r = -F(theta)/r^m`` and ``v_theta = 0`` (continuity holds for
+any F), ``u = F/r^(m+1)`` and the shear ``t = F'/F``, the velocity gradient over u is
+``[[2, -t, 0], [0, -1, 0], [0, 0, -1]]`` (cone) or ``[[1, -t, 0], [0, -1, 0], [0, 0, 0]]``
+(wedge) in ``(r, theta, phi|z)``. Along a radial streamline t is constant, so the fabric
+law of Sun & Sundaresan (2011), spin terms included, relaxes to a fixed point
+``A*(t)`` (a stable node; ``A*(0)`` is the smooth-wall fabric). The law is homogeneous of
+degree one in the velocity gradient, so ``A*`` depends only on its direction:
+:func:`fixed_point_table` solves ``dA/dt = 0`` by Newton with continuation over
+``tau = arctan t`` in [-90, 90] deg, the ends being simple shear. The stress is then
+``sigma = p Sigma(t)`` from the general tensor formula (the a4 term no longer vanishes,
+and stress and strain rate are not coaxial), with ``rho = Sigma_rth/Sigma_thth``,
+``kappa = Sigma_rr/Sigma_thth`` and ``kappa3 = Sigma_33/Sigma_thth``. rho is odd and
+monotone in t; its simple-shear limit caps the wall friction the model can carry,
+``tan(phi_w) <= |rho(-inf)|`` (:func:`wall_friction_cap`).
+
+**The quasi-static field** ``sigma = rho_b g r Y(theta)``: equilibrium gives, for the
+wedge, ``Y_rth' = g_r - (2 Y_rr - Y_thth)``, ``Y_thth' = g_th - 3 Y_rth``, and for the cone
+``Y_rth' = g_r - (3 Y_rr - Y_thth - Y_phph) - Y_rth cot(theta)``,
+``Y_thth' = g_th - 4 Y_rth - (Y_thth - Y_phph) cot(theta)``, with ``g = (-cos, sin)`` for
+vertical gravity or ``(-1, 0)`` along -r; the closure ``rho = Y_rth/Y_thth`` fixes t,
+``Y_rr = kappa Y_thth``, ``Y_33 = kappa3 Y_thth``, and ``(ln F)' = t``. Symmetry at the axis,
+``Y_rth/Y_thth = -tan(phi_w)`` at the wall (the wall's traction on the material points up
+the wall); ``Y_thth(0)`` by shooting.
+
+**Flow rate.** No exact radial flow with inertia exists once the walls are rough;
+two approximations are offered and both reported:
+
+(a) *perturbation* (after Brennen & Pearce 1978, Nguyen, Brennen & Sabersky 1979):
+``sigma = rho_b g r Y0 + rho_b V^2 r^(-2m) Y1 + B r^lam Yh``: Y1 solves the equilibrium
+linearised about Y0 with the inertial source ``m f^2`` (``f = F/<F>``), the homogeneous
+mode Yh its eigenvalue lam (smooth walls: ``m (K - 1)``); ``<sigma_rr> = 0`` at the
+outlet and the top give
+``V_hat^2 = a0 (r1^lam - r1) / (a1 (r1^(-2m) - r1^lam))``, ``a0 = <Y0_rr>``, ``a1 = <Y1_rr>``;
+
+(b) *slice balance*, the paper's cross-section-averaged equation with the wall shear:
+``d<sigma_rr>/dr = J tan(phi_w) sigma_thth(alpha)/r + m (K_bar - 1) <sigma_rr>/r
++ rho_b (m beta V^2 / r^(2m+1) - g <cos theta>)``, ``J = 1/alpha`` (wedge) or
+``sin(alpha)/(1 - cos(alpha))`` (cone), ``beta = <f^2>``, closures from the field:
+``sigma_thth(alpha) = omega K_bar <sigma_rr>`` and ``K_bar(r) = (K_bar0/K_ss) K_smooth(r)``
+so that the paper's evolving fabric is kept.
+
+References
+----------
+Sun, J. & Sundaresan, S. (2011). A constitutive model with microstructure evolution
+for flow of rate-independent granular materials. J. Fluid Mech. 682, 590-616.
+doi:10.1017/jfm.2011.251
+
+Brennen, C. & Pearce, J. C. (1978). Granular material flow in two-dimensional hoppers.
+J. Appl. Mech. 45, 43-50. doi:10.1115/1.3424271
+
+Nguyen, T. V., Brennen, C. & Sabersky, R. H. (1979). Gravity flow of granular materials
+in conical hoppers. J. Appl. Mech. 46, 529-535. doi:10.1115/1.3424601
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .. import _validate
+from .. import constitutive as cm
+from ..errors import InputError, SolverError
+from ..geometry import resolve as resolve_geometry
+from ..materials.sun_sundaresan import resolve_parameters
+
+GRAVITY = ("vertical", "radial")
+#: Points of the fixed-point table in tau = arctan(t).
+TABLE_POINTS = 721
+
+
+def _L_hat(tau, geometry):
+    """The velocity gradient's direction at shear ``t = tan(tau)``, shape (..., 3, 3)."""
+    tau = np.asarray(tau, dtype=float)
+    c, s = np.cos(tau), np.sin(tau)
+    L = np.zeros((*tau.shape, 3, 3))
+    L[..., 0, 0] = geometry.m * c
+    L[..., 0, 1] = -s
+    L[..., 1, 1] = -c
+    L[..., 2, 2] = -c if geometry.m == 2 else 0.0
+    return L
+
+
+def _A_of(x):
+    """Symmetric traceless fabric from (A_rr, A_thth, A_rth)."""
+    x = np.asarray(x, dtype=float)
+    A = np.zeros((*x.shape[:-1], 3, 3))
+    A[..., 0, 0], A[..., 1, 1], A[..., 0, 1], A[..., 1, 0] = (
+        x[..., 0],
+        x[..., 1],
+        x[..., 2],
+        x[..., 2],
+    )
+    A[..., 2, 2] = -x[..., 0] - x[..., 1]
+    return A
+
+
+def _residual(x, L, params):
+    dA = cm._fabric_rate(_A_of(x), L, params)
+    return np.stack([dA[..., 0, 0], dA[..., 1, 1], dA[..., 0, 1]], axis=-1)
+
+
+def _jacobian(x, L, params, h=1e-7):
+    J = np.empty((*x.shape[:-1], 3, 3))
+    f0 = _residual(x, L, params)
+    for k in range(3):
+        xk = np.array(x, dtype=float)
+        xk[..., k] += h
+        J[..., :, k] = (_residual(xk, L, params) - f0) / h
+    return f0, J
+
+
+@dataclass(frozen=True, repr=False)
+class FixedPointTable:
+    """The fixed-point fabric and its stress direction over the shear, for one material.
+
+    Arrays over ``tau = arctan(t)`` from -90 to 90 deg: ``A`` (n, 3, 3), ``rho``,
+    ``kappa``, ``kappa3``, and ``growth``, the largest real part of the fabric law's
+    Jacobian eigenvalues at the fixed point (negative: a stable node)."""
+
+    mu: float
+    nsd: bool
+    geometry: object
+    tau: np.ndarray
+    A: np.ndarray
+    rho: np.ndarray
+    kappa: np.ndarray
+    kappa3: np.ndarray
+    growth: np.ndarray
+
+    def __repr__(self) -> str:
+        return (
+            f"FixedPointTable({self.geometry.name}, mu={self.mu:g}, nsd={self.nsd}, "
+            f"cap={self.cap:.6g})"
+        )
+
+    @property
+    def cap(self) -> float:
+        """``|rho(-inf)|``: the largest wall friction coefficient the model carries."""
+        return float(abs(self.rho[0]))
+
+    @functools.cached_property
+    def _splines(self):
+        return (
+            CubicSpline(self.tau, self.rho),
+            CubicSpline(self.tau, self.kappa),
+            CubicSpline(self.tau, self.kappa3),
+        )
+
+    def tau_of_rho(self, rho):
+        """Invert the monotone rho(tau) (Newton on the spline, vectorised)."""
+        rho = np.asarray(rho, dtype=float)
+        sp, _, _ = self._splines
+        d = sp.derivative()
+        tau = np.interp(rho, self.rho, self.tau)
+        for _ in range(6):
+            tau = np.clip(tau - (sp(tau) - rho) / d(tau), self.tau[0], self.tau[-1])
+        return tau
+
+    def closure3(self, rho):
+        """``(t, kappa, kappa3)`` only: the field's right-hand side needs no derivatives."""
+        lo, h, vals, ders = self._hermite
+        x = (rho - lo) / h
+        i = np.clip(x.astype(int), 0, vals.shape[1] - 2)
+        u = x - i
+        u2 = u * u
+        u3 = u2 * u
+        a, b = 2 * u3 - 3 * u2, u3 - u2
+        # Hermite basis: h00 = 1 + a, h01 = -a, h10 = b - u2 + u, h11 = b
+        v0, v1, d0, d1 = vals[:, i], vals[:, i + 1], ders[:, i], ders[:, i + 1]
+        return v0 + a * (v0 - v1) + h * ((b - u2 + u) * d0 + b * d1)
+
+    def closure(self, rho):
+        """``(t, kappa, kappa3, dkappa/drho, dkappa3/drho)`` at stress ratios ``rho``
+        (|rho| below 0.999 of the cap): cubic Hermite on a fine uniform grid in rho, built
+        once from the splines in tau (error ~1e-13), so that each call is a few numpy
+        operations."""
+        lo, h, vals, ders = self._hermite
+        x = (np.asarray(rho, dtype=float) - lo) / h
+        i = np.clip(x.astype(int), 0, vals.shape[1] - 2)
+        u = x - i
+        u2, u3 = u * u, u * u * u
+        h00, h10, h01, h11 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2
+        v0, v1, d0, d1 = vals[:, i], vals[:, i + 1], ders[:, i], ders[:, i + 1]
+        out = h00 * v0 + h * h10 * d0 + h01 * v1 + h * h11 * d1
+        t, k, k3 = out
+        # the derivatives of kappa and kappa3: of the interpolant itself
+        g00, g10, g01, g11 = 6 * u2 - 6 * u, 3 * u2 - 4 * u + 1, -6 * u2 + 6 * u, 3 * u2 - 2 * u
+        dk = (g00 * v0[1:] + h * g10 * d0[1:] + g01 * v1[1:] + h * g11 * d1[1:]) / h
+        return t, k, k3, dk[0], dk[1]
+
+    @functools.cached_property
+    def _hermite(self):
+        sp, sk, s3 = self._splines
+        lim = 0.999 * self.cap
+        rho = np.linspace(-lim, lim, 4001)
+        tau = self.tau_of_rho(rho)
+        drho = sp.derivative()(tau)
+        vals = np.array([np.tan(tau), sk(tau), s3(tau)])
+        ders = np.array(
+            [
+                1 / np.cos(tau) ** 2 / drho,
+                sk.derivative()(tau) / drho,
+                s3.derivative()(tau) / drho,
+            ]
+        )
+        return rho[0], rho[1] - rho[0], vals, ders
+
+
+@functools.lru_cache(maxsize=32)
+def _table(mu: float, nsd: bool, geometry_name: str, overrides: tuple) -> FixedPointTable:
+    geometry = resolve_geometry(geometry_name)
+    params = resolve_parameters(mu, dict(overrides) or None)
+    tau = np.linspace(-math.pi / 2, math.pi / 2, TABLE_POINTS)
+    L = _L_hat(tau, geometry)
+    # t = 0: the smooth-wall fixed point A = (chi/2) S_hat (S_hat of the radial flow)
+    chi = float(params.chi)
+    sd = geometry.S_hat_diag
+    x0 = np.array([chi / 2 * sd[0], chi / 2 * sd[1], 0.0])
+    X = np.empty((tau.size, 3))
+    mid = tau.size // 2
+    for order in (range(mid, tau.size), range(mid, -1, -1)):
+        x = x0.copy()
+        for i in order:
+            for _ in range(50):
+                f, J = _jacobian(x, L[i], params)
+                step = np.linalg.solve(J, -f)
+                x = x + step
+                if np.max(np.abs(step)) < 1e-14:
+                    break
+            else:
+                raise SolverError(f"no fixed-point fabric found at t = tan({tau[i]:.4f})")
+            X[i] = x
+    A = _A_of(X)
+    growth = np.array(
+        [np.max(np.linalg.eigvals(_jacobian(X[i], L[i], params)[1]).real) for i in range(tau.size)]
+    )
+    D = (L + np.swapaxes(L, -1, -2)) / 2
+    S = D - np.trace(D, axis1=-2, axis2=-1)[..., None, None] / 3 * np.eye(3)
+    Sh = S / cm._tnorm(D, "half")[..., None, None]
+    Sig = cm._stress_over_p(A, Sh, params, nsd)
+    rho = Sig[:, 0, 1] / Sig[:, 1, 1]
+    if not (np.all(np.diff(rho) > 0) or np.all(np.diff(rho) < 0)):
+        raise SolverError("rho(t) of the fixed-point fabric is not monotone for these constants")
+    return FixedPointTable(
+        float(params.mu),
+        nsd,
+        geometry,
+        tau,
+        A,
+        rho,
+        Sig[:, 0, 0] / Sig[:, 1, 1],
+        Sig[:, 2, 2] / Sig[:, 1, 1],
+        growth,
+    )
+
+
+def fixed_point_table(mu, model: str = "nsd", geometry="cone", params=None) -> FixedPointTable:
+    """The fixed-point fabric ``A*(t)`` and ``rho, kappa, kappa3`` over the shear (cached)."""
+    _validate.choice("model", model, ("nsd", "no-nsd"))
+    mu = float(_validate.as_finite("mu (particle friction coefficient)", mu))
+    if mu < 0:
+        raise InputError(f"mu (particle friction coefficient) must be >= 0; got {mu:g}")
+    overrides = tuple(sorted(dict(params or {}).items()))
+    return _table(mu, model == "nsd", resolve_geometry(geometry).name, overrides)
+
+
+def wall_friction_cap(mu, model: str = "nsd", geometry="cone", params=None) -> float:
+    """``|rho(-inf)|``: the largest ``tan(phi_w)`` the model's fabric under simple shear at
+    the wall can carry; rougher walls would need a shear layer (no slip)."""
+    return fixed_point_table(mu, model, geometry, params).cap
+
+
+# ------------------------------------------------------------------ the field
+_THETA0 = 1e-6
+
+
+class _Field:
+    """The quasi-static field's equations for one table, gravity and wall."""
+
+    def __init__(self, table: FixedPointTable, gravity: str):
+        self.T = table
+        self.n = 1 if table.geometry.m == 2 else 0
+        self.vertical = gravity == "vertical"
+        self.limit = 0.999 * table.cap
+
+    def g(self, theta):
+        return (-math.cos(theta), math.sin(theta)) if self.vertical else (-1.0, 0.0)
+
+    def rhs(self, theta, y):
+        Yrt, Ytt, _ = y
+        with np.errstate(all="ignore"):
+            rho = Yrt / Ytt
+        ok = np.isfinite(rho) & (np.abs(rho) < self.limit) & (Ytt > 0)
+        rho = np.where(ok, rho, 0.0)
+        t, k, k3 = self.T.closure3(rho)
+        gr, gt = self.g(theta)
+        Yrr, Y33 = k * Ytt, k3 * Ytt
+        if self.n:
+            cot = math.cos(theta) / math.sin(theta)
+            dYrt = gr - (3 * Yrr - Ytt - Y33) - Yrt * cot
+            dYtt = gt - 4 * Yrt - (Ytt - Y33) * cot
+        else:
+            dYrt = gr - (2 * Yrr - Ytt)
+            dYtt = gt - 3 * Yrt
+        z = np.zeros_like(Ytt)
+        return np.array([np.where(ok, dYrt, z), np.where(ok, dYtt, z), np.where(ok, t, z)])
+
+    def start(self, y0):
+        y0 = np.asarray(y0, dtype=float)
+        if not self.n:
+            return 0.0, np.array([np.zeros_like(y0), y0, np.zeros_like(y0)])
+        T = self.T
+        mid = T.tau.size // 2
+        gr = self.g(0.0)[0]
+        c = (gr - (3 * T.kappa[mid] - 1 - T.kappa3[mid]) * y0) / 2
+        return _THETA0, np.array([c * _THETA0, y0, np.zeros_like(y0)])
+
+    def F(self, alpha, y0, rho_w, rtol=None):
+        from . import _shooting
+
+        shot = _shooting.shoot(self.rhs, self.start, y0, alpha, rtol=rtol)
+        Yrt, Ytt, _ = shot.y
+        with np.errstate(all="ignore"):
+            rho = Yrt / Ytt
+        bad = ~np.isfinite(rho) | (np.abs(rho) >= self.limit) | (Ytt <= 0)
+        return np.where(bad, np.nan, rho - rho_w)
+
+
+def _bracket(prob, alpha, rho_w, T):
+    """A bracket of Y_thth(0): F(y0) = rho(alpha) - rho_w rises with y0 (more stress on
+    the axis, less shear at the wall), from NaN (the shear reaches the cap before the
+    wall) to a plateau. Start at the smooth field's axis value and step by factors of 2."""
+    mid = T.tau.size // 2
+    k0, k3 = T.kappa[mid], T.kappa3[mid]
+    smooth = 1 - 2 * k0 if prob.n == 0 else 1 + k3 - 3 * k0
+    y = 1 / smooth if smooth > 0 else 1.0
+    f = prob.F(alpha, [y], rho_w, rtol=1e-7)[0]
+    for _ in range(40):
+        if np.isfinite(f) and f > 0:
+            y_dn = y / 2
+            f_dn = prob.F(alpha, [y_dn], rho_w, rtol=1e-7)[0]
+            if not np.isfinite(f_dn) or f_dn < 0:
+                return y_dn, y
+            y, f = y_dn, f_dn
+        else:
+            y_up = 2 * y
+            if y_up > 1e8:
+                return None, None
+            f_up = prob.F(alpha, [y_up], rho_w, rtol=1e-7)[0]
+            if np.isfinite(f_up) and f_up > 0:
+                return y, y_up
+            y, f = y_up, f_up
+    return None, None
+
+
+@dataclass(frozen=True, repr=False)
+class RoughField:
+    """The quasi-static field ``sigma = rho_b g r Y(theta)`` of one hopper, and the
+    shear ``t(theta)`` and velocity ``F(theta)/<F>`` it implies."""
+
+    table: FixedPointTable
+    alpha_deg: float
+    tan_phi_w: float
+    gravity: str
+    theta: np.ndarray
+    Y_rr: np.ndarray
+    Y_thth: np.ndarray
+    Y_rth: np.ndarray
+    Y_33: np.ndarray
+    t: np.ndarray
+    f: np.ndarray  # F / <F>
+    Y_thth_axis: float
+
+    def __repr__(self) -> str:
+        return (
+            f"RoughField({self.table.geometry.name}, alpha={self.alpha_deg:g}, "
+            f"tan_phi_w={self.tan_phi_w:g}, Y_thth(0)={self.Y_thth_axis:.6g}, "
+            f"wall velocity ratio={self.wall_velocity_ratio:.4g})"
+        )
+
+    @property
+    def wall_velocity_ratio(self) -> float:
+        return float(self.f[-1])
+
+    @property
+    def t_wall(self) -> float:
+        return float(self.t[-1])
+
+    def mean(self, y):
+        """Cross-section mean: over theta (wedge) or with weight sin(theta) (cone)."""
+        w = np.sin(self.theta) if self.table.geometry.m == 2 else np.ones_like(self.theta)
+        return float(_trapz(y * w, self.theta) / _trapz(w, self.theta))
+
+
+def _trapz(y, x):
+    # Simpson on the uniform grid (odd number of points)
+    h = x[1] - x[0]
+    return h / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum())
+
+
+def _check_case(mu, alpha_deg, tan_phi_w, model, geometry, gravity, params):
+    _validate.choice("gravity", gravity, GRAVITY)
+    geometry = resolve_geometry(geometry, alpha_deg)
+    T = fixed_point_table(mu, model, geometry, params)
+    tpw = float(_validate.as_finite("tan(phi_w) (wall friction)", tan_phi_w))
+    if tpw < 0:
+        raise InputError(f"tan(phi_w) (wall friction) must be >= 0; got {tpw:g}")
+    if tpw >= T.cap:
+        raise InputError(
+            f"tan(phi_w) = {tpw:g} is at or above the wall-friction cap {T.cap:.6g} of the "
+            f"{model} model at mu = {T.mu:g}: the fabric cannot carry that shear at a slipping "
+            "wall; allowed: tan(phi_w) < cap"
+        )
+    return geometry, T, tpw
+
+
+def field(
+    mu,
+    alpha_deg,
+    tan_phi_w,
+    model: str = "nsd",
+    geometry="cone",
+    gravity: str = "vertical",
+    params=None,
+    n: int = 201,
+) -> RoughField:
+    """The quasi-static radial stress field of the microstructural model with wall friction.
+
+    Parameters
+    ----------
+    mu : float
+        Particle friction coefficient [-].
+    alpha_deg : float
+        Half-angle [deg].
+    tan_phi_w : float
+        Wall friction coefficient, ``0 <= tan(phi_w) <`` :func:`wall_friction_cap`.
+    model : {'nsd', 'no-nsd'}
+    geometry : 'cone' or 'wedge'
+    gravity : {'vertical', 'radial'}
+        Vertical (default) or along -r as in the smooth-wall paper.
+    n : int
+        Points in theta (odd; made odd).
+    """
+    from . import _shooting
+
+    geometry, T, tpw = _check_case(mu, alpha_deg, tan_phi_w, model, geometry, gravity, params)
+    alpha = math.radians(geometry.half_angle_deg)
+    prob = _Field(T, gravity)
+    rho_w = -tpw
+    lo, hi = _bracket(prob, alpha, rho_w, T)
+    if lo is None:
+        raise InputError(
+            f"no radial stress field exists at alpha = {geometry.half_angle_deg:g} deg with "
+            f"tan(phi_w) = {tpw:g} ({model}, mu = {T.mu:g}, {gravity} gravity)"
+        )
+    f_lo = -1.0  # below the root (F < 0 there, or NaN: the cap reached first)
+    y0 = math.sqrt(lo * hi)
+    for _ in range(60):
+        vals = prob.F(alpha, _shooting.stencil(y0), rho_w)
+        f, d1 = vals[1], _shooting.differences(vals, y0)[0]
+        if not np.isfinite(f):  # the cap reached: below the root
+            lo, y0 = y0, 0.5 * (y0 + hi)
+            continue
+        if np.sign(f) == np.sign(f_lo):
+            lo = y0
+        else:
+            hi = y0
+        new = y0 - f / d1 if d1 else 0.5 * (lo + hi)
+        if not lo < new < hi:
+            new = 0.5 * (lo + hi)
+        if abs(new - y0) <= 1e-12 * y0:
+            y0 = new
+            break
+        y0 = new
+    else:
+        raise SolverError("the shooting on Y_thth(0) did not converge")
+    n = int(n) | 1
+    shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True)
+    theta = np.linspace(0.0, alpha, n)
+    Y = shot.sol.sol(np.maximum(theta, shot.sol.t[0]))
+    Yrt, Ytt, lnF = Y
+    if prob.n:
+        Yrt[0], Ytt[0], lnF[0] = 0.0, y0, 0.0
+    t, k, k3, _, _ = T.closure(Yrt / Ytt)
+    Fv = np.exp(lnF - lnF.max())
+    out = RoughField(
+        T, geometry.half_angle_deg, tpw, gravity, theta, k * Ytt, Ytt, Yrt, k3 * Ytt, t, Fv, y0
+    )
+    f = Fv / out.mean(Fv)
+    object.__setattr__(out, "f", f)
+    return out
