@@ -21,12 +21,13 @@ from . import (
     jenike,
     point,
     reproduce,
+    rough,
     solve,
     sweep,
 )
 
 #: The command modules, in the order ``--help`` lists them; each has ``add_parser(sub)``.
-COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point, jenike, compare)
+COMMANDS = (solve, discharge, reproduce, figures, sweep, fit, point, jenike, compare, rough)
 
 EPILOG = (
     "exit status: 0 success, 1 a published number missed (reproduce), 2 bad input, "

@@ -377,6 +377,8 @@ class RoughField:
     t: np.ndarray
     f: np.ndarray  # F / <F>
     Y_thth_axis: float
+    _sol: object = None
+    _lnF_norm: float = 0.0
 
     def __repr__(self) -> str:
         return (
@@ -493,6 +495,229 @@ def field(
     out = RoughField(
         T, geometry.half_angle_deg, tpw, gravity, theta, k * Ytt, Ytt, Yrt, k3 * Ytt, t, Fv, y0
     )
-    f = Fv / out.mean(Fv)
-    object.__setattr__(out, "f", f)
+    mean_F = out.mean(Fv)
+    object.__setattr__(out, "f", Fv / mean_F)
+    object.__setattr__(out, "_sol", shot.sol.sol)
+    object.__setattr__(out, "_lnF_norm", float(lnF.max() + math.log(mean_F)))
+    return out
+
+
+# ------------------------------------------------------------ the flow rate
+def _mean_cos(geometry, gravity):
+    if gravity == "radial":
+        return 1.0
+    a = geometry.alpha
+    return math.sin(a) / a if geometry.m == 1 else (1 + math.cos(a)) / 2
+
+
+def _J(geometry):
+    a = geometry.alpha
+    return 1 / a if geometry.m == 1 else math.sin(a) / (1 - math.cos(a))
+
+
+@dataclass(frozen=True)
+class SliceClosures:
+    """What the slice balance takes from the field: ``K_bar0`` (mean transverse over mean
+    radial stress), ``omega`` (wall normal stress over ``K_bar0 <Y_rr>``), ``beta = <f^2>``,
+    ``mean_cos`` and the smooth-wall steady ``K_ss``."""
+
+    K_bar0: float
+    omega: float
+    beta: float
+    mean_cos: float
+    K_ss: float
+
+
+def slice_closures(fld: RoughField) -> SliceClosures:
+    g = fld.table.geometry
+    transverse = fld.Y_thth if g.m == 1 else (fld.Y_thth + fld.Y_33) / 2
+    mean_rr = fld.mean(fld.Y_rr)
+    K_bar0 = fld.mean(transverse) / mean_rr
+    mid = fld.table.tau.size // 2
+    return SliceClosures(
+        K_bar0,
+        float(fld.Y_thth[-1] / (K_bar0 * mean_rr)),
+        fld.mean(fld.f**2),
+        _mean_cos(g, fld.gravity),
+        float(1 / fld.table.kappa[mid]),
+    )
+
+
+def slice_rate(fld: RoughField, r1: float, params=None, panels: int = 96) -> float:
+    """V_hat of the cross-section-averaged slice balance (method (b))."""
+    from ..radial import _core
+    from ..radial._common import check_r1
+
+    r1 = float(check_r1(r1))
+    g = fld.table.geometry
+    m = g.m
+    c = slice_closures(fld)
+    P = resolve_parameters(fld.table.mu, params)
+    case = _core.make_case(P, r1, fld.table.nsd, geometry=g)
+    a = c.K_bar0 / c.K_ss
+    wall = _J(g) * fld.tan_phi_w * c.omega * a
+    # exponent of G: int (wall K_bar + m (K_bar - 1)) d ln r, with K = 1 + dJ/ds of the core
+    L = case.L
+    # Gauss-Legendre panels in s = ln(r1/r), graded into the fabric's boundary layer
+    edges = np.unique(np.concatenate([np.geomspace(1e-6, L, panels), [0.0, L]]))
+    x, w = np.polynomial.legendre.leggauss(12)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    s = ((lo + hi) / 2 + (hi - lo) / 2 * x).ravel()
+    ws = ((hi - lo) / 2 * w).ravel()
+
+    def exponent(s):  # int_s^L (...) ds' measured from the arch, as a function of s
+        Js = case.J(s) + s  # int_0^s K ds'
+        JL = case.J(L) + L
+        return (wall + m * a) * (JL - Js) - m * (L - s)
+
+    e = exponent(s)
+    lnr = L - s
+    G = np.exp(-e)
+    N = np.sum(ws * G * np.exp(lnr))  # int G dr = int G r d ln r
+    D = np.sum(ws * G * np.exp(-2 * m * lnr))  # int G r^(-2m-1) dr = int G r^(-2m) d ln r
+    V2 = c.mean_cos * N / (m * c.beta * D)
+    _validate.finite_result("V_hat (slice balance)", V2)
+    return math.sqrt(V2)
+
+
+def _linear_rhs(fld: RoughField, n_exp: float, inertial: bool):
+    """Right-hand side of the field equations linearised about ``fld`` (exponent
+    ``n_exp`` of r), with the inertial source ``m f^2`` or none."""
+    T, g = fld.table, fld.table.geometry
+    cone = g.m == 2
+    m = g.m
+
+    def rhs(theta, y):
+        dYrt, dYtt = y
+        Yrt0, Ytt0, lnF = fld._sol(max(theta, fld._sol.t_min))
+        rho0 = Yrt0 / Ytt0
+        _, k, k3, dk, dk3 = T.closure(np.array([rho0]))
+        k, k3, dk, dk3 = float(k[0]), float(k3[0]), float(dk[0]), float(dk3[0])
+        dYrr = (k - rho0 * dk) * dYtt + dk * dYrt
+        dY33 = (k3 - rho0 * dk3) * dYtt + dk3 * dYrt
+        src = m * math.exp(2 * (lnF - fld._lnF_norm)) if inertial else 0.0
+        if cone:
+            cot = math.cos(theta) / math.sin(theta)
+            a = src - (n_exp + 2) * dYrr + dYtt + dY33 - dYrt * cot
+            b = -(n_exp + 3) * dYrt - (dYtt - dY33) * cot
+        else:
+            a = src - (n_exp + 1) * dYrr + dYtt
+            b = -(n_exp + 2) * dYrt
+        return [a, b]
+
+    def start(y_axis):
+        if not cone:
+            return 0.0, [0.0, y_axis]
+        k0 = float(T.kappa[T.tau.size // 2])
+        src = m * math.exp(2 * (0.0 - fld._lnF_norm)) if inertial else 0.0
+        c = (src + (2 - (n_exp + 2) * k0) * y_axis) / 2
+        return _THETA0, [c * _THETA0, y_axis]
+
+    return rhs, start
+
+
+def _linear_shot(fld, n_exp, inertial, y_axis, dense=False):
+    from scipy.integrate import solve_ivp
+
+    rhs, start = _linear_rhs(fld, n_exp, inertial)
+    t0, y0 = start(y_axis)
+    alpha = math.radians(fld.alpha_deg)
+    with np.errstate(under="ignore"):
+        sol = solve_ivp(
+            rhs, (t0, alpha), y0, method="DOP853", rtol=1e-10, atol=1e-12, dense_output=dense
+        )
+    if not sol.success:
+        raise SolverError(f"the linearised field could not be integrated ({sol.message})")
+    return sol
+
+
+def _wall_residual(sol, rho_w):
+    dYrt, dYtt = sol.y[:, -1]
+    return dYrt - rho_w * dYtt
+
+
+def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
+    """V_hat of the perturbation about the radial stress field (method (a)), and the
+    homogeneous mode's exponent lambda."""
+    from scipy.optimize import brentq
+
+    from ..radial._common import check_r1
+
+    r1 = float(check_r1(r1))
+    T, g = fld.table, fld.table.geometry
+    m = g.m
+    rho_w = -fld.tan_phi_w
+    # Y1: affine in its axis value; two shots fix the wall condition
+    s0 = _linear_shot(fld, -2 * m, True, 0.0)
+    s1 = _linear_shot(fld, -2 * m, True, 1.0)
+    w0, w1 = _wall_residual(s0, rho_w), _wall_residual(s1, rho_w)
+    y1 = -w0 / (w1 - w0)
+    Y1 = _linear_shot(fld, -2 * m, True, y1, dense=True)
+    # Yh: the exponent lambda that lets the homogeneous field meet the wall
+    K_ss = 1 / float(T.kappa[T.tau.size // 2])
+    lam0 = m * (K_ss - 1)
+
+    def wall(lam):
+        return _wall_residual(_linear_shot(fld, lam, False, 1.0), rho_w)
+
+    lo, hi = lam0 - 0.5, lam0 + 0.5
+    f_lo, f_hi = wall(lo), wall(hi)
+    for _ in range(20):
+        if np.sign(f_lo) != np.sign(f_hi):
+            break
+        lo, hi = lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo)
+        f_lo, f_hi = wall(lo), wall(hi)
+    else:
+        raise SolverError("no homogeneous mode found for the perturbation")
+    lam = brentq(wall, lo, hi, xtol=1e-13, rtol=1e-13) if fld.tan_phi_w else lam0
+    theta = fld.theta
+    dYrt, dYtt = Y1.sol(np.maximum(theta, Y1.t[0]))
+    _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
+    rho0 = fld.Y_rth / fld.Y_thth
+    Y1_rr = (k - rho0 * dk) * dYtt + dk * dYrt
+    a0, a1 = fld.mean(fld.Y_rr), fld.mean(Y1_rr)
+    V2 = a0 * (r1**lam - r1) / (a1 * (r1 ** (-2 * m) - r1**lam))
+    _validate.finite_result("V_hat (perturbation)", V2)
+    if V2 <= 0:
+        raise SolverError("the perturbation gives no positive flow rate for these inputs")
+    return math.sqrt(V2), float(lam)
+
+
+def rough(
+    mu,
+    alpha_deg,
+    tan_phi_w,
+    models=("nsd", "no-nsd"),
+    geometry="cone",
+    gravity: str = "vertical",
+    r1=None,
+) -> dict:
+    """Both flow-rate estimates with wall friction, per model: the content of
+    ``hopperflow rough --json`` (``models.<name>.{wall_friction_cap, t_wall,
+    wall_velocity_ratio, methods.{perturbation, slice}.{V_hat, C_exact, C_small_angle}}``)."""
+    from ..radial._common import R1_DEFAULT
+
+    r1 = R1_DEFAULT if r1 is None else r1
+    out = {}
+    geo = resolve_geometry(geometry, alpha_deg)
+    for model in models:
+        fld = field(mu, alpha_deg, tan_phi_w, model, geo, gravity)
+        V_a, lam = perturbation_rate(fld, r1)
+        V_b = slice_rate(fld, r1)
+        methods = {}
+        for name, V in (("perturbation", V_a), ("slice", V_b)):
+            methods[name] = {
+                "V_hat": V,
+                "C_exact": geo.beverloo_coefficient(V, "exact"),
+                "C_small_angle": geo.beverloo_coefficient(V, "small-angle"),
+            }
+        out[model] = {
+            "wall_friction_cap": fld.table.cap,
+            "t_wall": fld.t_wall,
+            "wall_velocity_ratio": fld.wall_velocity_ratio,
+            "Y_thth_axis": fld.Y_thth_axis,
+            "lambda": lam,
+            "methods": methods,
+            "spread": abs(V_a - V_b) / max(V_a, V_b),
+        }
     return out

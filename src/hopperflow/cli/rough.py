@@ -1,0 +1,79 @@
+"""``hopperflow rough``: wall friction in the microstructural model's hopper analysis."""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import InputError
+from ._common import add_geometry_option, number, print_json
+
+HELP = "wall friction for the microstructural model: the field and both flow-rate estimates"
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("rough", help=HELP, description=HELP + ".")
+    p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
+    p.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
+    w = p.add_mutually_exclusive_group(required=True)
+    w.add_argument("--tan-phi-w", type=number, default=None, help="wall friction coefficient")
+    w.add_argument("--phi-w", type=number, default=None, help="wall friction angle [deg]")
+    add_geometry_option(p)
+    p.add_argument(
+        "--model", default="all", metavar="{all,nsd,no-nsd}", help="model(s) (default: all)"
+    )
+    p.add_argument(
+        "--gravity",
+        default="vertical",
+        metavar="{vertical,radial}",
+        help="gravity direction (default vertical; radial as in the smooth-wall paper)",
+    )
+    p.add_argument("--r1", type=number, default=None, help="top radius / arch radius (10)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(run=run, references=references)
+
+
+def references(args) -> list[str]:
+    return ["sun_sundaresan_2011", "sun_sundaresan_2012", "brennen_pearce_1978"]
+
+
+def run(args) -> int:
+    from ..radial import R1_DEFAULT
+    from ..stress_field import rough_wall as R
+
+    if args.model not in ("all", "nsd", "no-nsd"):
+        raise InputError(f"unknown model {args.model!r}; allowed: all, nsd, no-nsd")
+    models = ("nsd", "no-nsd") if args.model == "all" else (args.model,)
+    if args.phi_w is not None:
+        if not 0 <= args.phi_w < 90:
+            raise InputError(f"--phi-w must lie in [0, 90) deg; got {args.phi_w:g}")
+        tpw = math.tan(math.radians(args.phi_w))
+    else:
+        tpw = args.tan_phi_w
+    r1 = R1_DEFAULT if args.r1 is None else args.r1
+    res = R.rough(args.mu, args.alpha, tpw, models, args.geometry, args.gravity, r1)
+    inputs = {
+        "mu": args.mu,
+        "alpha_deg": args.alpha,
+        "tan_phi_w": tpw,
+        "geometry": args.geometry,
+        "gravity": args.gravity,
+        "r1": r1,
+    }
+    if args.json:
+        print_json({"inputs": inputs, "models": res})
+        return 0
+    print(
+        f"mu = {args.mu:g}, {args.alpha:g}-degree {args.geometry}, tan(phi_w) = {tpw:.4g}, "
+        f"{args.gravity} gravity, r1 = {r1:g}"
+    )
+    for name, m in res.items():
+        print(
+            f"{name}: cap {m['wall_friction_cap']:.4f}, t at the wall {m['t_wall']:.4g}, "
+            f"wall/mean velocity {m['wall_velocity_ratio']:.4f}"
+        )
+        for meth, v in m["methods"].items():
+            print(
+                f"  {meth:<13} V_hat {v['V_hat']:.5f}  C_exact {v['C_exact']:.4f}  "
+                f"C_small_angle {v['C_small_angle']:.4f}"
+            )
+    return 0

@@ -1,0 +1,142 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+import hopperflow as hf
+from hopperflow import InputError, point
+from hopperflow.cli import main
+from hopperflow.stress_field import rough_wall as R
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_fixed_point_table(geometry):
+    T = R.fixed_point_table(0.3, "nsd", geometry)
+    mid = T.tau.size // 2
+    P = hf.sun_sundaresan_parameters(0.3)
+    # A*(0) is the smooth-wall fixed point (chi/2) S_hat, and K(0) the smooth outlet K
+    S = np.diag(hf.Cone().S_hat_diag if geometry == "cone" else hf.Wedge().S_hat_diag)
+    assert np.allclose(T.A[mid], P.chi / 2 * S, atol=1e-12)
+    assert 1 / T.kappa[mid] == pytest.approx(hf.solve(0.3, geometry=geometry).K_bottom, rel=1e-10)
+    assert np.all(T.growth < 0)  # a stable node everywhere
+    assert np.allclose(T.rho, -T.rho[::-1], atol=1e-12)  # odd in t
+    assert np.all(np.diff(T.rho) > 0)  # monotone
+    assert T.cap == pytest.approx(abs(T.rho[0])) and T.cap == R.wall_friction_cap(
+        0.3, "nsd", geometry
+    )
+
+
+def test_driver_relaxes_to_the_fixed_point():
+    T = R.fixed_point_table(0.3, "nsd", "wedge")
+    for i in (100, 250, 500):
+        L = R._L_hat(T.tau[i], hf.Wedge())
+        res = point.simulate(L, 40.0, 0.3, n_out=3)
+        assert np.allclose(res.A[-1], T.A[i], atol=1e-8)
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_smooth_wall_field_with_radial_gravity(geometry):
+    T = R.fixed_point_table(0.3, "nsd", geometry)
+    k0, k3 = T.kappa[T.tau.size // 2], T.kappa3[T.tau.size // 2]
+    f = R.field(0.3, 30.0, 0.0, "nsd", geometry, "radial")
+    expected = 1 / (1 - 2 * k0) if geometry == "wedge" else 1 / (1 + k3 - 3 * k0)
+    assert f.Y_thth_axis == pytest.approx(expected, rel=1e-9)
+    assert np.allclose(f.f, 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_wall_condition_and_velocity(geometry):
+    f = R.field(0.3, 25.0, 0.2, "nsd", geometry)
+    assert f.Y_rth[-1] / f.Y_thth[-1] == pytest.approx(-0.2, rel=1e-9)
+    assert f.t_wall < 0 and 0 < f.wall_velocity_ratio < 1
+    assert f.mean(f.f) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_wedge_field_satisfies_equilibrium():
+    f = R.field(0.3, 25.0, 0.2, "nsd", "wedge")
+    T = f.table
+    h = 1e-4
+
+    def sig(x, z):
+        r, th = math.hypot(x, z), math.atan2(x, z)
+        Yrt, Ytt, _ = f._sol(th)
+        _, k, _ = T.closure3(np.array([Yrt / Ytt]))
+        Yrr = float(k[0]) * Ytt
+        c, s = math.cos(th), math.sin(th)
+        sxx = Yrr * s * s + 2 * Yrt * s * c + Ytt * c * c
+        szz = Yrr * c * c - 2 * Yrt * s * c + Ytt * s * s
+        sxz = (Yrr - Ytt) * s * c + Yrt * (c * c - s * s)
+        return r * np.array([sxx, szz, sxz])
+
+    alpha = math.radians(25.0)
+    for r in (0.7, 1.3):
+        for frac in (0.2, 0.5, 0.8):
+            x0, z0 = r * math.sin(frac * alpha), r * math.cos(frac * alpha)
+            dx = (sig(x0 + h, z0) - sig(x0 - h, z0)) / (2 * h)
+            dz = (sig(x0, z0 + h) - sig(x0, z0 - h)) / (2 * h)
+            assert abs(dx[0] + dz[2]) < 1e-6
+            assert abs(dx[2] + dz[1] + 1.0) < 1e-6
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+@pytest.mark.parametrize("model", ["nsd", "no-nsd"])
+def test_smooth_limits_of_both_rate_methods(geometry, model):
+    geo = hf.Cone(30.0) if geometry == "cone" else hf.Wedge(30.0)
+    f = R.field(0.3, 30.0, 0.0, model, geometry, "radial")
+    # (b), the slice balance, is the paper's equation itself
+    assert R.slice_rate(f, 10.0) == pytest.approx(hf.flow_rate(0.3, model, geometry=geo), rel=1e-12)
+    # (a), the perturbation, is HGT with the outlet K
+    K = hf.solve(0.3, model, geometry=geo).K_bottom
+    V, lam = R.perturbation_rate(f, 10.0)
+    assert V == pytest.approx(hf.hgt_flow_rate(K, 10.0, geo), rel=1e-9)
+    assert lam == pytest.approx(geo.m * (K - 1), rel=1e-9)
+
+
+def test_wall_friction_lowers_both_rates():
+    Va, Vb = [], []
+    for tw in (0.0, 0.1, 0.2):
+        f = R.field(0.3, 30.0, tw, "nsd", "wedge")
+        Va.append(R.perturbation_rate(f, 10.0)[0])
+        Vb.append(R.slice_rate(f, 10.0))
+    assert np.all(np.diff(Va) < 0) and np.all(np.diff(Vb) < 0)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        ((0.3, 30.0, 0.5), "cap"),
+        ((0.3, 30.0, -0.1), ">= 0"),
+        ((0.3, 95.0, 0.1), "half-angle"),
+        ((-0.3, 30.0, 0.1), "mu"),
+    ],
+)
+def test_bad_input(args, needle):
+    with pytest.raises(InputError, match=needle):
+        R.field(*args)
+
+
+def test_cli_json_contract(capsys):
+    code = main(
+        [
+            "rough",
+            "--mu",
+            "0.3",
+            "--alpha",
+            "30",
+            "--phi-w",
+            "10",
+            "--geometry",
+            "wedge",
+            "--model",
+            "nsd",
+            "--json",
+        ]
+    )
+    out, _ = capsys.readouterr()
+    assert code == 0
+    m = json.loads(out)["models"]["nsd"]
+    for key in ("wall_friction_cap", "t_wall", "wall_velocity_ratio"):
+        assert key in m
+    for meth in ("perturbation", "slice"):
+        assert {"V_hat", "C_exact", "C_small_angle"} <= set(m["methods"][meth])
