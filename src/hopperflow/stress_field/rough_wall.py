@@ -294,6 +294,8 @@ class _Field:
         return (-math.cos(theta), math.sin(theta)) if self.vertical else (-1.0, 0.0)
 
     def rhs(self, theta, y):
+        if y.shape[1] <= 4:
+            return self._rhs_floats(theta, y)
         Yrt, Ytt, _ = y
         with np.errstate(all="ignore"):
             rho = Yrt / Ytt
@@ -311,6 +313,52 @@ class _Field:
             dYtt = gt - 3 * Yrt
         z = np.zeros_like(Ytt)
         return np.array([np.where(ok, dYrt, z), np.where(ok, dYtt, z), np.where(ok, t, z)])
+
+    def _rhs_floats(self, theta, y):
+        """:meth:`rhs` member by member in floats (cheaper than numpy for a small stack)."""
+        lo, h, vals, ders = self.T._hermite
+        n_last = vals.shape[1] - 2
+        gr, gt = self.g(theta)
+        cot = math.cos(theta) / math.sin(theta) if self.n else 0.0
+        out = np.zeros_like(y)
+        for j in range(y.shape[1]):
+            Yrt, Ytt = y[0, j], y[1, j]
+            if not Ytt > 0:
+                continue
+            rho = Yrt / Ytt
+            if not abs(rho) < self.limit:
+                continue
+            x = (rho - lo) / h
+            i = min(max(int(x), 0), n_last)
+            u = x - i
+            u2 = u * u
+            u3 = u2 * u
+            a, b = 2 * u3 - 3 * u2, u3 - u2
+            c = b - u2 + u
+            t = (
+                vals[0, i]
+                + a * (vals[0, i] - vals[0, i + 1])
+                + h * (c * ders[0, i] + b * ders[0, i + 1])
+            )
+            k = (
+                vals[1, i]
+                + a * (vals[1, i] - vals[1, i + 1])
+                + h * (c * ders[1, i] + b * ders[1, i + 1])
+            )
+            k3 = (
+                vals[2, i]
+                + a * (vals[2, i] - vals[2, i + 1])
+                + h * (c * ders[2, i] + b * ders[2, i + 1])
+            )
+            Yrr, Y33 = k * Ytt, k3 * Ytt
+            if self.n:
+                out[0, j] = gr - (3 * Yrr - Ytt - Y33) - Yrt * cot
+                out[1, j] = gt - 4 * Yrt - (Ytt - Y33) * cot
+            else:
+                out[0, j] = gr - (2 * Yrr - Ytt)
+                out[1, j] = gt - 3 * Yrt
+            out[2, j] = t
+        return out
 
     def start(self, y0):
         y0 = np.asarray(y0, dtype=float)
@@ -580,37 +628,65 @@ def slice_rate(fld: RoughField, r1: float, params=None, panels: int = 96) -> flo
     return math.sqrt(V2)
 
 
+#: Nodes of the zeroth-order coefficients the linearised problems interpolate.
+_COEFF_NODES = 4001
+
+
+def _coefficients(fld: RoughField):
+    """The linearised closure and the inertial source on a fine uniform theta grid (from
+    the field's dense solution, once): ``kappa - rho kappa'``, ``kappa'``, the same for
+    kappa3, and ``m f^2``."""
+    cached = getattr(fld, "_coeff_cache", None)
+    if cached is not None:
+        return cached
+    T, g = fld.table, fld.table.geometry
+    alpha = math.radians(fld.alpha_deg)
+    theta = np.linspace(0.0, alpha, _COEFF_NODES)
+    Yrt, Ytt, lnF = fld._sol(np.maximum(theta, fld._sol.t_min))
+    rho = Yrt / Ytt
+    rho[0] = 0.0
+    _, k, k3, dk, dk3 = T.closure(rho)
+    coeffs = np.array(
+        [k - rho * dk, dk, k3 - rho * dk3, dk3, g.m * np.exp(2 * (lnF - fld._lnF_norm))]
+    )
+    out = (alpha / (_COEFF_NODES - 1), coeffs)
+    object.__setattr__(fld, "_coeff_cache", out)
+    return out
+
+
 def _linear_rhs(fld: RoughField, n_exp: float, inertial: bool):
     """Right-hand side of the field equations linearised about ``fld`` (exponent
     ``n_exp`` of r), with the inertial source ``m f^2`` or none."""
-    T, g = fld.table, fld.table.geometry
-    cone = g.m == 2
-    m = g.m
+    h, C = _coefficients(fld)
+    c0, c1, c2, c3, c4 = (C[i].tolist() for i in range(5))
+    last = len(c0) - 2
+    cone = fld.table.geometry.m == 2
 
     def rhs(theta, y):
         dYrt, dYtt = y
-        Yrt0, Ytt0, lnF = fld._sol(max(theta, fld._sol.t_min))
-        rho0 = Yrt0 / Ytt0
-        _, k, k3, dk, dk3 = T.closure(np.array([rho0]))
-        k, k3, dk, dk3 = float(k[0]), float(k3[0]), float(dk[0]), float(dk3[0])
-        dYrr = (k - rho0 * dk) * dYtt + dk * dYrt
-        dY33 = (k3 - rho0 * dk3) * dYtt + dk3 * dYrt
-        src = m * math.exp(2 * (lnF - fld._lnF_norm)) if inertial else 0.0
+        x = theta / h
+        i = min(int(x), last)
+        u = x - i
+        A_t = c0[i] + u * (c0[i + 1] - c0[i])
+        A_r = c1[i] + u * (c1[i + 1] - c1[i])
+        B_t = c2[i] + u * (c2[i + 1] - c2[i])
+        B_r = c3[i] + u * (c3[i + 1] - c3[i])
+        src = c4[i] + u * (c4[i + 1] - c4[i]) if inertial else 0.0
+        dYrr = A_t * dYtt + A_r * dYrt
+        dY33 = B_t * dYtt + B_r * dYrt
         if cone:
             cot = math.cos(theta) / math.sin(theta)
-            a = src - (n_exp + 2) * dYrr + dYtt + dY33 - dYrt * cot
-            b = -(n_exp + 3) * dYrt - (dYtt - dY33) * cot
-        else:
-            a = src - (n_exp + 1) * dYrr + dYtt
-            b = -(n_exp + 2) * dYrt
-        return [a, b]
+            return [
+                src - (n_exp + 2) * dYrr + dYtt + dY33 - dYrt * cot,
+                -(n_exp + 3) * dYrt - (dYtt - dY33) * cot,
+            ]
+        return [src - (n_exp + 1) * dYrr + dYtt, -(n_exp + 2) * dYrt]
 
     def start(y_axis):
         if not cone:
             return 0.0, [0.0, y_axis]
-        k0 = float(T.kappa[T.tau.size // 2])
-        src = m * math.exp(2 * (0.0 - fld._lnF_norm)) if inertial else 0.0
-        c = (src + (2 - (n_exp + 2) * k0) * y_axis) / 2
+        src = c4[0] if inertial else 0.0
+        c = (src + (2 - (n_exp + 2) * c0[0]) * y_axis) / 2
         return _THETA0, [c * _THETA0, y_axis]
 
     return rhs, start
@@ -622,9 +698,11 @@ def _linear_shot(fld, n_exp, inertial, y_axis, dense=False):
     rhs, start = _linear_rhs(fld, n_exp, inertial)
     t0, y0 = start(y_axis)
     alpha = math.radians(fld.alpha_deg)
+    # RK45: the interpolated coefficients are smooth only piecewise, which an 8th-order
+    # method resolves with thousands of tiny steps
     with np.errstate(under="ignore"):
         sol = solve_ivp(
-            rhs, (t0, alpha), y0, method="DOP853", rtol=1e-10, atol=1e-12, dense_output=dense
+            rhs, (t0, alpha), y0, method="RK45", rtol=1e-10, atol=1e-13, dense_output=dense
         )
     if not sol.success:
         raise SolverError(f"the linearised field could not be integrated ({sol.message})")
@@ -639,8 +717,6 @@ def _wall_residual(sol, rho_w):
 def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     """V_hat of the perturbation about the radial stress field (method (a)), and the
     homogeneous mode's exponent lambda."""
-    from scipy.optimize import brentq
-
     from ..radial._common import check_r1
 
     r1 = float(check_r1(r1))
@@ -660,16 +736,22 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     def wall(lam):
         return _wall_residual(_linear_shot(fld, lam, False, 1.0), rho_w)
 
-    lo, hi = lam0 - 0.5, lam0 + 0.5
-    f_lo, f_hi = wall(lo), wall(hi)
-    for _ in range(20):
-        if np.sign(f_lo) != np.sign(f_hi):
-            break
-        lo, hi = lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo)
+    lam = lam0
+    if fld.tan_phi_w:  # the wall residual falls monotonically with lambda: bracket, Brent
+        from scipy.optimize import brentq
+
+        lo, hi = lam0, lam0 + 0.5
         f_lo, f_hi = wall(lo), wall(hi)
-    else:
-        raise SolverError("no homogeneous mode found for the perturbation")
-    lam = brentq(wall, lo, hi, xtol=1e-13, rtol=1e-13) if fld.tan_phi_w else lam0
+        for _ in range(40):
+            if np.sign(f_lo) != np.sign(f_hi):
+                break
+            lo, f_lo = (hi, f_hi) if f_hi > 0 else (lo - 0.5, wall(lo - 0.5))
+            if f_hi > 0:
+                hi = hi + 0.5
+                f_hi = wall(hi)
+        else:
+            raise SolverError("no homogeneous mode found for the perturbation")
+        lam = brentq(wall, lo, hi, xtol=1e-12, rtol=1e-12)
     theta = fld.theta
     dYrt, dYtt = Y1.sol(np.maximum(theta, Y1.t[0]))
     _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
