@@ -140,3 +140,30 @@ def test_cli_json_contract(capsys):
         assert key in m
     for meth in ("perturbation", "slice"):
         assert {"V_hat", "C_exact", "C_small_angle"} <= set(m["methods"][meth])
+
+
+def test_sweep_rows_and_charts(tmp_path, capsys):
+    rows = R.sweep(0.3, [20.0, 30.0], [0.0, 0.1, 0.9], models=("nsd",), geometry="wedge")
+    assert len(rows) == 6
+    bad = [r for r in rows if "error" in r]
+    assert len(bad) == 2 and all("cap" in r["error"] for r in bad)  # 0.9 is above the cap
+    good = [r for r in rows if "error" not in r]
+    assert all(r["C_exact_perturbation"] > 0 and r["C_exact_slice"] > 0 for r in good)
+    code = main(
+        [
+            "rough-chart",
+            "--points",
+            "3",
+            "--out",
+            str(tmp_path),
+            "--format",
+            "png",
+            "--geometry",
+            "wedge",
+        ]
+    )
+    capsys.readouterr()
+    assert code == 0 and sorted(p.name for p in tmp_path.iterdir()) == [
+        "rough_C.png",
+        "rough_field.png",
+    ]

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 
 from ._io import write_atomic
 from .errors import InputError
+from .geometry import BEVERLOO_C
 from .geometry import resolve as resolve_geometry
 from .radial import MODELS, RadialSolution
 
@@ -295,4 +296,78 @@ def flow_factor_figure(alpha_deg, phi_w_deg, ff, exact, delta_deg: float, closed
         ax.set_ylim(float(phi_w.min()), float(phi_w.max()))
         ax.set_title(rf"flow factor ff, $\delta$ = {delta_deg:g}°", loc="left")
         ax.legend(loc="upper right")
+    return fig
+
+
+def rough_wall_figure(
+    tan_phi_w,
+    curves: Mapping[str, np.ndarray],
+    smooth: Mapping[str, float],
+    measured_C: float | None = BEVERLOO_C,
+    dem=None,
+) -> Figure:
+    """Beverloo's C against the wall friction coefficient: ``curves`` maps
+    ``'<model> <method>'`` (model 'nsd' or 'no-nsd'; method 'perturbation' or 'slice') to C
+    over ``tan_phi_w``; ``smooth`` maps the model to its smooth-wall C; Beverloo's measured
+    C and DEM points ``(tan_phi_w, C, C_err)`` are marked when given."""
+    x = np.asarray(tan_phi_w, dtype=float)
+    with rc_context(STYLE):
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
+        ax = fig.subplots()
+        for name, C in curves.items():
+            model, method = name.split()
+            style = dict(MODEL_STYLE[model])
+            style["linestyle"] = "-" if method == "perturbation" else "--"
+            style["label"] = f"{style['label']}, {method}"
+            ax.plot(x, C, **style)
+        for i, (model, C0) in enumerate(smooth.items()):
+            label = "smooth walls, radial gravity (paper)" if i == 0 else None
+            ax.plot(
+                [0.0],
+                [C0],
+                marker="o",
+                color=MODEL_STYLE[model]["color"],
+                linestyle="none",
+                label=label,
+            )
+        if measured_C is not None:
+            ax.axhline(
+                measured_C,
+                color="0.3",
+                linewidth=0.8,
+                linestyle="-.",
+                label=rf"Beverloo $C \approx {measured_C:g}$",
+            )
+        if dem:
+            t, C, err = (np.asarray(v, dtype=float) for v in zip(*dem, strict=True))
+            ax.errorbar(t, C, yerr=err, fmt="s", color="k", markersize=3, label="DEM")
+        ax.set_xlabel(r"wall friction $\tan\phi_w$ [-]")
+        ax.set_ylabel(r"Beverloo coefficient $C$ (exact form) [-]")
+        ax.set_ylim(0, None)
+        ax.legend(loc="upper right")
+    return fig
+
+
+def rough_field_figure(fields) -> Figure:
+    """(a) the velocity ``F/<F>`` across the hopper and (b) the stress field ``Y(theta)``,
+    for a few rough-wall fields (e.g. several half-angles)."""
+    with rc_context(STYLE):
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.4), layout="constrained")
+        a, b = fig.subplots(1, 2)
+        colours = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00")
+        for fld, colour in zip(fields, colours, strict=False):
+            x = fld.theta / fld.theta[-1]
+            a.plot(x, fld.f, color=colour, label=rf"$\alpha$ = {fld.alpha_deg:g}°")
+            b.plot(x, fld.Y_thth, color=colour, label=r"$Y_{\theta\theta}$")
+            b.plot(x, fld.Y_rr, color=colour, linestyle="--", label=r"$Y_{rr}$")
+            b.plot(x, fld.Y_rth, color=colour, linestyle=":", label=r"$Y_{r\theta}$")
+        a.set_xlabel(r"$\theta/\alpha$ [-]")
+        a.set_ylabel(r"$F/\langle F\rangle$ [-]")
+        a.legend()
+        b.set_xlabel(r"$\theta/\alpha$ [-]")
+        b.set_ylabel(r"$Y = \sigma/(\rho_b g r)$ [-]")
+        handles, labels = b.get_legend_handles_labels()
+        b.legend(handles[:3], labels[:3])
+        label_panel(a, "a")
+        label_panel(b, "b")
     return fig

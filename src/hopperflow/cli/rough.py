@@ -30,6 +30,7 @@ def add_parser(sub) -> None:
     p.add_argument("--r1", type=number, default=None, help="top radius / arch radius (10)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(run=run, references=references)
+    add_chart_parser(sub)
 
 
 def references(args) -> list[str]:
@@ -76,4 +77,58 @@ def run(args) -> int:
                 f"  {meth:<13} V_hat {v['V_hat']:.5f}  C_exact {v['C_exact']:.4f}  "
                 f"C_small_angle {v['C_small_angle']:.4f}"
             )
+    return 0
+
+
+CHART_HELP = "rough-wall figures: C against the wall friction, velocity and stress across"
+
+
+def add_chart_parser(sub) -> None:
+    p = sub.add_parser("rough-chart", help=CHART_HELP, description=CHART_HELP + ".")
+    p.add_argument("--mu", type=number, default=0.3, help="friction coefficient (default 0.3)")
+    p.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
+    add_geometry_option(p)
+    p.add_argument("--points", type=int, default=9, help="tan(phi_w) values (default 9)")
+    p.add_argument("--out", metavar="DIR", default="figures", help="output directory (figures)")
+    p.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
+    p.set_defaults(run=run_chart, references=references)
+
+
+def run_chart(args) -> int:
+    import numpy as np
+
+    from .._io import output_dir
+    from ..plotting import rough_field_figure, rough_wall_figure, save_figure
+    from ..radial import R1_DEFAULT, flow_rate
+    from ..stress_field import rough_wall as R
+    from .figures import formats
+
+    fmts = formats(args.format)
+    if isinstance(args.points, bool) or not 3 <= args.points <= 50:
+        raise InputError(f"--points must lie in [3, 50]; got {args.points}")
+    from ..geometry import resolve
+
+    geo = resolve(args.geometry, args.alpha)
+    out = output_dir(args.out)
+    cap = min(R.wall_friction_cap(args.mu, m, geo) for m in ("nsd", "no-nsd"))
+    tw = np.linspace(0.0, 0.9 * cap, args.points)
+    curves, smooth = {}, {}
+    for model in ("nsd", "no-nsd"):
+        smooth[model] = float(
+            geo.beverloo_coefficient(flow_rate(args.mu, model, geometry=geo), "exact")
+        )
+        a, b = [], []
+        for t in tw:
+            fld = R.field(args.mu, args.alpha, t, model, geo)
+            a.append(geo.beverloo_coefficient(R.perturbation_rate(fld, R1_DEFAULT)[0], "exact"))
+            b.append(geo.beverloo_coefficient(R.slice_rate(fld, R1_DEFAULT), "exact"))
+        curves[f"{model} perturbation"] = np.array(a)
+        curves[f"{model} slice"] = np.array(b)
+    paths = save_figure(
+        rough_wall_figure(tw, curves, smooth, geo.measured_beverloo_C), out / "rough_C", fmts
+    )
+    fields = [R.field(args.mu, a, 0.5 * cap, "nsd", geo.name) for a in (15.0, 30.0, 45.0)]
+    paths += save_figure(rough_field_figure(fields), out / "rough_field", fmts)
+    for p in paths:
+        print(p)
     return 0

@@ -389,11 +389,11 @@ def _bracket(prob, alpha, rho_w, T):
     k0, k3 = T.kappa[mid], T.kappa3[mid]
     smooth = 1 - 2 * k0 if prob.n == 0 else 1 + k3 - 3 * k0
     y = 1 / smooth if smooth > 0 else 1.0
-    f = prob.F(alpha, [y], rho_w, rtol=1e-7)[0]
+    f = prob.F(alpha, [y], rho_w, rtol=1e-6)[0]
     for _ in range(40):
         if np.isfinite(f) and f > 0:
             y_dn = y / 2
-            f_dn = prob.F(alpha, [y_dn], rho_w, rtol=1e-7)[0]
+            f_dn = prob.F(alpha, [y_dn], rho_w, rtol=1e-6)[0]
             if not np.isfinite(f_dn) or f_dn < 0:
                 return y_dn, y
             y, f = y_dn, f_dn
@@ -401,7 +401,7 @@ def _bracket(prob, alpha, rho_w, T):
             y_up = 2 * y
             if y_up > 1e8:
                 return None, None
-            f_up = prob.F(alpha, [y_up], rho_w, rtol=1e-7)[0]
+            f_up = prob.F(alpha, [y_up], rho_w, rtol=1e-6)[0]
             if np.isfinite(f_up) and f_up > 0:
                 return y, y_up
             y, f = y_up, f_up
@@ -471,6 +471,61 @@ def _check_case(mu, alpha_deg, tan_phi_w, model, geometry, gravity, params):
     return geometry, T, tpw
 
 
+def _root(prob, alpha, rho_w, lo, hi) -> float:
+    """Y_thth(0) in [lo, hi] where the wall condition holds: regula falsi (Illinois) on
+    single shots at a loose tolerance close to the root, then Newton on a central-difference
+    stack at the full tolerance (one or two steps). F < 0 or NaN (the cap reached first)
+    below the root, F > 0 above."""
+    from . import _shooting
+
+    def F(y, rtol):
+        return float(prob.F(alpha, [y], rho_w, rtol=rtol)[0])
+
+    f_hi = F(hi, 1e-8)
+    f_lo = F(lo, 1e-8)
+    if not np.isfinite(f_lo):  # bisect until the low end has a field
+        for _ in range(60):
+            mid = math.sqrt(lo * hi)
+            f_mid = F(mid, 1e-8)
+            if not np.isfinite(f_mid):
+                lo = mid
+            elif f_mid > 0:
+                hi, f_hi = mid, f_mid
+            else:
+                lo, f_lo = mid, f_mid
+                break
+        else:
+            raise SolverError("the shooting on Y_thth(0) found no field below the root")
+    if np.isfinite(f_lo) and f_lo < 0:
+        side = 0
+        for _ in range(60):
+            y = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            f = F(y, 1e-8)
+            if not np.isfinite(f) or f < 0:
+                lo, f_lo = y, (f if np.isfinite(f) else f_lo)
+                if side == -1:
+                    f_hi /= 2
+                side = -1
+            else:
+                hi, f_hi = y, f
+                if side == 1:
+                    f_lo /= 2
+                side = 1
+            if hi - lo < 1e-7 * hi:
+                break
+    y0 = 0.5 * (lo + hi)
+    for _ in range(8):
+        vals = prob.F(alpha, _shooting.stencil(y0), rho_w)
+        f, d1 = vals[1], _shooting.differences(vals, y0)[0]
+        if not (np.isfinite(f) and np.isfinite(d1) and d1):
+            raise SolverError("the shooting on Y_thth(0) did not converge")
+        step = -f / d1
+        y0 += step
+        if abs(step) <= 1e-12 * y0:
+            return y0
+    raise SolverError("the shooting on Y_thth(0) did not converge")
+
+
 def field(
     mu,
     alpha_deg,
@@ -510,27 +565,7 @@ def field(
             f"no radial stress field exists at alpha = {geometry.half_angle_deg:g} deg with "
             f"tan(phi_w) = {tpw:g} ({model}, mu = {T.mu:g}, {gravity} gravity)"
         )
-    f_lo = -1.0  # below the root (F < 0 there, or NaN: the cap reached first)
-    y0 = math.sqrt(lo * hi)
-    for _ in range(60):
-        vals = prob.F(alpha, _shooting.stencil(y0), rho_w)
-        f, d1 = vals[1], _shooting.differences(vals, y0)[0]
-        if not np.isfinite(f):  # the cap reached: below the root
-            lo, y0 = y0, 0.5 * (y0 + hi)
-            continue
-        if np.sign(f) == np.sign(f_lo):
-            lo = y0
-        else:
-            hi = y0
-        new = y0 - f / d1 if d1 else 0.5 * (lo + hi)
-        if not lo < new < hi:
-            new = 0.5 * (lo + hi)
-        if abs(new - y0) <= 1e-12 * y0:
-            y0 = new
-            break
-        y0 = new
-    else:
-        raise SolverError("the shooting on Y_thth(0) did not converge")
+    y0 = _root(prob, alpha, rho_w, lo, hi)
     n = int(n) | 1
     shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True)
     theta = np.linspace(0.0, alpha, n)
@@ -724,11 +759,20 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     m = g.m
     rho_w = -fld.tan_phi_w
     # Y1: affine in its axis value; two shots fix the wall condition
-    s0 = _linear_shot(fld, -2 * m, True, 0.0)
-    s1 = _linear_shot(fld, -2 * m, True, 1.0)
+    s0 = _linear_shot(fld, -2 * m, True, 0.0, dense=True)
+    s1 = _linear_shot(fld, -2 * m, True, 1.0, dense=True)
     w0, w1 = _wall_residual(s0, rho_w), _wall_residual(s1, rho_w)
-    y1 = -w0 / (w1 - w0)
-    Y1 = _linear_shot(fld, -2 * m, True, y1, dense=True)
+    y1 = -w0 / (w1 - w0)  # Y1 is affine in its axis value
+
+    class _Y1:  # the combination s0 + y1 (s1 - s0), profile and start
+        t = [max(s0.t[0], s1.t[0])]
+
+        @staticmethod
+        def sol(theta):
+            a, b = s0.sol(theta), s1.sol(theta)
+            return a + y1 * (b - a)
+
+    Y1 = _Y1
     # Yh: the exponent lambda that lets the homogeneous field meet the wall
     K_ss = 1 / float(T.kappa[T.tau.size // 2])
     lam0 = m * (K_ss - 1)
@@ -737,21 +781,30 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
         return _wall_residual(_linear_shot(fld, lam, False, 1.0), rho_w)
 
     lam = lam0
-    if fld.tan_phi_w:  # the wall residual falls monotonically with lambda: bracket, Brent
-        from scipy.optimize import brentq
-
-        lo, hi = lam0, lam0 + 0.5
-        f_lo, f_hi = wall(lo), wall(hi)
-        for _ in range(40):
-            if np.sign(f_lo) != np.sign(f_hi):
+    if fld.tan_phi_w:  # the wall residual falls monotonically with lambda: safeguarded secant
+        a, fa = lam0, wall(lam0)
+        b = lam0 + 0.5
+        fb = wall(b)
+        lo = hi = None
+        for _ in range(60):
+            if fa > 0:
+                lo = a if lo is None else max(lo, a)
+            else:
+                hi = a if hi is None else min(hi, a)
+            if fb > 0:
+                lo = b if lo is None else max(lo, b)
+            else:
+                hi = b if hi is None else min(hi, b)
+            c = b - fb * (b - a) / (fb - fa) if fb != fa else b + 0.5
+            if lo is not None and hi is not None and not min(lo, hi) < c < max(lo, hi):
+                c = 0.5 * (lo + hi)
+            a, fa, b = b, fb, c
+            fb = wall(b)
+            if abs(b - a) < 1e-11 * max(1.0, abs(b)):
                 break
-            lo, f_lo = (hi, f_hi) if f_hi > 0 else (lo - 0.5, wall(lo - 0.5))
-            if f_hi > 0:
-                hi = hi + 0.5
-                f_hi = wall(hi)
         else:
             raise SolverError("no homogeneous mode found for the perturbation")
-        lam = brentq(wall, lo, hi, xtol=1e-12, rtol=1e-12)
+        lam = b
     theta = fld.theta
     dYrt, dYtt = Y1.sol(np.maximum(theta, Y1.t[0]))
     _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
@@ -803,3 +856,41 @@ def rough(
             "spread": abs(V_a - V_b) / max(V_a, V_b),
         }
     return out
+
+
+def sweep(
+    mu, alpha_deg, tan_phi_w, models=("nsd", "no-nsd"), geometry="cone", gravity="vertical", r1=None
+) -> list[dict]:
+    """One row per (model, alpha, tan(phi_w)): both rate estimates and the field's wall
+    quantities; cases without a field (or above the cap) give a row with the reason."""
+    rows = []
+    for a in np.atleast_1d(np.asarray(alpha_deg, dtype=float)):
+        for tw in np.atleast_1d(np.asarray(tan_phi_w, dtype=float)):
+            try:
+                res = rough(mu, float(a), float(tw), models, geometry, gravity, r1)
+            except (InputError, SolverError) as exc:
+                for model in models:
+                    rows.append(
+                        {
+                            "model": model,
+                            "alpha_deg": float(a),
+                            "tan_phi_w": float(tw),
+                            "error": str(exc),
+                        }
+                    )
+                continue
+            for model, m in res.items():
+                rows.append(
+                    {
+                        "model": model,
+                        "alpha_deg": float(a),
+                        "tan_phi_w": float(tw),
+                        "wall_velocity_ratio": m["wall_velocity_ratio"],
+                        "t_wall": m["t_wall"],
+                        "C_exact_perturbation": m["methods"]["perturbation"]["C_exact"],
+                        "C_exact_slice": m["methods"]["slice"]["C_exact"],
+                        "V_hat_perturbation": m["methods"]["perturbation"]["V_hat"],
+                        "V_hat_slice": m["methods"]["slice"]["V_hat"],
+                    }
+                )
+    return rows
