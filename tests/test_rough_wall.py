@@ -167,3 +167,30 @@ def test_sweep_rows_and_charts(tmp_path, capsys):
         "rough_C.png",
         "rough_field.png",
     ]
+
+
+def test_cli_sweep_over_alpha_and_wall_friction(tmp_path, capsys):
+    out = tmp_path / "rows.csv"
+    code = main(
+        [
+            "rough",
+            "--mu",
+            "0.3",
+            "--alpha",
+            "20,30",
+            "--tan-phi-w",
+            "0:0.2:2",
+            "--geometry",
+            "wedge",
+            "--model",
+            "nsd",
+            "--out",
+            str(out),
+        ]
+    )
+    capsys.readouterr()
+    lines = out.read_text().splitlines()
+    assert code == 0 and len(lines) == 5 and lines[0].startswith("model,alpha_deg,tan_phi_w")
+    code = main(["rough", "--mu", "0.3", "--alpha", "20,30", "--tan-phi-w", "0.1", "--json"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--json is for one case" in err

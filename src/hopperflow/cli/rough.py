@@ -13,9 +13,17 @@ HELP = "wall friction for the microstructural model: the field and both flow-rat
 def add_parser(sub) -> None:
     p = sub.add_parser("rough", help=HELP, description=HELP + ".")
     p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
-    p.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
+    p.add_argument(
+        "--alpha",
+        required=True,
+        help="hopper half-angle [deg]; a comma list or start:stop:count sweeps",
+    )
     w = p.add_mutually_exclusive_group(required=True)
-    w.add_argument("--tan-phi-w", type=number, default=None, help="wall friction coefficient")
+    w.add_argument(
+        "--tan-phi-w",
+        default=None,
+        help="wall friction coefficient; a comma list or start:stop:count sweeps",
+    )
     w.add_argument("--phi-w", type=number, default=None, help="wall friction angle [deg]")
     add_geometry_option(p)
     p.add_argument(
@@ -29,12 +37,21 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--r1", type=number, default=None, help="top radius / arch radius (10)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument(
+        "--out", metavar="FILE", default=None, help="a sweep's rows as FILE.csv or FILE.json"
+    )
     p.set_defaults(run=run, references=references)
     add_chart_parser(sub)
 
 
 def references(args) -> list[str]:
     return ["sun_sundaresan_2011", "sun_sundaresan_2012", "brennen_pearce_1978"]
+
+
+def _values(name, text):
+    from ..sweep import parse_values
+
+    return parse_values(name, str(text))
 
 
 def run(args) -> int:
@@ -44,17 +61,21 @@ def run(args) -> int:
     if args.model not in ("all", "nsd", "no-nsd"):
         raise InputError(f"unknown model {args.model!r}; allowed: all, nsd, no-nsd")
     models = ("nsd", "no-nsd") if args.model == "all" else (args.model,)
+    alphas = _values("alpha", args.alpha)
     if args.phi_w is not None:
         if not 0 <= args.phi_w < 90:
             raise InputError(f"--phi-w must lie in [0, 90) deg; got {args.phi_w:g}")
-        tpw = math.tan(math.radians(args.phi_w))
+        tpws = [math.tan(math.radians(args.phi_w))]
     else:
-        tpw = args.tan_phi_w
+        tpws = _values("tan-phi-w", args.tan_phi_w)
     r1 = R1_DEFAULT if args.r1 is None else args.r1
-    res = R.rough(args.mu, args.alpha, tpw, models, args.geometry, args.gravity, r1)
+    if len(alphas) * len(tpws) > 1 or args.out is not None:
+        return _sweep(args, models, alphas, tpws, r1)
+    alpha, tpw = float(alphas[0]), float(tpws[0])
+    res = R.rough(args.mu, alpha, tpw, models, args.geometry, args.gravity, r1)
     inputs = {
         "mu": args.mu,
-        "alpha_deg": args.alpha,
+        "alpha_deg": alpha,
         "tan_phi_w": tpw,
         "geometry": args.geometry,
         "gravity": args.gravity,
@@ -64,7 +85,7 @@ def run(args) -> int:
         print_json({"inputs": inputs, "models": res})
         return 0
     print(
-        f"mu = {args.mu:g}, {args.alpha:g}-degree {args.geometry}, tan(phi_w) = {tpw:.4g}, "
+        f"mu = {args.mu:g}, {alpha:g}-degree {args.geometry}, tan(phi_w) = {tpw:.4g}, "
         f"{args.gravity} gravity, r1 = {r1:g}"
     )
     for name, m in res.items():
@@ -77,6 +98,59 @@ def run(args) -> int:
                 f"  {meth:<13} V_hat {v['V_hat']:.5f}  C_exact {v['C_exact']:.4f}  "
                 f"C_small_angle {v['C_small_angle']:.4f}"
             )
+    return 0
+
+
+SWEEP_COLUMNS = (
+    "model",
+    "alpha_deg",
+    "tan_phi_w",
+    "wall_velocity_ratio",
+    "t_wall",
+    "V_hat_perturbation",
+    "V_hat_slice",
+    "C_exact_perturbation",
+    "C_exact_slice",
+    "error",
+)
+
+
+def _sweep(args, models, alphas, tpws, r1) -> int:
+    import json
+
+    from .._io import check_writable, write_text_atomic
+    from ..stress_field import rough_wall as R
+
+    if args.json:
+        raise InputError("--json is for one case; a sweep writes CSV (stdout) or --out FILE.json")
+    if args.out is not None:
+        if not args.out.endswith((".csv", ".json")):
+            raise InputError(f"--out must end in .csv or .json; got {args.out!r}")
+        check_writable(args.out)
+    if len(alphas) * len(tpws) > 2000:
+        raise InputError("a rough-wall sweep may have at most 2000 cases; split it")
+    rows = R.sweep(args.mu, alphas, tpws, models, args.geometry, args.gravity, r1)
+    if args.out is not None and args.out.endswith(".json"):
+        text = json.dumps({"columns": list(SWEEP_COLUMNS), "rows": rows}, allow_nan=False)
+    else:
+        lines = [",".join(SWEEP_COLUMNS)]
+        for r in rows:
+            cells = []
+            for c in SWEEP_COLUMNS:
+                v = r.get(c, "")
+                cells.append(
+                    '"' + v.replace('"', "'") + '"'
+                    if c == "error" and v
+                    else repr(v)
+                    if isinstance(v, float)
+                    else str(v)
+                )
+            lines.append(",".join(cells))
+        text = "\n".join(lines) + "\n"
+    if args.out is None:
+        print(text, end="")
+    else:
+        write_text_atomic(args.out, text)
     return 0
 
 

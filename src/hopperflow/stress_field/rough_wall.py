@@ -764,15 +764,12 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     w0, w1 = _wall_residual(s0, rho_w), _wall_residual(s1, rho_w)
     y1 = -w0 / (w1 - w0)  # Y1 is affine in its axis value
 
-    class _Y1:  # the combination s0 + y1 (s1 - s0), profile and start
-        t = [max(s0.t[0], s1.t[0])]
+    t_start = max(s0.t[0], s1.t[0])
 
-        @staticmethod
-        def sol(theta):
-            a, b = s0.sol(theta), s1.sol(theta)
-            return a + y1 * (b - a)
+    def Y1_at(theta):  # Y1 = s0 + y1 (s1 - s0)
+        a, b = s0.sol(theta), s1.sol(theta)
+        return a + y1 * (b - a)
 
-    Y1 = _Y1
     # Yh: the exponent lambda that lets the homogeneous field meet the wall
     K_ss = 1 / float(T.kappa[T.tau.size // 2])
     lam0 = m * (K_ss - 1)
@@ -806,7 +803,7 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
             raise SolverError("no homogeneous mode found for the perturbation")
         lam = b
     theta = fld.theta
-    dYrt, dYtt = Y1.sol(np.maximum(theta, Y1.t[0]))
+    dYrt, dYtt = Y1_at(np.maximum(theta, t_start))
     _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
     rho0 = fld.Y_rth / fld.Y_thth
     Y1_rr = (k - rho0 * dk) * dYtt + dk * dYrt
