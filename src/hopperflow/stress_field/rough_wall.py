@@ -284,11 +284,14 @@ _THETA0 = 1e-6
 class _Field:
     """The quasi-static field's equations for one table, gravity and wall."""
 
-    def __init__(self, table: FixedPointTable, gravity: str):
+    def __init__(self, table: FixedPointTable, gravity: str, velocity: bool = True):
         self.T = table
         self.n = 1 if table.geometry.m == 2 else 0
         self.vertical = gravity == "vertical"
         self.limit = 0.999 * table.cap
+        # the shots of the root search leave ln F out: near the cap t = F'/F is large and
+        # ln F would set the steps while the wall condition does not depend on it
+        self.velocity = velocity
 
     def g(self, theta):
         return (-math.cos(theta), math.sin(theta)) if self.vertical else (-1.0, 0.0)
@@ -296,7 +299,7 @@ class _Field:
     def rhs(self, theta, y):
         if y.shape[1] <= 4:
             return self._rhs_floats(theta, y)
-        Yrt, Ytt, _ = y
+        Yrt, Ytt = y[0], y[1]
         with np.errstate(all="ignore"):
             rho = Yrt / Ytt
         ok = np.isfinite(rho) & (np.abs(rho) < self.limit) & (Ytt > 0)
@@ -312,7 +315,10 @@ class _Field:
             dYrt = gr - (2 * Yrr - Ytt)
             dYtt = gt - 3 * Yrt
         z = np.zeros_like(Ytt)
-        return np.array([np.where(ok, dYrt, z), np.where(ok, dYtt, z), np.where(ok, t, z)])
+        out = [np.where(ok, dYrt, z), np.where(ok, dYtt, z)]
+        if self.velocity:
+            out.append(np.where(ok, t, z))
+        return np.array(out)
 
     def _rhs_floats(self, theta, y):
         """:meth:`rhs` member by member in floats (cheaper than numpy for a small stack)."""
@@ -357,24 +363,26 @@ class _Field:
             else:
                 out[0, j] = gr - (2 * Yrr - Ytt)
                 out[1, j] = gt - 3 * Yrt
-            out[2, j] = t
+            if self.velocity:
+                out[2, j] = t
         return out
 
     def start(self, y0):
         y0 = np.asarray(y0, dtype=float)
+        extra = [np.zeros_like(y0)] if self.velocity else []
         if not self.n:
-            return 0.0, np.array([np.zeros_like(y0), y0, np.zeros_like(y0)])
+            return 0.0, np.array([np.zeros_like(y0), y0, *extra])
         T = self.T
         mid = T.tau.size // 2
         gr = self.g(0.0)[0]
         c = (gr - (3 * T.kappa[mid] - 1 - T.kappa3[mid]) * y0) / 2
-        return _THETA0, np.array([c * _THETA0, y0, np.zeros_like(y0)])
+        return _THETA0, np.array([c * _THETA0, y0, *extra])
 
     def F(self, alpha, y0, rho_w, rtol=None):
         from . import _shooting
 
         shot = _shooting.shoot(self.rhs, self.start, y0, alpha, rtol=rtol)
-        Yrt, Ytt, _ = shot.y
+        Yrt, Ytt = shot.y[0], shot.y[1]
         with np.errstate(all="ignore"):
             rho = Yrt / Ytt
         bad = ~np.isfinite(rho) | (np.abs(rho) >= self.limit) | (Ytt <= 0)
@@ -511,18 +519,24 @@ def _root(prob, alpha, rho_w, lo, hi) -> float:
                 if side == 1:
                     f_lo /= 2
                 side = 1
-            if hi - lo < 1e-7 * hi:
+            if hi - lo < 1e-6 * hi:
                 break
     y0 = 0.5 * (lo + hi)
-    for _ in range(8):
+    # the bracket came from loose shots: widen it so the full-tolerance root lies inside
+    lo, hi = lo * (1 - 1e-3), hi * (1 + 1e-3)
+    for _ in range(30):  # Newton, kept inside the bracket
         vals = prob.F(alpha, _shooting.stencil(y0), rho_w)
         f, d1 = vals[1], _shooting.differences(vals, y0)[0]
-        if not (np.isfinite(f) and np.isfinite(d1) and d1):
-            raise SolverError("the shooting on Y_thth(0) did not converge")
-        step = -f / d1
-        y0 += step
-        if abs(step) <= 1e-12 * y0:
-            return y0
+        if not np.isfinite(f) or f < 0:
+            lo = y0
+        else:
+            hi = y0
+        new = y0 - f / d1 if np.isfinite(f) and np.isfinite(d1) and d1 else 0.5 * (lo + hi)
+        if not lo <= new <= hi:
+            new = 0.5 * (lo + hi)
+        if abs(new - y0) <= 1e-12 * y0:
+            return new
+        y0 = new
     raise SolverError("the shooting on Y_thth(0) did not converge")
 
 
@@ -557,7 +571,7 @@ def field(
 
     geometry, T, tpw = _check_case(mu, alpha_deg, tan_phi_w, model, geometry, gravity, params)
     alpha = math.radians(geometry.half_angle_deg)
-    prob = _Field(T, gravity)
+    prob = _Field(T, gravity, velocity=False)
     rho_w = -tpw
     lo, hi = _bracket(prob, alpha, rho_w, T)
     if lo is None:
@@ -567,7 +581,8 @@ def field(
         )
     y0 = _root(prob, alpha, rho_w, lo, hi)
     n = int(n) | 1
-    shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True)
+    prob = _Field(T, gravity)
+    shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True, rtol=1e-12)
     theta = np.linspace(0.0, alpha, n)
     Y = shot.sol.sol(np.maximum(theta, shot.sol.t[0]))
     Yrt, Ytt, lnF = Y
@@ -663,28 +678,29 @@ def slice_rate(fld: RoughField, r1: float, params=None, panels: int = 96) -> flo
     return math.sqrt(V2)
 
 
-#: Nodes of the zeroth-order coefficients the linearised problems interpolate.
-_COEFF_NODES = 4001
+#: Knots (uniform in theta) of the cubic splines of the zeroth-order coefficients that
+#: the linearised problems evaluate: smooth to the third derivative between knots, which
+#: keeps the explicit integrator's steps long (linear interpolation on a fine grid did not).
+_COEFF_KNOTS = 97
 
 
 def _coefficients(fld: RoughField):
-    """The linearised closure and the inertial source on a fine uniform theta grid (from
-    the field's dense solution, once): ``kappa - rho kappa'``, ``kappa'``, the same for
-    kappa3, and ``m f^2``."""
+    """The linearised closure and the inertial source as cubic splines in theta (from the
+    field's dense solution, once): ``kappa - rho kappa'``, ``kappa'``, the same for kappa3,
+    and ``m f^2``; returned as the knot spacing and per-series polynomial coefficients."""
     cached = getattr(fld, "_coeff_cache", None)
     if cached is not None:
         return cached
     T, g = fld.table, fld.table.geometry
     alpha = math.radians(fld.alpha_deg)
-    theta = np.linspace(0.0, alpha, _COEFF_NODES)
+    theta = np.linspace(0.0, alpha, _COEFF_KNOTS)
     Yrt, Ytt, lnF = fld._sol(np.maximum(theta, fld._sol.t_min))
     rho = Yrt / Ytt
     rho[0] = 0.0
     _, k, k3, dk, dk3 = T.closure(rho)
-    coeffs = np.array(
-        [k - rho * dk, dk, k3 - rho * dk3, dk3, g.m * np.exp(2 * (lnF - fld._lnF_norm))]
-    )
-    out = (alpha / (_COEFF_NODES - 1), coeffs)
+    series = [k - rho * dk, dk, k3 - rho * dk3, dk3, g.m * np.exp(2 * (lnF - fld._lnF_norm))]
+    polys = [CubicSpline(theta, y).c.T.tolist() for y in series]  # per knot: [c3, c2, c1, c0]
+    out = (alpha / (_COEFF_KNOTS - 1), polys)
     object.__setattr__(fld, "_coeff_cache", out)
     return out
 
@@ -692,21 +708,27 @@ def _coefficients(fld: RoughField):
 def _linear_rhs(fld: RoughField, n_exp: float, inertial: bool):
     """Right-hand side of the field equations linearised about ``fld`` (exponent
     ``n_exp`` of r), with the inertial source ``m f^2`` or none."""
-    h, C = _coefficients(fld)
-    c0, c1, c2, c3, c4 = (C[i].tolist() for i in range(5))
-    last = len(c0) - 2
+    h, (P0, P1, P2, P3, P4) = _coefficients(fld)
+    last = len(P0) - 1
     cone = fld.table.geometry.m == 2
 
     def rhs(theta, y):
         dYrt, dYtt = y
-        x = theta / h
-        i = min(int(x), last)
-        u = x - i
-        A_t = c0[i] + u * (c0[i + 1] - c0[i])
-        A_r = c1[i] + u * (c1[i + 1] - c1[i])
-        B_t = c2[i] + u * (c2[i + 1] - c2[i])
-        B_r = c3[i] + u * (c3[i + 1] - c3[i])
-        src = c4[i] + u * (c4[i + 1] - c4[i]) if inertial else 0.0
+        i = min(int(theta / h), last)
+        x = theta - i * h
+        a = P0[i]
+        A_t = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
+        a = P1[i]
+        A_r = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
+        a = P2[i]
+        B_t = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
+        a = P3[i]
+        B_r = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
+        if inertial:
+            a = P4[i]
+            src = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
+        else:
+            src = 0.0
         dYrr = A_t * dYtt + A_r * dYrt
         dY33 = B_t * dYtt + B_r * dYrt
         if cone:
@@ -720,8 +742,8 @@ def _linear_rhs(fld: RoughField, n_exp: float, inertial: bool):
     def start(y_axis):
         if not cone:
             return 0.0, [0.0, y_axis]
-        src = c4[0] if inertial else 0.0
-        c = (src + (2 - (n_exp + 2) * c0[0]) * y_axis) / 2
+        src = P4[0][3] if inertial else 0.0
+        c = (src + (2 - (n_exp + 2) * P0[0][3]) * y_axis) / 2
         return _THETA0, [c * _THETA0, y_axis]
 
     return rhs, start
@@ -733,8 +755,7 @@ def _linear_shot(fld, n_exp, inertial, y_axis, dense=False):
     rhs, start = _linear_rhs(fld, n_exp, inertial)
     t0, y0 = start(y_axis)
     alpha = math.radians(fld.alpha_deg)
-    # RK45: the interpolated coefficients are smooth only piecewise, which an 8th-order
-    # method resolves with thousands of tiny steps
+    # RK45: the spline coefficients are smooth between knots to the third derivative
     with np.errstate(under="ignore"):
         sol = solve_ivp(
             rhs, (t0, alpha), y0, method="RK45", rtol=1e-10, atol=1e-13, dense_output=dense
