@@ -147,8 +147,13 @@ def _cases():
             if rng.random() < 0.2:  # an option the command does not have, or twice
                 argv += rng.choice([["--frobnicate", "1"], argv[i : i + 2], ["--model", "x"]])
             cases.append((name, argv))
+    refused = {  # values each slow command refuses before doing the work
+        "reproduce": ["/proc/x", "/proc/x/y", "--frobnicate"],
+        "figures": ["nan", "", "jpg", "png,gif", "-1"],
+        "jenike-chart": ["nan", "", "-1", "1e9", "2", "abc"],
+    }
     for name, base in SLOW.items():
-        for value in ("nan", "/proc/x", "", "jpg", "-1", "1e9"):
+        for value in refused[name]:
             cases.append((name, [*base, value]))
     cases += [
         ("solve", ["solve"]),

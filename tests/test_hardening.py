@@ -34,8 +34,9 @@ def test_point_refuses_strains_it_cannot_finish(capsys, strain):
 
 
 def test_point_extreme_initial_state_ends(capsys):
-    code, _, err = run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--Z0", "1e300")
-    assert code in (0, 3) and "Traceback" not in err
+    code, out, err = run(capsys, "point", "--flow", "simple-shear", "--mu", "0.3", "--Z0", "1e300")
+    _one_line_error(code, out, err)
+    assert "Z0" in err
     with pytest.raises(hf.SolverError):
         point.simulate("simple-shear", 5.0, 0.3, params={"c2": -1e12})
 

@@ -113,7 +113,7 @@ STRAIN_RANGE = (1e-9, 1e5)
 #: Largest number of output points.
 MAX_POINTS = 1_000_000
 #: Right-hand-side evaluations after which a run is stopped.
-MAX_EVALUATIONS = 2_000_000
+MAX_EVALUATIONS = 50_000  # ~100x what a run takes; ~2 s at most
 
 
 class _TooMuchWork(Exception):
@@ -206,11 +206,18 @@ def simulate(
     A0 = np.zeros((3, 3)) if A0 is None else _as_gradient(A0)
     if not np.allclose(A0, A0.T, atol=1e-12) or abs(np.trace(A0)) > 1e-12:
         raise InputError("the initial fabric A0 must be symmetric and traceless")
+    if np.max(np.abs(A0)) > 1:
+        raise InputError(
+            "the initial fabric A0 must have entries in [-1, 1] (A = <n n> - I/3 lies in "
+            "[-1/3, 2/3]); got larger ones"
+        )
     Z0 = (
         float(cm.coordination_target(phi0, params))
         if Z0 is None
         else float(_validate.as_finite("Z0", Z0))
     )
+    if not 0 <= Z0 <= 100:
+        raise InputError(f"Z0 (initial coordination number) must lie in [0, 100]; got {Z0:g}")
 
     calls = [0]
 

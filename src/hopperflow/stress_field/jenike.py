@@ -305,10 +305,12 @@ class _Problem:
             if abs(step[1]) > 0.2 * s0:  # keep s0 near the maximum it started from
                 step *= 0.2 * s0 / abs(step[1])
             x = x + step
-            converged = abs(step[0]) < 1e-12 and abs(step[1]) < 1e-8 * s0
+            # alpha converges quadratically; s0 lies along the fold's flat direction, and
+            # 1e-6 of it moves alpha by ~1e-12 rad
+            converged = abs(step[0]) < 1e-11 and abs(step[1]) < 1e-6 * s0
             if converged and rtol is None:
                 return float(x[0]), float(x[1])
-            if abs(step[0]) < 1e-7:
+            if abs(step[0]) < 1e-6:
                 rtol = None
         raise SolverError("the search for the mass-flow limit (the fold in s0) did not converge")
 
