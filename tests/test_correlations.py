@@ -178,6 +178,13 @@ def test_compare_cone_table():
     assert "rough-nsd" in c.left_out and "dem" in c.left_out
 
 
+def test_compare_with_wall_friction():
+    c = compare(0.3, 30.0, 0.004, 2500.0, outlet_diameter=0.04, tan_phi_w=0.2)
+    smooth, rough = c.theories["nsd"], c.theories["rough-nsd"]
+    assert rough.C < smooth.C and "rough-no-nsd" in c.theories
+    assert any("perturbation gives" in n for n in rough.notes)
+
+
 def test_compare_wedge_leaves_out_cone_correlations():
     c = compare(0.3, 30.0, 0.004, 2500.0, "wedge", outlet_width=0.032, length=0.5)
     assert "rose-tanaka" in c.left_out and "brown-richards" in c.left_out
@@ -210,7 +217,7 @@ def test_compare_cli_json_and_report(capsys, tmp_path):
 @pytest.mark.parametrize(
     "extra, needle",
     [
-        (["--tan-phi-w", "0.3"], "rough-wall theories are not implemented"),
+        (["--tan-phi-w", "0.5"], "cap"),
         (["--dem", "."], "not a hopperflow DEM run"),
         (["--geometry", "wedge"], "slot length"),
         (["--particle-diameter", "0.03"], "must exceed k"),

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _validate, correlations
 from .discharge import BEVERLOO_K, G_STANDARD, discharge_rate, outlet_size
-from .errors import InputError, UnboundedFlowWarning
+from .errors import InputError, SolverError, UnboundedFlowWarning
 from .geometry import resolve as resolve_geometry
 from .materials.mu_i import JOP_2006_GLASS_BEADS
 from .materials.sun_sundaresan import sun_sundaresan_parameters
@@ -93,6 +93,7 @@ def compare(
     beta_d_deg=correlations.BETA_D_DEFAULT,
     k=BEVERLOO_K,
     g=G_STANDARD,
+    tan_phi_w=None,
 ) -> Comparison:
     """W and C of every theory that applies, for one hopper and one material.
 
@@ -118,6 +119,9 @@ def compare(
         left out without it).
     beta_d_deg, k, g : float
         Rose & Tanaka's stagnant-zone angle (45), Beverloo's k (1.5), gravity.
+    tan_phi_w : float, optional
+        Wall friction coefficient for the rough-wall theories (left out without it): W from
+        the slice balance, the perturbation estimate and the spread in the notes.
     """
     name = geometry if isinstance(geometry, str) else resolve_geometry(geometry).name
     geo = resolve_geometry(name, alpha_deg)
@@ -167,8 +171,29 @@ def compare(
         theories["hgt-delta"] = Theory(
             float(W), float(W) / scale, (*smooth, f"K from delta = {delta_deg:g} deg", *common)
         )
-    for rough in ("rough-nsd", "rough-no-nsd"):
-        left_out[rough] = "the rough-wall analysis is not implemented in this version"
+    if tan_phi_w is None:
+        for rough in ("rough-nsd", "rough-no-nsd"):
+            left_out[rough] = "needs the wall friction (tan_phi_w)"
+    else:
+        from .stress_field import rough_wall
+
+        res = rough_wall.rough(
+            mu, alpha_deg, tan_phi_w, ("nsd", "no-nsd"), geo.name, "vertical", r1
+        )
+        for model, m in res.items():
+            Vb = m["methods"]["slice"]["V_hat"]
+            Va = m["methods"]["perturbation"]["V_hat"]
+            Wa = float(discharge_rate(Va, rho_p, phi, g=g, geometry=geo, **outlet))
+            radial(
+                f"rough-{model}",
+                Vb,
+                (
+                    f"wall friction tan(phi_w) = {tan_phi_w:g}, vertical gravity, r1 = {r1:g}",
+                    "W from the slice balance; the perturbation gives "
+                    f"W = {Wa:.5g} kg/s (C = {Wa / scale:.4f}), spread {m['spread']:.1%}",
+                    f"wall/mean velocity {m['wall_velocity_ratio']:.3f}",
+                ),
+            )
     d_over_r0 = d / r0
     try:
         sol = mu_i_model.solve(d_over_r0, r1=r1, geometry=geo, phi=phi)
@@ -215,6 +240,7 @@ def compare(
         "beta_d_deg": beta_d_deg,
         "k": k,
         "g": g,
+        "tan_phi_w": tan_phi_w,
     }
     return Comparison(inputs, ordered, left_out)
 
@@ -251,9 +277,24 @@ def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
     r0 = float(geo.arch_radius(size))
     factor = geo.flux_factor() * geo.velocity_scale(r0, inp["g"]) * geo.extent / scale
     out = {"mu": mu}
+    rough_mu = np.linspace(float(mu.min()), float(mu.max()), 6)  # a table (~0.4 s) each
     for name, t in cmp.theories.items():
         if name in MODELS:
             out[name] = factor * np.asarray(flow_rate(mu, name, r1=inp["r1"], geometry=geo))
+        elif name.startswith("rough-"):  # depends on mu too: on a coarser grid
+            from .stress_field import rough_wall
+
+            model = name.removeprefix("rough-")
+            C = []
+            for m in rough_mu:
+                try:
+                    fld = rough_wall.field(
+                        float(m), geo.half_angle_deg, inp["tan_phi_w"], model, geo.name
+                    )
+                    C.append(factor * rough_wall.slice_rate(fld, inp["r1"]))
+                except (InputError, SolverError):  # above that mu's cap: no value
+                    C.append(np.nan)
+            out[name] = np.interp(mu, rough_mu, np.array(C), left=np.nan, right=np.nan)
         else:
             out[name] = np.full(mu.shape, t.C)
     return out
@@ -270,6 +311,8 @@ def figure(curves: dict, mu_value: float):
         "hgt-delta": ("#56B4E9", "-.", r"HGT, K($\delta$)"),
         "mu-i": ("#CC79A7", "-", r"$\mu(I)$, glass beads"),
         "beverloo": ("0.2", "-", "Beverloo"),
+        "rough-nsd": ("#0072B2", "-.", "with NSD, rough walls"),
+        "rough-no-nsd": ("#D55E00", "-.", "without NSD, rough walls"),
         "rose-tanaka": ("#E69F00", "--", "Rose & Tanaka"),
         "brown-richards": ("0.5", ":", "Brown & Richards"),
     }

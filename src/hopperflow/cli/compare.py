@@ -63,10 +63,6 @@ def run(args) -> int:
     from .. import compare as cmp_mod
     from ..radial import R1_DEFAULT
 
-    if args.tan_phi_w is not None:
-        raise InputError(
-            "--tan-phi-w: the rough-wall theories are not implemented in this version; leave it out"
-        )
     if args.dem:
         for d in args.dem:
             path = Path(d)
@@ -97,6 +93,7 @@ def run(args) -> int:
         45.0 if args.beta_d is None else args.beta_d,
         args.beverloo_k,
         args.g,
+        args.tan_phi_w,
     )
     written = cmp_mod.write_report(c, args.out, fmts) if args.out is not None else []
     if args.json:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .. import constitutive as cm
 from ..errors import InputError, SolverError
@@ -51,6 +50,8 @@ def _stress_over_p(A_diag, params, nsd, geometry):
 
 def solve_general(params, r1: float, geometry, nsd: bool, top_fabric, r=None, phi=None):
     """``V_hat**2`` and, on the grid ``r``, the fabric diagonal and ``sigma_rr``."""
+    from scipy.integrate import solve_ivp  # imported here: the command line starts faster
+
     A0 = _top_fabric(top_fabric)
     S = np.array(geometry.S_hat_diag)
     k = geometry.strain_per_log_r

@@ -52,12 +52,15 @@ def _mu_of_state(r, sigma, V, d_over_r0, params: MuIParameters, geometry):
     sig = np.where(pos, sigma, 1.0)
     lo = c * np.sqrt((1 - s_r * params.mu_2) / sig)
     hi = c * np.sqrt((1 - s_r * params.mu_s) / sig)
-    for _ in range(60):  # bisection, vectorised: I^2 sigma - c^2 (1 - S_rr mu(I)) increases
-        mid = 0.5 * (lo + hi)
-        g = mid * mid * sig - c * c * (1 - s_r * params.mu(mid))
-        lo = np.where(g < 0, mid, lo)
-        hi = np.where(g < 0, hi, mid)
-    mu = params.mu(0.5 * (lo + hi))
+    # Newton on g(I) = I^2 sigma - c^2 (1 - S_rr mu(I)), increasing and convex on the
+    # bracket [lo, hi]: from hi it descends monotonically onto the root
+    dmu, I0 = params.mu_2 - params.mu_s, params.I0
+    x = hi
+    for _ in range(12):
+        g = x * x * sig - c * c * (1 - s_r * params.mu(x))
+        dg = 2 * x * sig + c * c * s_r * dmu * I0 / (x + I0) ** 2
+        x = np.clip(x - g / np.where(dg > 0, dg, 1.0), lo, hi)
+    mu = params.mu(x)
     return np.where(pos, mu, params.mu_2)  # no pressure: I = inf
 
 

@@ -71,8 +71,10 @@ from ..geometry import resolve as resolve_geometry
 from ..materials.sun_sundaresan import resolve_parameters
 
 GRAVITY = ("vertical", "radial")
-#: Points of the fixed-point table in tau = arctan(t).
+#: Points of the fixed-point table in tau = arctan(t), and the stride of the coarse
+#: continuation that starts Newton on all of them at once.
 TABLE_POINTS = 721
+_COARSE_STRIDE = 8
 
 
 def _L_hat(tau, geometry):
@@ -223,24 +225,35 @@ def _table(mu: float, nsd: bool, geometry_name: str, overrides: tuple) -> FixedP
     chi = float(params.chi)
     sd = geometry.S_hat_diag
     x0 = np.array([chi / 2 * sd[0], chi / 2 * sd[1], 0.0])
-    X = np.empty((tau.size, 3))
-    mid = tau.size // 2
-    for order in (range(mid, tau.size), range(mid, -1, -1)):
+    # continuation on a coarse grid (each Newton started from its neighbour), then Newton
+    # on the whole fine grid at once, started from the coarse solution interpolated
+    coarse = tau[::_COARSE_STRIDE]
+    Lc = L[::_COARSE_STRIDE]
+    Xc = np.empty((coarse.size, 3))
+    mid = coarse.size // 2
+    for order in (range(mid, coarse.size), range(mid, -1, -1)):
         x = x0.copy()
         for i in order:
             for _ in range(50):
-                f, J = _jacobian(x, L[i], params)
+                f, J = _jacobian(x, Lc[i], params)
                 step = np.linalg.solve(J, -f)
                 x = x + step
                 if np.max(np.abs(step)) < 1e-14:
                     break
             else:
-                raise SolverError(f"no fixed-point fabric found at t = tan({tau[i]:.4f})")
-            X[i] = x
+                raise SolverError(f"no fixed-point fabric found at t = tan({coarse[i]:.4f})")
+            Xc[i] = x
+    X = np.stack([np.interp(tau, coarse, Xc[:, k]) for k in range(3)], axis=-1)
+    for _ in range(30):
+        f, J = _jacobian(X, L, params)
+        step = np.linalg.solve(J, -f[..., None])[..., 0]
+        X = X + step
+        if np.max(np.abs(step)) < 1e-14:
+            break
+    else:
+        raise SolverError("the fixed-point fabric did not converge on the fine grid")
     A = _A_of(X)
-    growth = np.array(
-        [np.max(np.linalg.eigvals(_jacobian(X[i], L[i], params)[1]).real) for i in range(tau.size)]
-    )
+    growth = np.max(np.linalg.eigvals(_jacobian(X, L, params)[1]).real, axis=-1)
     D = (L + np.swapaxes(L, -1, -2)) / 2
     S = D - np.trace(D, axis1=-2, axis2=-1)[..., None, None] / 3 * np.eye(3)
     Sh = S / cm._tnorm(D, "half")[..., None, None]
