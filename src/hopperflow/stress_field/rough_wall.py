@@ -813,8 +813,11 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
 
     lam = lam0
     if fld.tan_phi_w:  # the wall residual falls monotonically with lambda: safeguarded secant
-        a, fa = lam0, wall(lam0)
-        b = lam0 + 0.5
+        # started from the slice balance's homogeneous exponent, close to the root
+        c = slice_closures(fld)
+        a = _J(g) * fld.tan_phi_w * c.omega * c.K_bar0 + m * (c.K_bar0 - 1)
+        fa = wall(a)
+        b = a + (0.2 if fa > 0 else -0.2)
         fb = wall(b)
         lo = hi = None
         for _ in range(60):
@@ -831,7 +834,7 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
                 c = 0.5 * (lo + hi)
             a, fa, b = b, fb, c
             fb = wall(b)
-            if abs(b - a) < 1e-11 * max(1.0, abs(b)):
+            if abs(b - a) < 1e-9 * max(1.0, abs(b)):  # V_hat to ~1e-9 (r1^lam)
                 break
         else:
             raise SolverError("no homogeneous mode found for the perturbation")
