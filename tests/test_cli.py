@@ -136,7 +136,10 @@ def test_reproduce(capsys):
         (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "hgt K"),
         (["solve", "--mu", "0.3", "--hgt-delta", "90"], "delta"),
         (["solve", "--mu", "0.3", "--hgt-k", "2", "--hgt-delta", "30"], "not allowed with"),
-        (["solve", "--mu", "0.3", "--model", "nsd", "--hgt-k", "2"], "applies to model hgt"),
+        (
+            ["solve", "--mu", "0.3", "--model", "nsd", "--hgt-k", "2"],
+            "--hgt-k applies to model 'hgt' only",
+        ),
         (["solve", "--mu", "0.3", "--params", "/nonexistent.toml"], "does not exist"),
         (
             [

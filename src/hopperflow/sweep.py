@@ -13,7 +13,7 @@ from . import _validate
 from ._io import write_atomic
 from .errors import InputError, UnboundedFlowWarning
 from .geometry import resolve as resolve_geometry
-from .radial import MODELS, R1_DEFAULT, end_values
+from .radial import MODELS, R1_DEFAULT, end_values, model_options
 
 COLUMNS = (
     "model",
@@ -115,13 +115,7 @@ def sweep(
     for m in models:
         _validate.choice("model", m, tuple(MODELS))
     geometry = resolve_geometry(geometry, alpha_deg)
-    given = {k: v for k, v in options.items() if v is not None}
-    for key in given:
-        if not any(key in MODELS[m].options for m in models):
-            raise InputError(
-                f"{key} applies to none of the models swept ({', '.join(models)}); "
-                "leave it out or add a model that takes it"
-            )
+    given = model_options(models, options)
     R1, MU = (a.ravel() for a in np.meshgrid(r1, mu, indexing="ij"))
     cols: dict[str, list] = {c: [] for c in COLUMNS}
     with warnings.catch_warnings(record=True) as caught:

@@ -93,18 +93,10 @@ OPTION_FLAGS = {"hgt_K": "--hgt-k", "hgt_delta": "--hgt-delta"}
 
 def model_options(args, models) -> dict:
     """The model options given on the command line; refuse those no chosen model takes."""
-    from ..radial import MODELS
+    from ..radial import model_options
 
     given = {k: getattr(args, k, None) for k in OPTION_FLAGS}
-    given = {k: v for k, v in given.items() if v is not None}
-    for key in given:
-        if not any(key in MODELS[m].options for m in models):
-            owners = [m for m in MODELS if key in MODELS[m].options]
-            raise InputError(
-                f"{OPTION_FLAGS[key]} applies to model {'/'.join(owners)} only, "
-                f"not {', '.join(repr(m) for m in models)}"
-            )
-    return given
+    return model_options(models, given, label=OPTION_FLAGS.get)
 
 
 def params_of(args):

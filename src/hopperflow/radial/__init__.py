@@ -109,19 +109,26 @@ def _model(name) -> RadialModel:
     return entry
 
 
-def _options(model: RadialModel, options: dict) -> dict:
-    """The options the model takes, with None meaning "not given"; refuse the others."""
-    if not options:
-        return options
+def model_options(models, options: dict, label=str) -> dict:
+    """The options given (None meaning "not given"); refuse any that none of ``models`` takes.
+
+    ``label`` names an option in the message (the CLI passes its flag names).
+    """
     given = {k: v for k, v in options.items() if v is not None}
     for key in given:
-        if key not in model.options:
-            owners = [m.name for m in MODELS.values() if key in m.options]
-            where = f"model {owners[0]!r} only" if len(owners) == 1 else "no model"
-            if owners and len(owners) > 1:
-                where = "models " + ", ".join(repr(o) for o in owners)
-            raise InputError(f"{key} applies to {where}, not {model.name!r}")
+        if not any(key in MODELS[m].options for m in models):
+            owners = [m for m in MODELS if key in MODELS[m].options]
+            where = (
+                "model " + ", ".join(repr(o) for o in owners) + " only" if owners else "no model"
+            )
+            raise InputError(
+                f"{label(key)} applies to {where}, not {', '.join(repr(m) for m in models)}"
+            )
     return given
+
+
+def _options(model: RadialModel, options: dict) -> dict:
+    return model_options([model.name], options) if options else options
 
 
 def _warn_unbounded(K, geometry, r1) -> None:
@@ -510,6 +517,7 @@ __all__ = [
     "hgt_stress",
     "internal_friction",
     "mean_K",
+    "model_options",
     "radial_stress",
     "solve",
     "stress_ratio",
