@@ -1,0 +1,93 @@
+"""Run a golden case in-process and compare two outputs number by number."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import re
+import tempfile
+from pathlib import Path
+
+from cases import CASES, FILES, READ
+
+#: Keys whose values are not outputs of the physics: times, versions, dates, paths.
+VOLATILE = re.compile(
+    r"(^|_)(time|times|timings|seconds|wall|elapsed|date|created|version|versions|path|"
+    r"paths|written|out|dir|directory|provenance|host|python|numpy|scipy|lammps|dolfinx|"
+    r"cpu|speed|rate_per_s|steps_per_s)($|_)"
+)
+
+
+def available(extra: str) -> bool:
+    if extra == "dem":
+        from hopperflow import dem
+
+        return dem.available()
+    from hopperflow import continuum
+
+    return continuum.available()
+
+
+def run_case(name: str):
+    from hopperflow.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for fname, text in FILES.get(name, {}).items():
+            (Path(tmp) / fname).write_text(text)
+        out = ""
+        for argv in CASES[name]:
+            argv = [a.replace("{tmp}", tmp) for a in argv]
+            buf, err = io.StringIO(), io.StringIO()
+            with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
+                code = main(argv)
+            if code != 0:
+                raise AssertionError(f"{name}: {argv} exited {code}: {err.getvalue()}")
+            out = buf.getvalue()
+        if name in READ:
+            out = (Path(tmp) / READ[name]).read_text()
+        return _untmp(json.loads(out), tmp)
+
+
+def _untmp(obj, tmp):
+    """The case's temporary directory written as ``{tmp}``, so that outputs compare."""
+    if isinstance(obj, dict):
+        return {k: _untmp(v, tmp) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_untmp(v, tmp) for v in obj]
+    return obj.replace(tmp, "{tmp}") if isinstance(obj, str) else obj
+
+
+def differences(old, new, path="", rtol=1e-9, atol=1e-12) -> list[str]:
+    """Where ``new`` does not carry ``old``'s numbers and strings: every key of ``old``
+    must be in ``new`` with the same value (numbers to ``rtol``); ``new`` may add keys."""
+    key = path.rsplit(".", 1)[-1]
+    if VOLATILE.search(key.lower()):
+        return []
+    if isinstance(old, dict):
+        if not isinstance(new, dict):
+            return [f"{path}: a dict became {type(new).__name__}"]
+        out = []
+        for k, v in old.items():
+            if k not in new:
+                out.append(f"{path}.{k}: missing")
+            else:
+                out += differences(v, new[k], f"{path}.{k}", rtol, atol)
+        return out
+    if isinstance(old, list):
+        if not isinstance(new, list) or len(new) != len(old):
+            return [f"{path}: a list of {len(old)} became {new!r:.80}"]
+        out = []
+        for i, (a, b) in enumerate(zip(old, new, strict=True)):
+            out += differences(a, b, f"{path}[{i}]", rtol, atol)
+        return out
+    if isinstance(old, bool) or old is None or isinstance(old, str):
+        return [] if old == new else [f"{path}: {old!r} became {new!r}"]
+    if isinstance(old, (int, float)):
+        if isinstance(new, bool) or not isinstance(new, (int, float)):
+            return [f"{path}: {old!r} became {new!r}"]
+        if math.isclose(old, new, rel_tol=rtol, abs_tol=atol):
+            return []
+        return [f"{path}: {old!r} became {new!r}"]
+    return [f"{path}: unexpected {type(old).__name__}"]
