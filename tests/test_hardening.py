@@ -258,3 +258,46 @@ def test_report_records_constants_versions_and_date(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert "Provenance" in page and f"<td>numpy</td><td>{numpy.__version__}</td>" in page
     assert "date (UTC)" in page and "c3 = 100" in page
+
+
+def test_sigterm_ends_a_command_with_143_and_one_line(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    # a sweep of many rows runs for seconds: terminate it while it works
+    out = tmp_path / "s.csv"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hopperflow",
+            "sweep",
+            "--mu",
+            "0:1:400000",
+            "--r1",
+            "2,5,10",
+            "--out",
+            str(out),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143
+    assert err.strip().splitlines() == ["hopperflow: terminated"]
+    assert list(tmp_path.iterdir()) == []  # no partial file
+
+
+def test_only_rank_0_prints_under_mpiexec(monkeypatch, capsys):
+    from hopperflow.cli import main
+
+    monkeypatch.setenv("PMI_RANK", "1")
+    assert main(["solve", "--mu", "-1"]) == 2
+    assert capsys.readouterr().err == ""
+    monkeypatch.setenv("PMI_RANK", "0")
+    assert main(["solve", "--mu", "-1"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1

@@ -2,7 +2,9 @@
 
 A thin layer over the library. Exit status: 0 success; 1 a reproduction missed a
 published number; 2 bad input (one line on stderr naming it and what is allowed);
-3 a solver failure (one line); 130 interrupted. ``hopperflow --cite COMMAND ...``
+3 a solver failure (one line); 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM);
+141 output pipe closed. Under ``mpiexec`` only rank 0 prints messages and warnings, so
+each is printed once. ``hopperflow --cite COMMAND ...``
 prints the BibTeX of what that command would use, without running it.
 """
 
@@ -46,7 +48,7 @@ COMMANDS = (
 
 EPILOG = (
     "exit status: 0 success, 1 a published number missed (reproduce), 2 bad input, "
-    "3 solver failure, 130 interrupted, 141 output pipe closed"
+    "3 solver failure, 130 interrupted, 141 output pipe closed, 143 terminated"
 )
 
 
@@ -105,17 +107,43 @@ def _run(argv) -> int:
     return args.run(args)
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C (partial results are kept where the command
+    keeps them), then the command exits with status 143."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated
+
+
 def main(argv=None) -> int:
     """Entry point of the ``hopperflow`` command; returns the exit status.
 
     Warnings are held back until the command has succeeded and then printed once each,
-    one line apiece; a command that fails prints only its one-line error."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        # numpy's floating-point RuntimeWarnings are not for the user: every result is
-        # checked for finiteness, and a non-finite one ends in the one-line error below
-        warnings.simplefilter("ignore", RuntimeWarning)
-        code = _guarded(argv)
+    one line apiece; a command that fails prints only its one-line error. Under
+    ``mpiexec`` only rank 0 prints them."""
+    import signal
+    import threading
+
+    from .._parallel import is_root
+
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            # numpy's floating-point RuntimeWarnings are not for the user: every result is
+            # checked for finiteness, and a non-finite one ends in the one-line error below
+            warnings.simplefilter("ignore", RuntimeWarning)
+            code, message = _guarded(argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    if not is_root():
+        return code
+    if message:
+        print(message, file=sys.stderr)
     if code in (0, 1):
         seen = set()
         for w in caught:
@@ -126,12 +154,14 @@ def main(argv=None) -> int:
     return code
 
 
-def _guarded(argv) -> int:
+def _guarded(argv) -> tuple[int, str | None]:
+    """The exit status and the one line to print for it (None for none)."""
     try:
-        return _run(argv)
+        return _run(argv), None
     except KeyboardInterrupt:
-        print("hopperflow: interrupted", file=sys.stderr)
-        return 130
+        return 130, "hopperflow: interrupted"
+    except Terminated:
+        return 143, "hopperflow: terminated"
     except BrokenPipeError:
         # the reader went away (| head): quiet, like the usual Unix tools; stdout is
         # pointed at devnull so that the interpreter's final flush does not complain
@@ -139,14 +169,10 @@ def _guarded(argv) -> int:
 
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
-        return 141
+        return 141, None
     except InputError as exc:
         msg = " ".join(str(exc).split())  # one line, whatever the message held
-        print(
-            msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}",
-            file=sys.stderr,
-        )
-        return 2
+        return 2, msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}"
     except (SolverError, FloatingPointError, OverflowError, _common.NonFiniteOutput) as exc:
         detail = (
             str(exc)
@@ -156,8 +182,7 @@ def _guarded(argv) -> int:
                 "the solver handles"
             )
         )
-        print(f"hopperflow: error: {' '.join(detail.split())}", file=sys.stderr)
-        return 3
+        return 3, f"hopperflow: error: {' '.join(detail.split())}"
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -130,7 +130,7 @@ class _Bar:
 
         from tqdm import tqdm
 
-        from ..dem._engine import world_rank
+        from .._parallel import world_rank
 
         size = shutil.get_terminal_size()
         self.bar = tqdm(
@@ -159,7 +159,8 @@ class _Bar:
 
 def run(args) -> int:
     from .. import dem
-    from ..dem._engine import lammps_module, world_rank
+    from .._parallel import world_rank
+    from ..dem._engine import lammps_module
 
     inputs = inputs_of(args)
     lammps_module()  # the missing extra is named before any work

@@ -58,14 +58,6 @@ def lammps_module():
     return lammps
 
 
-def world_rank() -> int:
-    """This process's MPI rank, from the launcher's environment (0 outside ``mpiexec``)."""
-    for var in ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK"):
-        if os.environ.get(var, "").isdigit():
-            return int(os.environ[var])
-    return 0
-
-
 def versions() -> dict:
     """Versions of what a run used (recorded in every run directory)."""
     out = {"python": sys.version.split()[0]}

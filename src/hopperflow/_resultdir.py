@@ -1,0 +1,191 @@
+"""Result directories that never destroy what hopperflow did not write.
+
+A command that writes a whole directory of results (a DEM run, a continuum solve, a
+campaign) marks it with a manifest, ``hopperflow.json``: the kind of result, whether it
+is complete, and the entries (files and sub-directories) that belong to it. Before any
+work, :func:`claim` accepts as a target only
+
+- a path that does not exist yet (its missing parents are created when the result is
+  written, as ``mkdir -p`` would),
+- an empty directory, or
+- a directory that already holds a result of the same kind (by its manifest, or for
+  results written before manifests existed, by a recogniser of that kind);
+
+and refuses with one line anything else: an empty path, a file, a directory holding a
+user's other files, a result of another kind, a place that cannot be written.
+
+:func:`install` puts a finished result in place. A new directory is built beside the
+target and renamed into place whole. An existing one (``--out .`` included: a working
+directory is never renamed) is updated entry by entry: the manifest is removed first (a
+reader then sees an incomplete result), every new entry is renamed in atomically, the
+old result's entries that the new one lacks are removed — only those its manifest
+lists —, and the new manifest is written last. Files a user put there are left alone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ._io import _umask
+from .errors import InputError
+
+MANIFEST = "hopperflow.json"
+#: Leftovers of an interrupted install or build, ignored when a directory is judged empty.
+_SCRATCH_PREFIX = ".hopperflow-"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A target checked by :func:`claim`: ``holds`` is the manifest of the result of the
+    same kind already there (None for a new or empty directory)."""
+
+    path: Path
+    kind: str
+    holds: dict | None
+
+
+def read_manifest(directory) -> dict | None:
+    """The manifest of ``directory``, or None where it has none (or an unreadable one)."""
+    path = Path(directory) / MANIFEST
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("kind"), str):
+        return None
+    entries = data.get("entries")
+    if not isinstance(entries, list) or not all(isinstance(e, str) for e in entries):
+        return None
+    return data
+
+
+def _user_entries(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if not p.name.startswith(_SCRATCH_PREFIX))
+
+
+def claim(
+    path, kind: str, *, what: str = "output directory", legacy: Callable | None = None
+) -> Claim:
+    """Check, before any work, that ``path`` may receive a result of ``kind``.
+
+    ``legacy(directory) -> dict | None`` recognises a result of this kind written before
+    manifests existed and returns the manifest it would have had (its entries).
+    """
+    if path is None or str(path).strip() == "":
+        raise InputError(f"the {what} is empty; give a directory path")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"the {what} {str(p)!r} is a file; give a new or empty directory")
+    if p.is_dir():
+        holds = read_manifest(p)
+        if holds is None and legacy is not None:
+            holds = legacy(p)
+        if holds is not None and holds["kind"] != kind:
+            raise InputError(
+                f"the {what} {str(p)!r} holds a hopperflow {holds['kind']} result, not a "
+                f"{kind} one; give a new or empty directory"
+            )
+        if holds is None and _user_entries(p):
+            raise InputError(
+                f"the {what} {str(p)!r} exists and holds files that are not a hopperflow "
+                f"{kind} result; give a new or empty directory (nothing was changed)"
+            )
+        _check_writable_dir(p, what)
+        return Claim(p, kind, holds)
+    ancestor = p.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(
+            f"cannot create the {what} {str(p)!r}: {str(ancestor)!r} is a file, not a directory"
+        )
+    _check_writable_dir(ancestor, what, target=p)
+    return Claim(p, kind, None)
+
+
+def _check_writable_dir(directory: Path, what: str, target: Path | None = None) -> None:
+    try:
+        fd, probe = tempfile.mkstemp(prefix=_SCRATCH_PREFIX, suffix=".probe", dir=directory)
+    except OSError as exc:
+        where = str(target if target is not None else directory)
+        raise InputError(f"cannot write the {what} {where!r}: {exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def scratch(claimed: Claim) -> Path:
+    """A new temporary directory to build the result in, on the target's file system:
+    inside the target when it exists already, beside it (parents created) when not."""
+    p = claimed.path
+    if p.is_dir():
+        base = p
+    else:
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create {str(p.parent)!r}: {exc.strerror or exc}") from None
+        base = p.parent
+    try:
+        return Path(tempfile.mkdtemp(prefix=f"{_SCRATCH_PREFIX}{p.name}.", dir=base))
+    except OSError as exc:
+        raise InputError(f"cannot write {str(p)!r}: {exc.strerror or exc}") from None
+
+
+def install(claimed: Claim, built: Path, *, complete: bool = True, **info) -> Path:
+    """Put the result built in ``built`` (from :func:`scratch`) at the claimed target,
+    with a manifest listing its entries; ``info`` goes into the manifest too."""
+    target, built = claimed.path, Path(built)
+    entries = sorted(e.name for e in built.iterdir() if e.name != MANIFEST)
+    manifest = {"kind": claimed.kind, "complete": bool(complete), "entries": entries, **info}
+    _write_manifest(built, manifest)
+    try:
+        if not target.exists():
+            os.chmod(built, 0o777 & ~_umask())
+            os.replace(built, target)
+            return target
+        _update_in_place(target, built, entries)
+    finally:
+        if built.exists():
+            shutil.rmtree(built, ignore_errors=True)
+    return target
+
+
+def _update_in_place(target: Path, built: Path, entries: list[str]) -> None:
+    old = read_manifest(target)
+    (target / MANIFEST).unlink(missing_ok=True)  # from here on the result reads incomplete
+    trash = Path(tempfile.mkdtemp(prefix=f"{_SCRATCH_PREFIX}old.", dir=target))
+    try:
+        stale = set(old["entries"]) if old else set()
+        for name in entries:
+            dest = target / name
+            if dest.is_dir() and not dest.is_symlink():
+                os.replace(dest, trash / name)  # a directory cannot be renamed over one
+            os.replace(built / name, dest)
+            stale.discard(name)
+        for name in stale:
+            if (target / name).exists() or (target / name).is_symlink():
+                os.replace(target / name, trash / name)
+        os.replace(built / MANIFEST, target / MANIFEST)
+    finally:
+        shutil.rmtree(trash, ignore_errors=True)
+
+
+def _write_manifest(directory: Path, manifest: dict) -> None:
+    text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    tmp = directory / f"{MANIFEST}.part"
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, directory / MANIFEST)
+
+
+def discard(built) -> None:
+    """Remove a scratch directory that will not be installed (the work failed)."""
+    shutil.rmtree(built, ignore_errors=True)
+
+
+__all__ = ["MANIFEST", "Claim", "claim", "discard", "install", "read_manifest", "scratch"]
