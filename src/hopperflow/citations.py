@@ -1,187 +1,122 @@
 """BibTeX for the papers behind each model, correlation and parameter set.
 
 ``hopperflow --cite COMMAND ...`` prints the entries a run of that command would use;
-:func:`bibtex` gives them from Python.
+:func:`bibtex` gives them from Python. Every entry lives in one file shipped with the
+package, ``references.bib`` (also the bibliography of the documentation), read here by a
+small parser of that file's own regular layout: ``@type{key,`` on a line, then
+``name = {value}`` or ``name = number`` fields, the entry closed by a ``}`` line.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
+from dataclasses import dataclass
+from importlib import resources
 
 from .errors import InputError
 
-#: BibTeX entries by key.
-ENTRIES: dict[str, str] = {
-    "hopperflow": """@software{hopperflow,
-  title = {hopperflow: hopper discharge from a microstructural constitutive model},
-  author = {{hopperflow developers}},
-  version = {0.1.0},
-  year = {2026}
-}""",
-    "sun_sundaresan_2011": """@article{sun_sundaresan_2011,
-  author = {Sun, Jin and Sundaresan, Sankaran},
-  title = {A constitutive model with microstructure evolution for flow of
-           rate-independent granular materials},
-  journal = {Journal of Fluid Mechanics},
-  volume = {682},
-  pages = {590--616},
-  year = {2011},
-  doi = {10.1017/jfm.2011.251}
-}""",
-    "sun_sundaresan_2012": """@article{sun_sundaresan_2012,
-  author = {Sun, Jin and Sundaresan, Sankaran},
-  title = {Radial hopper flow prediction using a constitutive model with
-           microstructure evolution},
-  journal = {Powder Technology},
-  volume = {242},
-  pages = {81--85},
-  year = {2013},
-  eprint = {1207.1751},
-  archivePrefix = {arXiv}
-}""",
-    "savage_1965": """@article{savage_1965,
-  author = {Savage, S. B.},
-  title = {The mass flow of granular materials derived from coupled velocity-stress fields},
-  journal = {British Journal of Applied Physics},
-  volume = {16},
-  number = {12},
-  pages = {1885--1888},
-  year = {1965},
-  doi = {10.1088/0508-3443/16/12/311}
-}""",
-    "davidson_nedderman_1973": """@article{davidson_nedderman_1973,
-  author = {Davidson, J. F. and Nedderman, R. M.},
-  title = {The hour-glass theory of hopper flow},
-  journal = {Transactions of the Institution of Chemical Engineers},
-  volume = {51},
-  pages = {29--35},
-  year = {1973}
-}""",
-    "nedderman_1992": """@book{nedderman_1992,
-  author = {Nedderman, R. M.},
-  title = {Statics and Kinematics of Granular Materials},
-  publisher = {Cambridge University Press},
-  year = {1992},
-  doi = {10.1017/CBO9780511600043}
-}""",
-    "brennen_pearce_1978": """@article{brennen_pearce_1978,
-  author = {Brennen, C. and Pearce, J. C.},
-  title = {Granular material flow in two-dimensional hoppers},
-  journal = {Journal of Applied Mechanics},
-  volume = {45},
-  number = {1},
-  pages = {43--50},
-  year = {1978},
-  doi = {10.1115/1.3424271}
-}""",
-    "jenike_1961": """@techreport{jenike_1961,
-  author = {Jenike, A. W.},
-  title = {Gravity Flow of Bulk Solids},
-  institution = {Utah Engineering Experiment Station, University of Utah},
-  type = {Bulletin},
-  number = {108},
-  year = {1961}
-}""",
-    "jenike_1964": """@techreport{jenike_1964,
-  author = {Jenike, A. W.},
-  title = {Storage and Flow of Solids},
-  institution = {Utah Engineering Experiment Station, University of Utah},
-  type = {Bulletin},
-  number = {123},
-  year = {1964}
-}""",
-    "jop_2006": """@article{jop_2006,
-  author = {Jop, Pierre and Forterre, Yo{\"e}l and Pouliquen, Olivier},
-  title = {A constitutive law for dense granular flows},
-  journal = {Nature},
-  volume = {441},
-  pages = {727--730},
-  year = {2006},
-  doi = {10.1038/nature04801}
-}""",
-    "rose_tanaka_1956": """@article{rose_tanaka_1956,
-  author = {Rose, H. E. and Tanaka, T.},
-  title = {Rate of discharge of granular materials from bins and hoppers},
-  journal = {The Engineer},
-  volume = {202},
-  pages = {465--469},
-  year = {1956}
-}""",
-    "brown_richards_1970": """@book{brown_richards_1970,
-  author = {Brown, R. L. and Richards, J. C.},
-  title = {Principles of Powder Mechanics},
-  publisher = {Pergamon},
-  address = {Oxford},
-  year = {1970}
-}""",
-    "beverloo_1961": """@article{beverloo_1961,
-  author = {Beverloo, W. A. and Leniger, H. A. and van de Velde, J.},
-  title = {The flow of granular solids through orifices},
-  journal = {Chemical Engineering Science},
-  volume = {15},
-  number = {3--4},
-  pages = {260--269},
-  year = {1961},
-  doi = {10.1016/0009-2509(61)85030-6}
-}""",
-    "lammps_2022": """@article{lammps_2022,
-  author = {Thompson, Aidan P. and Aktulga, H. Metin and Berger, Richard and
-            Bolintineanu, Dan S. and Brown, W. Michael and Crozier, Paul S. and
-            in 't Veld, Pieter J. and Kohlmeyer, Axel and Moore, Stan G. and
-            Nguyen, Trung Dac and Shan, Ray and Stevens, Mark J. and Tranchida, Julien and
-            Trott, Christian and Plimpton, Steven J.},
-  title = {{LAMMPS} - a flexible simulation tool for particle-based materials modeling at
-           the atomic, meso, and continuum scales},
-  journal = {Computer Physics Communications},
-  volume = {271},
-  pages = {108171},
-  year = {2022},
-  doi = {10.1016/j.cpc.2021.108171}
-}""",
-    "johnson_1985": """@book{johnson_1985,
-  author = {Johnson, K. L.},
-  title = {Contact Mechanics},
-  publisher = {Cambridge University Press},
-  year = {1985},
-  doi = {10.1017/CBO9781139171731}
-}""",
-    "staron_2012": """@article{staron_2012,
-  author = {Staron, L. and Lagr{\\'e}e, P.-Y. and Popinet, S.},
-  title = {The granular silo as a continuum plastic flow: the hour-glass vs the clepsydra},
-  journal = {Physics of Fluids},
-  volume = {24},
-  pages = {103301},
-  year = {2012},
-  doi = {10.1063/1.4757390}
-}""",
-    "barker_2015": """@article{barker_2015,
-  author = {Barker, T. and Schaeffer, D. G. and Boh{\\'o}rquez, P. and Gray, J. M. N. T.},
-  title = {Well-posed and ill-posed behaviour of the $\\mu(I)$-rheology for granular flow},
-  journal = {Journal of Fluid Mechanics},
-  volume = {779},
-  pages = {794--818},
-  year = {2015},
-  doi = {10.1017/jfm.2015.412}
-}""",
-    "dolfinx_2023": """@misc{dolfinx_2023,
-  author = {Baratta, I. A. and Dean, J. P. and Dokken, J. S. and Habera, M. and Hale, J. S.
-            and Richardson, C. N. and Rognes, M. E. and Scroggs, M. W. and Sime, N. and
-            Wells, G. N.},
-  title = {{DOLFINx}: the next generation {FEniCS} problem solving environment},
-  year = {2023},
-  doi = {10.5281/zenodo.10447666}
-}""",
-    "potapov_campbell_1996": """@article{potapov_campbell_1996,
-  author = {Potapov, A. V. and Campbell, C. S.},
-  title = {Computer simulation of hopper flow},
-  journal = {Physics of Fluids},
-  volume = {8},
-  number = {11},
-  pages = {2884--2894},
-  year = {1996},
-  doi = {10.1063/1.869069}
-}""",
-}
+_HEAD = re.compile(r"@(\w+)\{([^,\s]+),")
+_FIELD = re.compile(r"\s*(\w+)\s*=\s*")
+
+
+@dataclass(frozen=True)
+class BibEntry:
+    """One BibTeX entry: its type, key, fields (name -> value, braces of the value kept
+    except the outer pair) and the entry's text exactly as the file holds it."""
+
+    kind: str
+    key: str
+    fields: dict[str, str]
+    text: str
+
+
+def parse_bibtex(text: str) -> dict[str, BibEntry]:
+    """The entries of a BibTeX file in the layout of ``references.bib``, by key, in order.
+
+    Lines outside entries that start with ``%`` are comments. Anything else that does not
+    fit the layout (an unbalanced brace, a field without ``=``, a repeated key or field)
+    raises ``ValueError`` naming the line."""
+    entries: dict[str, BibEntry] = {}
+    pos = 0
+    while (start := text.find("@", pos)) >= 0:
+        _check_gap(text, pos, start)
+        head = _HEAD.match(text, start)
+        if head is None:
+            raise ValueError(f"line {_line(text, start)}: expected '@type{{key,'")
+        end = _closing_brace(text, head.start(2) - 1)
+        kind, key = head.group(1).lower(), head.group(2)
+        if key in entries:
+            raise ValueError(f"line {_line(text, start)}: key {key!r} repeated")
+        fields = _fields(text, head.end(), end)
+        entries[key] = BibEntry(kind, key, fields, text[start : end + 1])
+        pos = end + 1
+    _check_gap(text, pos, len(text))
+    return entries
+
+
+def _fields(text: str, pos: int, end: int) -> dict[str, str]:
+    fields: dict[str, str] = {}
+    while rest := text[pos:end].lstrip():
+        pos = end - len(rest)
+        match = _FIELD.match(text, pos)
+        if match is None:
+            raise ValueError(f"line {_line(text, pos)}: expected 'name = value'")
+        name, pos = match.group(1).lower(), match.end()
+        if text[pos] == "{":
+            close = _closing_brace(text, pos)
+            value, pos = text[pos + 1 : close], close + 1
+        else:
+            bare = re.compile(r"[\w.-]+").match(text, pos)
+            if bare is None:
+                raise ValueError(f"line {_line(text, pos)}: field {name!r} has no value")
+            value, pos = bare.group(0), bare.end()
+        if name in fields:
+            raise ValueError(f"line {_line(text, pos)}: field {name!r} repeated")
+        fields[name] = value
+        comma = re.compile(r"\s*(,|$)").match(text, pos, end)
+        if comma is None:
+            raise ValueError(f"line {_line(text, pos)}: expected ',' after {name!r}")
+        pos = comma.end()
+    return fields
+
+
+def _closing_brace(text: str, opening: int) -> int:
+    """Index of the brace closing the one at ``opening`` (``\\{`` and ``\\}`` are text)."""
+    depth = 0
+    i = opening
+    while i < len(text):
+        char = text[i]
+        if char == "\\":
+            i += 2
+            continue
+        depth += {"{": 1, "}": -1}.get(char, 0)
+        if depth == 0:
+            return i
+        i += 1
+    raise ValueError(f"line {_line(text, opening)}: brace never closed")
+
+
+def _check_gap(text: str, start: int, end: int) -> None:
+    for offset, line in enumerate(text[start:end].splitlines()):
+        if line.strip() and not line.lstrip().startswith("%"):
+            raise ValueError(f"line {_line(text, start) + offset}: text outside an entry")
+
+
+def _line(text: str, pos: int) -> int:
+    return text.count("\n", 0, pos) + 1
+
+
+def _load() -> dict[str, BibEntry]:
+    source = resources.files(__package__).joinpath("references.bib")
+    return parse_bibtex(source.read_text(encoding="utf-8"))
+
+
+#: Every entry of ``references.bib``, by key.
+BIBLIOGRAPHY: dict[str, BibEntry] = _load()
+
+#: BibTeX entries by key: each entry's text as ``references.bib`` holds it.
+ENTRIES: dict[str, str] = {key: entry.text for key, entry in BIBLIOGRAPHY.items()}
 
 
 def bibtex(keys: Iterable[str]) -> str:
