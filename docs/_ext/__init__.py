@@ -1,0 +1,1 @@
+"""Sphinx helpers of the hopperflow documentation."""
