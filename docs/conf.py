@@ -85,11 +85,13 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib",),
+    "image_scrapers": ("_ext.gallery_scraper.figures",),
     "reset_modules": ("matplotlib",),
     "abort_on_example_error": True,
     "show_memory": False,
     "min_reported_time": 0,
+    # its timing pages load jQuery and DataTables from CDNs: not built
+    "write_computation_times": False,
 }
 
 # -- Copy button: strip prompts ------------------------------------------------------------
@@ -105,7 +107,7 @@ html_js_files = [("page-check.js", {"defer": "defer"})]
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
-    "header_links_before_dropdown": 8,
+    "header_links_before_dropdown": 5,
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
     "secondary_sidebar_items": ["page-toc"],

@@ -1,0 +1,76 @@
+"""Each gallery example (examples/plot_*.py) runs as it does in the documentation build:
+in a fresh interpreter, without error, within its CPU-time budget (10 s each, 90 s the
+whole gallery), and draws at least one figure. An example that needs an optional module
+names it in a ``# requires: module`` line and is skipped where that module is missing.
+"""
+
+import importlib.util
+import os
+import re
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = sorted((ROOT / "examples").glob("plot_*.py"))
+CPU_LIMIT = 10.0  # seconds of CPU an example may take, its interpreter's start included
+GALLERY_LIMIT = 90.0
+WALL_LIMIT = 120.0  # a hung example is stopped here, whatever the machine's load
+SPENT: dict[str, float] = {}
+# runs the example as __main__, then counts the matplotlib Figures it left alive (the
+# docs' scraper saves each of them, pyplot's or not)
+RUNNER = (
+    "import gc, runpy, sys; runpy.run_path(sys.argv[1], run_name='__main__'); "
+    "from matplotlib.figure import Figure; "
+    "print('figures:', sum(isinstance(o, Figure) for o in gc.get_objects()))"
+)
+
+
+def required_modules(path: Path) -> list[str]:
+    text = path.read_text(encoding="utf-8")
+    return [m for line in re.findall(r"^# requires: (.+)$", text, re.M) for m in line.split()]
+
+
+def cpu_of_children() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def test_the_gallery_has_its_examples():
+    assert len(EXAMPLES) >= 6
+    for path in EXAMPLES:  # sphinx-gallery needs a docstring with a title first
+        assert re.match(r'"""\n[^\n]+\n=+\n', path.read_text(encoding="utf-8")), path.name
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
+def test_example_runs_within_its_budget(path, tmp_path):
+    missing = [m for m in required_modules(path) if importlib.util.find_spec(m) is None]
+    if missing:
+        pytest.skip(f"needs {', '.join(missing)}")
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")])
+    before = cpu_of_children()
+    proc = subprocess.run(
+        [sys.executable, "-c", RUNNER, str(path)],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=WALL_LIMIT,
+    )
+    spent = cpu_of_children() - before
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr
+    figures = int(re.findall(r"^figures: (\d+)$", proc.stdout, re.M)[-1])
+    assert figures >= 1, f"{path.name} draws no figure"
+    SPENT[path.name] = spent
+    assert spent <= CPU_LIMIT, f"{path.name} took {spent:.1f} s of CPU (limit {CPU_LIMIT} s)"
+
+
+def test_the_whole_gallery_within_its_budget():
+    if len(SPENT) < len(EXAMPLES):
+        pytest.skip("runs after every example (the whole file)")
+    assert sum(SPENT.values()) <= GALLERY_LIMIT, SPENT
