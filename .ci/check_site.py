@@ -181,15 +181,15 @@ def check_dom(dom: str, source_html: str) -> list[str]:
     built = len(re.findall(r"<img\b", re.sub(r"(?is)<noscript\b.*?</noscript>", "", source_html)))
     if int(attrs.get("data-images", -1)) < built:
         problems.append(f"{attrs.get('data-images')} images in the page, {built} in its HTML")
-    if attrs["data-broken-images"] != "0":
-        problems.append(f"{attrs['data-broken-images']} of {attrs.get('data-images')} images broken")
+    if (broken := attrs["data-broken-images"]) != "0":
+        problems.append(f"{broken} of {attrs.get('data-images')} images broken")
     formulas = len(re.findall(r'class="math[ "]', source_html))
     typeset = dom.count("<mjx-container")
     if formulas and typeset < formulas:
         problems.append(f"MathJax typeset {typeset} of {formulas} formulas")
     text = re.sub(r"(?is)<(script|style|pre|code|textarea)\b.*?</\1>", "", dom)
     text = re.sub(r"(?s)<[^>]+>", " ", text)
-    leftover = re.search(r"\\\(|\\\[|\$\$|\$[^$\s][^$]*\\[a-zA-Z]+[^$]*\$", text)
+    leftover = re.search(r"\\\(|\\\[|\$\$|\$(?=[^$]*[\\^_])[^$\s][^$]*\$", text)
     if leftover:
         problems.append(f"TeX left untypeset: {leftover.group(0)[:40]!r}")
     return problems
@@ -204,10 +204,11 @@ def check_browser(site: Path, pages: list[str]) -> list[str]:
             continue
         dom, requests = open_page(page)
         source = page.read_text(encoding="utf-8", errors="replace")
-        problems += [f"{name}: {p}" for p in check_dom(dom, source)]
-        problems += [f"{name}: requested {url} (off the machine)" for url in requests]
-        if not problems:
+        found = [f"{name}: {p}" for p in check_dom(dom, source)]
+        found += [f"{name}: requested {url} (off the machine)" for url in requests]
+        if not found:
             print(f"check_site: {name}: scripts ran, images loaded, math typeset, offline")
+        problems += found
     return problems
 
 

@@ -15,8 +15,9 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))  # document the edited tree, not an installed copy
 sys.path.insert(0, str(HERE))
 
-import hopperflow  # noqa: E402
 from _ext import cli_pages  # noqa: E402
+
+import hopperflow  # noqa: E402
 
 project = "hopperflow"
 author = "hopperflow developers"

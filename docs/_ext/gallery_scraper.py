@@ -28,7 +28,9 @@ def figures(block, block_vars, gallery_conf, **kwargs) -> str:
     for fig in live:
         _born.setdefault(fig, next(_order))
     paths = []
-    for fig, path in zip(sorted(live, key=_born.get), block_vars["image_path_iterator"]):
+    # the path iterator yields as many names as asked for
+    names = block_vars["image_path_iterator"]
+    for fig, path in zip(sorted(live, key=_born.get), names, strict=False):
         path = PurePosixPath(path)
         fig.savefig(path, **kwargs)
         _seen.add(fig)
