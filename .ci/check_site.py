@@ -6,6 +6,9 @@
 frame, font, preconnect) from off the machine; links (``<a href>``) to other sites are
 allowed, they are not loaded.
 
+``python .ci/check_site.py api DIR``: every public module of hopperflow and every name it
+exports (its ``__all__``, or the functions and classes it defines) has an API page.
+
 ``python .ci/check_site.py browser DIR PAGE ...``: headless Chromium opens each page
 with every host name unresolvable and a network log; the page passes when its scripts
 have run (the site's ``page-check.js`` marks the root element), every image loaded
@@ -212,12 +215,57 @@ def check_browser(site: Path, pages: list[str]) -> list[str]:
     return problems
 
 
+def public_names(package: str = "hopperflow"):
+    """(module, name) of every public name: a module's ``__all__``, or else the functions
+    and classes it defines without a leading underscore; the command modules of
+    ``hopperflow.cli`` are documented by the CLI reference instead."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    root = importlib.import_module(package)
+    modules = [root.__name__]
+    for info in pkgutil.walk_packages(root.__path__, package + "."):
+        private = any(p.startswith("_") for p in info.name.split("."))
+        if not private and not info.name.startswith("hopperflow.cli."):
+            modules.append(info.name)
+    for name in modules:
+        module = importlib.import_module(name)
+        names = getattr(module, "__all__", None)
+        if names is None:
+            names = [
+                n
+                for n, obj in vars(module).items()
+                if not n.startswith("_")
+                and (inspect.isfunction(obj) or inspect.isclass(obj))
+                and obj.__module__ == name
+            ]
+        yield name, None
+        for n in names:
+            yield name, n
+
+
+def check_api(site: Path) -> list[str]:
+    """Every public module and name has its page in the API reference."""
+    problems = []
+    for module, name in public_names():
+        page = site / "api" / "generated" / (module + (f".{name}" if name else "") + ".html")
+        if not page.exists():
+            problems.append(f"no API page for {module}{f'.{name}' if name else ''}")
+    return problems
+
+
 def main(argv: list[str]) -> int:
-    if len(argv) < 2 or argv[0] not in ("links", "browser"):
-        print("usage: check_site.py links DIR | browser DIR PAGE ...", file=sys.stderr)
+    if len(argv) < 2 or argv[0] not in ("links", "browser", "api"):
+        print("usage: check_site.py links|api DIR | browser DIR PAGE ...", file=sys.stderr)
         return 2
     site = Path(argv[1])
-    problems = check_links(site) if argv[0] == "links" else check_browser(site, argv[2:])
+    if argv[0] == "api":
+        problems = check_api(site)
+        if not problems:
+            print("check_site: every public module and name of hopperflow has an API page")
+    else:
+        problems = check_links(site) if argv[0] == "links" else check_browser(site, argv[2:])
     for line in problems:
         print(f"check_site: {line}")
     if argv[0] == "links" and not problems:

@@ -118,5 +118,17 @@ html_show_sourcelink = False
 html_copy_source = False
 
 
+def _no_type_docstring(app, what, name, obj, options, lines):
+    """A constant without a doc comment would show its ``__doc__``, which for a value is
+    its type's docstring (a tuple's, an ndarray's): show none instead."""
+    import inspect
+
+    if what in ("data", "attribute") and lines and not callable(obj):
+        own = " ".join(inspect.cleandoc(getattr(obj, "__doc__", None) or "").split())
+        if own and " ".join(" ".join(lines).split()) == own:
+            lines.clear()
+
+
 def setup(app):
     app.connect("builder-inited", cli_pages.write)
+    app.connect("autodoc-process-docstring", _no_type_docstring, priority=100)
