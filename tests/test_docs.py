@@ -27,35 +27,38 @@ def pages():
 
 
 def examples(text: str) -> str:
-    """The pages' examples as one doctest: Python blocks holding ``>>>`` as they are,
-    console blocks as calls of the command for each command shown with its output."""
-    blocks = []
+    """The pages' examples as one doctest, line for line with the page (so a failure
+    names the page's line): Python blocks holding ``>>>`` as they are, console blocks as
+    calls of the command for each command shown with its output, all else blank."""
+    lines = [""] * (text.count("\n") + 1)
     for match in FENCE.finditer(text):
         kind, body = match.group(2), match.group(3)
+        if ">>>" not in body and kind != "console":
+            continue
+        first = text.count("\n", 0, match.start(3))  # the line the body starts on
+        body_lines = body.split("\n")
         if kind == "console":
-            body = console_as_doctest(body)
-        if ">>>" in body:
-            blocks.append(body.strip("\n") + "\n")
-    return "\n\n".join(blocks)
+            body_lines = console_as_doctest(body_lines)
+        for offset, line in enumerate(body_lines):
+            lines[first + offset] = line
+    return "\n".join(lines) if any(">>>" in line for line in lines) else ""
 
 
-def console_as_doctest(body: str) -> str:
-    """``$ hopperflow ARGS`` followed by output lines -> ``>>> _cli([ARGS])`` + output."""
-    out, command, shown = [], None, []
-
-    def flush():
-        if command is not None and shown:
-            out.append(f">>> _cli({shlex.split(command)[1:]!r})")
-            out.extend(line if line.strip() else "<BLANKLINE>" for line in shown)
-
-    for line in body.splitlines():
-        if line.startswith("$ "):
-            flush()
-            command, shown = (line[2:] if line.startswith("$ hopperflow ") else None), []
-        elif command is not None:
-            shown.append(line)
-    flush()
-    return "\n".join(out)
+def console_as_doctest(lines: list[str]) -> list[str]:
+    """``$ hopperflow ARGS`` followed by output lines -> ``>>> _cli([ARGS])`` + output;
+    other commands, and commands shown without output, become blank lines."""
+    out = [""] * len(lines)
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        j = i + 1
+        while j < len(lines) and not lines[j].startswith("$ ") and lines[j].strip():
+            j += 1
+        if line.startswith("$ hopperflow ") and j > i + 1:
+            out[i] = f">>> _cli({shlex.split(line[2:])[1:]!r})"
+            out[i + 1 : j] = lines[i + 1 : j]
+        i = max(j, i + 1)
+    return out
 
 
 def _cli(argv):
