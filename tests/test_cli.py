@@ -68,7 +68,7 @@ def test_solve_single_model_and_options(capsys, tmp_path):
         str(params),
         "--r1",
         "5",
-        "--phi",
+        "--solids-fraction",
         "0.55",
         "--json",
     )
@@ -87,7 +87,7 @@ def test_discharge_json(capsys):
         "30",
         "--outlet-diameter",
         "0.1",
-        "--density",
+        "--particle-density",
         "2500",
         "--json",
     )
@@ -109,7 +109,7 @@ def test_discharge_table(capsys):
         "30",
         "--outlet-diameter",
         "0.1",
-        "--density",
+        "--particle-density",
         "2500",
     )
     assert code == 0 and "Beverloo" in out and "W [kg/s]" in out
@@ -131,7 +131,7 @@ def test_reproduce(capsys):
         (["solve", "--mu", "abc"], "--mu"),
         (["solve"], "--mu"),
         (["solve", "--mu", "0.3", "--r1", "1"], "r1"),
-        (["solve", "--mu", "0.3", "--phi", "1.5"], "phi"),
+        (["solve", "--mu", "0.3", "--solids-fraction", "1.5"], "--solids-fraction"),
         (["solve", "--mu", "0.3", "--model", "mohr"], "unknown model 'mohr'"),
         (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "hgt K"),
         (["solve", "--mu", "0.3", "--hgt-delta", "90"], "delta"),
@@ -150,7 +150,7 @@ def test_reproduce(capsys):
                 "95",
                 "--outlet-diameter",
                 "0.1",
-                "--density",
+                "--particle-density",
                 "2500",
             ],
             "half-angle",
@@ -164,7 +164,7 @@ def test_reproduce(capsys):
                 "30",
                 "--outlet-diameter",
                 "-0.1",
-                "--density",
+                "--particle-density",
                 "2500",
             ],
             "outlet diameter",
@@ -178,7 +178,7 @@ def test_reproduce(capsys):
                 "30",
                 "--outlet-diameter",
                 "0.1",
-                "--density",
+                "--particle-density",
                 "0",
             ],
             "density",
@@ -274,7 +274,7 @@ def test_solve_wedge_json_contract(capsys):
 
 def test_discharge_wedge_json(capsys):
     argv = ["discharge", "--geometry", "wedge", "--mu", "0.3", "--alpha", "30"]
-    argv += ["--outlet-width", "0.1", "--length", "2", "--density", "2500", "--json"]
+    argv += ["--outlet-width", "0.1", "--slot-length", "2", "--particle-density", "2500", "--json"]
     code, out, _ = run(capsys, *argv)
     assert code == 0
     data = json.loads(out)
@@ -290,16 +290,16 @@ def test_discharge_wedge_json(capsys):
     "extra, needle",
     [
         (
-            ["--outlet-diameter", "0.1", "--length", "1"],
-            "outlet diameter does not apply to a wedge",
+            ["--outlet-diameter", "0.1", "--slot-length", "1"],
+            "--outlet-diameter is a cone's; a wedge (--geometry) takes --outlet-width",
         ),
-        (["--outlet-width", "0.1"], "needs --length"),
-        (["--length", "1"], "needs its outlet width"),
+        (["--outlet-width", "0.1"], "needs --slot-length"),
+        (["--slot-length", "1"], "needs the outlet: give --outlet-diameter or --outlet-width"),
     ],
 )
 def test_discharge_wedge_bad_input(capsys, extra, needle):
     argv = ["discharge", "--geometry", "wedge", "--mu", "0.3", "--alpha", "30"]
-    code, out, err = run(capsys, *argv, "--density", "2500", *extra)
+    code, out, err = run(capsys, *argv, "--particle-density", "2500", *extra)
     assert code == 2 and out == "" and needle in err and len(err.strip().splitlines()) == 1
 
 
@@ -308,17 +308,28 @@ def test_discharge_wedge_bad_input(capsys, extra, needle):
     [
         (["solve", "--mu", "0.3", "--geometry", "slot"], "unknown geometry 'slot'"),
         (
-            "discharge --mu 0.3 --alpha 30 --outlet-width 0.1 --density 2500".split(),
-            "outlet width does not apply to a cone",
+            "discharge --mu 0.3 --alpha 30 --geometry cone --outlet-width 0.1 "
+            "--particle-density 2500".split(),
+            "--outlet-width is a wedge's; a cone (--geometry) takes --outlet-diameter",
         ),
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--density", "2500"], "outlet diameter"),
+        (  # without --geometry the outlet option says which: a slot, whose length is missing
+            "discharge --mu 0.3 --alpha 30 --outlet-width 0.1 --particle-density 2500".split(),
+            "a wedge needs --slot-length",
+        ),
         (
-            "discharge --mu 0.3 --alpha 0 --outlet-diameter 0.1 --density 2500".split(),
+            ["discharge", "--mu", "0.3", "--alpha", "30", "--particle-density", "2500"],
+            "--outlet-diameter",
+        ),
+        (
+            "discharge --mu 0.3 --alpha 0 --outlet-diameter 0.1 --particle-density 2500".split(),
             "half-angle",
         ),
         (["sweep", "--mu", "0:1:3", "--model", "nsd", "--hgt-k", "2"], "--hgt-k applies"),
-        (["fit", "--C", "1.4", "--density", "2500"], "--density applies to a measured --W"),
-        (["fit", "--W", "20", "--density", "2500", "--geometry", "wedge"], "needs --length"),
+        (["fit", "--C", "1.4", "--particle-density", "2500"], "--particle-density applies to"),
+        (
+            ["fit", "--W", "20", "--particle-density", "2500", "--geometry", "wedge"],
+            "needs --slot-length",
+        ),
         (["figures", "--geometry", "slot"], "unknown geometry"),
     ],
 )
@@ -345,7 +356,7 @@ def test_cite_prints_bibtex_of_what_the_command_uses(capsys):
     assert {"sun_sundaresan_2011", "savage_1965", "davidson_nedderman_1973"} <= set(keys)
     assert "doi = {10.1017/jfm.2011.251}" in out
     argv = ["--cite", "discharge", "--mu", "0.3", "--geometry", "wedge", "--alpha", "30"]
-    code, out, _ = run(capsys, *argv, "--density", "2500")
+    code, out, _ = run(capsys, *argv, "--particle-density", "2500")
     assert code == 0 and "brennen_pearce_1978" in out and "beverloo_1961" in out
 
 

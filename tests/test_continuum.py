@@ -109,7 +109,7 @@ def test_result_json_round_trip():
 def test_without_the_extra_the_command_says_what_it_needs(capsys):
     if available():
         pytest.skip("the continuum extra is installed here")
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.1"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.1"]
     code = main([*argv, "--particle-diameter", "0.001"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
@@ -117,7 +117,7 @@ def test_without_the_extra_the_command_says_what_it_needs(capsys):
 
 
 def test_bad_input_is_refused_even_without_the_extra(capsys, tmp_path):
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.003", "--height", "0.1"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.003", "--fill-height", "0.1"]
     code = main([*argv, "--particle-diameter", "0.001", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2 and "grains wide" in err and not (tmp_path / "o").exists()

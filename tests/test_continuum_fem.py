@@ -203,7 +203,7 @@ def test_newton_failure_is_exit_3_with_partial_results(tmp_path, capsys, monkeyp
 
     monkeypatch.setattr(S.HopperSolver, "_step", failing)
     out = tmp_path / "bad"
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05"]
     code = main(
         [*argv, "--particle-diameter", "0.001", "--mesh-size", "0.00083", "--out", str(out)]
     )
@@ -220,7 +220,7 @@ def test_the_same_W_on_one_and_two_ranks(tmp_path, cone):
         pytest.skip("no mpiexec beside this Python")
     res, _ = cone
     cmd = [mpiexec, "-n", "2", sys.executable, "-m", "hopperflow", "continuum", "--alpha", "30"]
-    cmd += ["--outlet-diameter", "0.02", "--height", "0.05", "--particle-diameter", "0.001"]
+    cmd += ["--outlet-diameter", "0.02", "--fill-height", "0.05", "--particle-diameter", "0.001"]
     cmd += ["--json", "--out", str(tmp_path / "mpi")]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import hopperflow as hf
-from hopperflow import InputError, Wedge, correlations
+from hopperflow import Hopper, InputError, Material, Wedge, correlations
 from hopperflow.cli import main
 from hopperflow.compare import compare
 from hopperflow.materials.mu_i import JOP_2006_GLASS_BEADS, MuIParameters
@@ -164,31 +164,56 @@ def test_mu_i_bad_input():
 
 
 # ---------------------------------------------------------------------- compare
+def _material(**kw):
+    return Material(particle_diameter=0.004, particle_density=2500.0, particle_friction=0.3, **kw)
+
+
 def test_compare_cone_table():
-    c = compare(0.3, 30.0, 0.004, 2500.0, outlet_diameter=0.032, delta_deg=35.0)
+    c = compare(Hopper.cone(30.0, 0.032), _material(internal_friction_angle_deg=35.0))
     names = list(c.theories)
     assert names[:3] == ["nsd", "no-nsd", "hgt"]
     assert {"hgt-delta", "mu-i", "beverloo", "rose-tanaka", "brown-richards"} <= set(names)
     assert c.theories["beverloo"].C == pytest.approx(0.58, rel=1e-12)
-    # C is W over rho_b sqrt(g) (D - k d)^2.5 with the same rho_b
+    # C is W over rho_b sqrt(g) (D - k d)^2.5 with the same rho_b, C_no_annulus with k = 0
     rho_b = 2500 * c.inputs["phi"]
     scale = rho_b * math.sqrt(G) * (0.032 - 1.5 * 0.004) ** 2.5
+    scale0 = rho_b * math.sqrt(G) * 0.032**2.5
     for t in c.theories.values():
-        assert t.C == pytest.approx(t.W / scale, rel=1e-12)
+        if t.W is not None:
+            assert t.C == pytest.approx(t.W / scale, rel=1e-12)
+            assert t.C_no_annulus == pytest.approx(t.W / scale0, rel=1e-12)
     assert "rough-nsd" in c.left_out and "dem" in c.left_out
+    assert "jenike" in c.left_out  # delta without a wall friction: no Jenike field
 
 
 def test_compare_with_wall_friction():
-    c = compare(0.3, 30.0, 0.004, 2500.0, outlet_diameter=0.04, tan_phi_w=0.2)
+    c = compare(Hopper.cone(30.0, 0.04, wall_friction=0.2), _material())
     smooth, rough = c.theories["nsd"], c.theories["rough-nsd"]
     assert rough.C < smooth.C and "rough-no-nsd" in c.theories
-    assert any("perturbation gives" in n for n in rough.notes)
+    assert any("perturbation gives" in n for n in rough.all_notes)
 
 
 def test_compare_wedge_leaves_out_cone_correlations():
-    c = compare(0.3, 30.0, 0.004, 2500.0, "wedge", outlet_width=0.032, length=0.5)
+    c = compare(Hopper.wedge(30.0, 0.032, slot_length=0.5), _material())
     assert "rose-tanaka" in c.left_out and "brown-richards" in c.left_out
     assert c.theories["beverloo"].C == pytest.approx(0.58, rel=1e-12)
+
+
+def test_compare_above_the_cap_leaves_the_rough_walls_out_with_the_cap():
+    c = compare(Hopper.cone(30.0, 0.032, wall_friction=0.5), _material())
+    assert "cap 0.34" in c.left_out["rough-nsd"] and "nsd" in c.theories
+
+
+def test_compare_jenike_says_mass_or_funnel_flow():
+    m = _material(internal_friction_angle_deg=30.0)
+    mass = compare(Hopper.cone(27.5, 0.032, wall_friction_angle_deg=19.0), m).theories["jenike"]
+    assert mass.W is None and mass.values["mass_flow"]
+    # Rhodes' example (delta = 30, phi_w = 19): the limit 31.31 deg, ff = 1.850 at 27.5 deg
+    assert mass.values["mass_flow_limit_deg"]["exact"] == pytest.approx(31.3067, abs=1e-4)
+    assert mass.values["flow_factor"] == pytest.approx(1.8498, abs=1e-4)
+    funnel = compare(Hopper.cone(35.0, 0.032, wall_friction_angle_deg=19.0), m).theories
+    assert not funnel["jenike"].values["mass_flow"]
+    assert "funnel flow" in " ".join(funnel["jenike"].notes)
 
 
 def run(capsys, *argv):
@@ -198,7 +223,7 @@ def run(capsys, *argv):
 
 
 BASE = ["compare", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032"]
-BASE += ["--particle-diameter", "0.004", "--density", "2500"]
+BASE += ["--particle-diameter", "0.004", "--particle-density", "2500"]
 
 
 def test_compare_cli_json_and_report(capsys, tmp_path):
@@ -217,9 +242,9 @@ def test_compare_cli_json_and_report(capsys, tmp_path):
 @pytest.mark.parametrize(
     "extra, needle",
     [
-        (["--tan-phi-w", "0.5"], "cap"),
         (["--dem", "."], "not a complete run directory"),
-        (["--geometry", "wedge"], "slot length"),
+        (["--geometry", "wedge"], "--outlet-diameter is a cone's"),
+        (["--outlet-diameter", "0.032", "--density", "2500"], "--density is ambiguous"),
         (["--particle-diameter", "0.03"], "must exceed k"),
     ],
 )

@@ -309,7 +309,27 @@ def test_default_inputs_and_their_derived_numerics():
     assert p.capacity(p.wall_height) >= p.particles
     assert DEMInputs.from_dict(p.to_dict()).to_dict() == p.to_dict()
     w = DEMInputs(**{**BASE, "geometry": "wedge", "outlet": 0.024})
-    assert w.slot == pytest.approx(0.032) and w.to_dict()["slot_length"] == pytest.approx(0.032)
+    assert w.slot == pytest.approx(0.032) and w.to_dict()["periodic_depth"] == pytest.approx(0.032)
+    # a run directory of earlier versions spells the periodic depth slot_length
+    old = {**w.to_dict(), "slot_length": 0.04}
+    del old["periodic_depth"]
+    assert DEMInputs.from_dict(old).slot == 0.04
+
+
+def test_inputs_from_and_to_the_domain_objects():
+    from hopperflow import Hopper, Material
+
+    h = Hopper.wedge(30.0, 0.024, slot_length=1.0, wall_friction=0.2)
+    m = Material(particle_diameter=0.004, particle_friction=0.3)
+    p = DEMInputs.from_domain(h, m, particles=700, periodic_depth=0.04)
+    assert (p.mu, p.mu_wall, p.outlet, p.slot, p.density) == (0.3, 0.2, 0.024, 0.04, 2500.0)
+    assert p.hopper.outlet_width == 0.024 and p.hopper.wall_friction == 0.2
+    assert p.material.mu == 0.3 and p.material.particle_density == 2500.0
+    # the DEM's wall friction defaults to mu: the view says what the run used
+    q = DEMInputs.from_domain(Hopper.cone(30.0, 0.032), m)
+    assert q.hopper.wall_friction == 0.3 and q == DEMInputs(**BASE)
+    with pytest.raises(InputError, match="particle friction"):
+        DEMInputs.from_domain(h, Material(particle_diameter=0.004))
 
 
 @pytest.mark.parametrize(
@@ -329,7 +349,7 @@ def test_default_inputs_and_their_derived_numerics():
         ({"restitution": 0.0}, "restitution"),
         ({"particles": 3.5}, "whole number"),
         ({"seed": 0}, "seed"),
-        ({"slot_length": 0.1}, "cone has none"),
+        ({"periodic_depth": 0.1}, "cone has none"),
     ],
 )
 def test_bad_inputs_are_refused_with_the_reason(change, needle):
@@ -523,7 +543,7 @@ def test_compare_and_rough_chart_take_dem_runs(tmp_path, capsys):
     res = analyse(synthetic_run(), {})
     save(res, tmp_path / "run")
     argv = ["compare", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032"]
-    argv += ["--particle-diameter", "0.004", "--density", "2500", "--json"]
+    argv += ["--particle-diameter", "0.004", "--particle-density", "2500", "--json"]
     assert main([*argv, "--dem", str(tmp_path / "run"), "--out", str(tmp_path / "cmp")]) == 0
     dem_row = json.loads(capsys.readouterr().out)["theories"]["dem"]
     assert dem_row["W"] == pytest.approx(res.W)

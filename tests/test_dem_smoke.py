@@ -79,7 +79,10 @@ def test_run_directory_is_reused_and_the_json_has_the_contract(cone_run, capsys)
     for key in ("inputs", "W", "W_err", "C", "steady_window_s", "protocol", "timings"):
         assert key in data
     assert {"r_over_r0", "K", "K_err", "f", "sigma_rr", "phi", "A_rr"} <= set(data["profiles"])
+    # the run directory's result, with the case it ran echoed (a case file reruns it)
+    case = data["inputs"].pop("case")
     assert data == dem.load(cone_run).to_json()
+    assert case["material"]["particle_friction"] == 0.3 and case["dem"]["particles"] == 2000
     t = data["timings"]
     assert t["python_overhead"] < 0.5 and t["steps_per_s"] > 0
 
@@ -162,6 +165,7 @@ def test_mpiexec_two_ranks(tmp_path):
     assert done.returncode == 0, done.stderr
     data = json.loads(done.stdout)  # one JSON object: only rank 0 reports
     assert data["timings"]["ranks"] == 2 and data["W"] > 0
+    data["inputs"].pop("case")
     assert dem.load(out).to_json() == data
 
 

@@ -66,7 +66,7 @@ BASES = {
         "30",
         "--outlet-diameter",
         "0.1",
-        "--density",
+        "--particle-density",
         "2500",
         "--json",
     ],
@@ -80,14 +80,23 @@ BASES = {
         "30",
         "--outlet-width",
         "0.1",
-        "--length",
+        "--slot-length",
         "1",
-        "--density",
+        "--particle-density",
         "2500",
     ],
     "sweep": ["sweep", "--mu", "0:1:4", "--r1", "2,10"],
     "fit": ["fit", "--C", "1.4"],
-    "fit-W": ["fit", "--W", "20", "--density", "2500", "--outlet-diameter", "0.1", "--json"],
+    "fit-W": [
+        "fit",
+        "--W",
+        "20",
+        "--particle-density",
+        "2500",
+        "--outlet-diameter",
+        "0.1",
+        "--json",
+    ],
     "point": ["point", "--flow", "simple-shear", "--mu", "0.3", "--strain", "2", "--json"],
     "jenike": ["jenike", "--delta", "40", "--phi-w", "20", "--alpha", "20", "--json"],
     "compare": [
@@ -100,7 +109,7 @@ BASES = {
         "0.04",
         "--particle-diameter",
         "0.004",
-        "--density",
+        "--particle-density",
         "2500",
         "--json",
     ],
@@ -159,19 +168,20 @@ def _cases():
     # refuses are fuzzed; each must be refused before LAMMPS starts (or is even installed)
     dem_base = ["dem", "run", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032"]
     dem_base += ["--particle-diameter", "0.004", "--out", "run"]
-    dem_options = ["--mu", "--alpha", "--outlet-diameter", "--particle-diameter", "--density",
-                   "--youngs-modulus", "--poisson-ratio", "--restitution", "--wall-friction",
-                   "--timestep", "--height", "--time", "--particles", "--size-spread",
-                   "--slot-length", "--seed"]  # fmt: skip
+    dem_options = ["--mu", "--alpha", "--outlet-diameter", "--particle-diameter",
+                   "--particle-density", "--youngs-modulus", "--poisson-ratio", "--restitution",
+                   "--wall-friction", "--timestep", "--wall-height", "--time", "--particles", "--size-spread",
+                   "--periodic-depth", "--seed"]  # fmt: skip
     refused_everywhere = ["nan", "-1", "-1e-9", "inf", "abc", "", "1e999", "-inf"]
     for option in dem_options:
         for value in rng.sample(refused_everywhere, 3):
             cases.append(("dem", [*dem_base, option, value]))
     # the continuum solver: likewise only values every option refuses (before FEniCSx)
-    cont_base = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.1"]
+    cont_base = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.1"]
     cont_base += ["--particle-diameter", "0.001", "--out", "out"]
-    cont_options = ["--alpha", "--outlet-diameter", "--height", "--particle-diameter",
-                    "--density", "--phi", "--surcharge", "--mesh-size"]  # fmt: skip
+    cont_options = ["--alpha", "--outlet-diameter", "--fill-height", "--particle-diameter",
+                    "--particle-density", "--solids-fraction", "--surcharge",
+                    "--mesh-size"]  # fmt: skip
     for option in cont_options:
         for value in rng.sample(refused_everywhere, 3):
             cases.append(("continuum", [*cont_base, option, value]))

@@ -66,7 +66,7 @@ def test_unwritable_outputs_are_one_line_errors(capsys, tmp_path, argv):
 def test_overflowing_results_are_refused(capsys):
     argv = ["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "1e308"]
     for extra in ([], ["--json"]):
-        code, out, err = run(capsys, *argv, "--density", "2500", *extra)
+        code, out, err = run(capsys, *argv, "--particle-density", "2500", *extra)
         _one_line_error(code, out, err)
         assert "overflows" in err
 
@@ -116,7 +116,20 @@ def test_huge_sweeps_are_refused_before_allocating(capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["fit", "--W", "25", "--density", "2500", "--outlet-diameter", "0.1", "--g", "0"], "g"),
+        (
+            [
+                "fit",
+                "--W",
+                "25",
+                "--particle-density",
+                "2500",
+                "--outlet-diameter",
+                "0.1",
+                "--g",
+                "0",
+            ],
+            "g",
+        ),
         (
             [
                 "discharge",
@@ -126,7 +139,7 @@ def test_huge_sweeps_are_refused_before_allocating(capsys):
                 "30",
                 "--outlet-diameter",
                 "0.1",
-                "--density",
+                "--particle-density",
                 "2500",
                 "--beverloo-k",
                 "-1",
@@ -140,7 +153,7 @@ def test_huge_sweeps_are_refused_before_allocating(capsys):
                 "fit",
                 "--W",
                 "20",
-                "--density",
+                "--particle-density",
                 "2500",
                 "--outlet-diameter",
                 "0.1",
@@ -161,7 +174,7 @@ def test_huge_sweeps_are_refused_before_allocating(capsys):
                 "0.04",
                 "--particle-diameter",
                 "0.004",
-                "--density",
+                "--particle-density",
                 "2500",
                 "--format",
                 "png",
@@ -177,7 +190,7 @@ def test_options_take_effect_or_are_refused(capsys, argv, needle):
 
 
 def test_fit_uses_the_given_gravity(capsys):
-    argv = ["fit", "--W", "25", "--density", "2500", "--outlet-diameter", "0.1", "--json"]
+    argv = ["fit", "--W", "25", "--particle-density", "2500", "--outlet-diameter", "0.1", "--json"]
     _, a, _ = run(capsys, *argv)
     _, b, _ = run(capsys, *argv, "--g", "4.0")
     assert json.loads(a)["value"] != json.loads(b)["value"]

@@ -287,7 +287,7 @@ def test_cli_flow_function(capsys, tmp_path):
         "20",
         "--flow-function",
         str(f),
-        "--density",
+        "--bulk-density",
         "1500",
         "--json",
     )
@@ -299,13 +299,21 @@ def test_cli_flow_function(capsys, tmp_path):
     "argv, needle",
     [
         (["--delta", "0", "--phi-w", "10", "--alpha", "20"], "delta"),
-        (["--delta", "40", "--phi-w", "45", "--alpha", "20"], "phi_w"),
+        (["--delta", "40", "--phi-w", "45", "--alpha", "20"], "--phi-w (wall friction angle)"),
+        (
+            ["--delta", "40", "--wall-friction", "1", "--alpha", "20"],
+            "--wall-friction (as the wall friction angle) must lie in [0, delta)",
+        ),
         (["--delta", "40", "--phi-w", "10", "--alpha", "95"], "half-angle"),
         (["--delta", "30", "--phi-w", "19", "--alpha", "35"], "beyond the mass-flow limit"),
-        (["--delta", "30", "--phi-w", "19", "--density", "1500"], "--density applies"),
-        (["--delta", "30", "--phi-w", "19", "--flow-function", "x.toml"], "needs --density"),
+        (["--delta", "30", "--phi-w", "19", "--bulk-density", "1500"], "--bulk-density applies"),
+        (["--delta", "30", "--phi-w", "19", "--flow-function", "x.toml"], "does not exist"),
+        (["--delta", "30", "--phi-w", "19", "--flow-function", "{ff}"], "needs --bulk-density"),
     ],
 )
-def test_cli_bad_input(capsys, argv, needle):
+def test_cli_bad_input(capsys, tmp_path, argv, needle):
+    ff = tmp_path / "ff.toml"
+    ff.write_text("a = 0.4\nb = 120.0\n")
+    argv = [a.replace("{ff}", str(ff)) for a in argv]
     code, out, err = run(capsys, "jenike", *argv)
     assert code == 2 and out == "" and needle in err and len(err.strip().splitlines()) == 1

@@ -178,7 +178,7 @@ def test_cli_sweep_over_alpha_and_wall_friction(tmp_path, capsys):
             "0.3",
             "--alpha",
             "20,30",
-            "--tan-phi-w",
+            "--wall-friction",
             "0:0.2:2",
             "--geometry",
             "wedge",
@@ -191,7 +191,7 @@ def test_cli_sweep_over_alpha_and_wall_friction(tmp_path, capsys):
     capsys.readouterr()
     lines = out.read_text().splitlines()
     assert code == 0 and len(lines) == 5 and lines[0].startswith("model,alpha_deg,tan_phi_w")
-    code = main(["rough", "--mu", "0.3", "--alpha", "20,30", "--tan-phi-w", "0.1", "--json"])
+    code = main(["rough", "--mu", "0.3", "--alpha", "20,30", "--wall-friction", "0.1", "--json"])
     _, err = capsys.readouterr()
     assert code == 2 and "--json is for one case" in err
 

@@ -3,7 +3,10 @@ theories to check it against.
 
 Sun & Sundaresan's model (J. Fluid Mech. 682, 2011) in the radial analysis of conical
 (arXiv:1207.1751) and wedge hoppers, beside the hour-glass theory and the Beverloo
-correlation. Geometry is an input: :class:`Cone` or :class:`Wedge`.
+correlation. Geometry is an input: :class:`Cone` or :class:`Wedge`. The thing modelled is
+one :class:`Hopper` and one :class:`Material`, which every theory of
+:mod:`hopperflow.theories` takes (:func:`hopperflow.compare.compare` runs them all);
+:mod:`hopperflow.case` reads them from a TOML case file.
 
 Glossary: ``mu`` particle friction coefficient; ``r`` = r/r0 radius over the
 free-fall-arch radius; ``r1`` top-surface radius over r0; ``phi`` solids
@@ -15,6 +18,7 @@ coefficient; ``mu_b`` bulk friction; ``K`` = sigma_thth/sigma_rr;
 """
 
 from .discharge import arch_radius, beverloo_coefficient, beverloo_rate, discharge_rate
+from .domain import Hopper, Material
 from .errors import ExtrapolationWarning, InputError, SolverError, UnboundedFlowWarning
 from .geometry import Cone, Wedge
 from .materials.sun_sundaresan import (
@@ -44,8 +48,10 @@ __all__ = [
     "R1_DEFAULT",
     "Cone",
     "ExtrapolationWarning",
+    "Hopper",
     "InputError",
     "K_from_friction_angle",
+    "Material",
     "RadialSolution",
     "SolverError",
     "SunSundaresanParameters",

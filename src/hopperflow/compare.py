@@ -1,8 +1,9 @@
 """Every hopper theory on one hopper: W and Beverloo's C side by side.
 
-For one hopper (cone or wedge, half-angle, outlet) and one material (particle density,
-friction coefficient, diameter), :func:`compare` evaluates each theory that applies
-and reduces its rate to Beverloo's coefficient with the same bulk density its W used,
+For one :class:`~hopperflow.domain.Hopper` and one :class:`~hopperflow.domain.Material`,
+:func:`compare` runs down the table :data:`hopperflow.theories.THEORIES`, evaluates each
+theory that applies and reduces its rate to Beverloo's coefficient with the same bulk
+density its W used,
 
 .. math::  C = \\frac{W}{\\rho_b\\sqrt g\\,(D_o - k d)^{5/2}}\\ \\text{(cone)},\\qquad
            C = \\frac{W}{\\rho_b\\sqrt g\\,L\\,(B - k d)^{3/2}}\\ \\text{(wedge)},
@@ -13,435 +14,223 @@ available for the inputs are left out with the reason, never approximated.
 
 from __future__ import annotations
 
-import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _validate, correlations
-from .discharge import BEVERLOO_K, G_STANDARD, discharge_rate, outlet_size
-from .errors import InputError, SolverError, UnboundedFlowWarning
-from .geometry import resolve as resolve_geometry
-from .materials.mu_i import JOP_2006_GLASS_BEADS
-from .materials.sun_sundaresan import sun_sundaresan_parameters
-from .radial import MODELS, R1_DEFAULT, flow_rate
-from .radial import mu_i as mu_i_model
-
-#: The theories :func:`compare` knows, in the order they are reported.
-THEORIES = (
-    "nsd",
-    "no-nsd",
-    "hgt",
-    "hgt-delta",
-    "rough-nsd",
-    "rough-no-nsd",
-    "mu-i",
-    "beverloo",
-    "rose-tanaka",
-    "brown-richards",
-    "continuum",
-    "dem",
-)
-
-
-@dataclass(frozen=True)
-class Theory:
-    """One theory's rate: ``W`` [kg/s], ``C`` [-] and what it assumed."""
-
-    W: float
-    C: float
-    notes: tuple[str, ...] = ()
-    C_err: float | None = None  # a measurement's standard error (DEM)
+from ._names import source
+from .domain import Hopper, Material
+from .errors import InputError
+from .theories import THEORIES, NotApplicable, Prediction, resolve
 
 
 @dataclass(frozen=True)
 class Comparison:
+    """The predictions of every theory that applies (``theories``, by name, in the
+    order of :data:`~hopperflow.theories.THEORIES`; DEM runs as ``dem``, ``dem-2``, ...),
+    the reason for each that does not (``left_out``) and the resolved ``inputs``."""
+
     inputs: dict
-    theories: dict[str, Theory]
+    theories: dict[str, Prediction]
     left_out: dict[str, str] = field(default_factory=dict)
+    hopper: Hopper | None = None
+    material: Material | None = None
 
     def to_dict(self) -> dict:
         return {
             "inputs": self.inputs,
-            "theories": {
-                k: {"W": t.W, "C": t.C, "notes": list(t.notes)}
-                | ({} if t.C_err is None else {"C_err": t.C_err})
-                for k, t in self.theories.items()
-            },
+            "theories": {k: t.to_dict() for k, t in self.theories.items()},
             "left_out": dict(self.left_out),
         }
 
 
-def _c_scale(bulk_density, size, particle_diameter, k, g, geometry):
-    """``rho_b sqrt(g) (size - k d)^(m + 1/2)`` times the extent: C = W / this."""
-    return (
-        correlations.beverloo_core(
-            bulk_density, size, particle_diameter, 1.0, k, g, geometry.m + 0.5, geometry.outlet_name
-        )
-        * geometry.extent
-    )
-
-
 def compare(
-    mu,
-    alpha_deg,
-    particle_diameter,
-    density,
-    geometry="cone",
-    outlet_diameter=None,
-    outlet_width=None,
-    length=None,
-    phi=None,
-    r1=R1_DEFAULT,
-    delta_deg=None,
-    beta_d_deg=correlations.BETA_D_DEFAULT,
-    k=BEVERLOO_K,
-    g=G_STANDARD,
-    tan_phi_w=None,
-    dem=None,
+    hopper: Hopper,
+    material: Material,
+    *,
     continuum: bool = False,
+    dem: Sequence | None = None,
+    theories: Sequence[str] | None = None,
 ) -> Comparison:
     """W and C of every theory that applies, for one hopper and one material.
 
+    A loop over :data:`hopperflow.theories.THEORIES`: each theory that applies is
+    predicted; each that does not is left out with the reason, never approximated. The
+    comparison fills in what the paper it starts from leaves open where the inputs do not
+    give it: ``r1 = 10`` and the solids fraction ``phi_c(mu)`` (Sun & Sundaresan 2011).
+
     Parameters
     ----------
-    mu : float
-        Particle friction coefficient [-] (the microstructural model's input).
-    alpha_deg : float
-        Hopper half-angle [deg].
-    particle_diameter : float
-        [m]; sets Beverloo's empty annulus and mu(I)'s ``d/r0``.
-    density : float
-        Particle density [kg/m^3]; ``rho_b = phi rho_p``.
-    geometry : 'cone' or 'wedge'
-    outlet_diameter, outlet_width, length : float
-        The cone's outlet diameter, or the wedge's slot width and length [m].
-    phi : float, optional
-        Solids volume fraction; default ``phi_c(mu)`` of Sun & Sundaresan (2011).
-    r1 : float
-        Top radius over the arch radius of the radial theories.
-    delta_deg : float, optional
-        Effective angle of internal friction for HGT with Mohr-Coulomb K (``hgt-delta``;
-        left out without it).
-    beta_d_deg, k, g : float
-        Rose & Tanaka's stagnant-zone angle (45), Beverloo's k (1.5), gravity.
-    tan_phi_w : float, optional
-        Wall friction coefficient for the rough-wall theories (left out without it): W from
-        the slice balance, the perturbation estimate and the spread in the notes.
-    dem : sequence of DEMResult, optional
-        DEM runs of this hopper and material (:func:`hopperflow.dem.run` or
-        :func:`hopperflow.dem.load`): each is reported as measured (``dem``, ``dem-2``, ...)
-        with its C from its own measured bulk density; a run of another hopper or material
-        is refused.
+    hopper : Hopper
+        Needs its outlet (and a wedge its slot length, W being in kg/s).
+    material : Material
+        Needs its particle diameter [m] (Beverloo's empty annulus, mu(I)'s ``d/r0``) and a
+        density (``rho_b = phi rho_p``); the theories say what more they need.
     continuum : bool
-        Add the 2-D mu(I) finite-element solve (:mod:`hopperflow.continuum`, the continuum
-        extra on Python >= 3.12) of this hopper, its walls' top at ``r1`` on the axis, no-slip
-        walls (Coulomb with ``tan_phi_w``), W at the default ``eta_min`` with the
-        extrapolation to 0 in the notes. A few seconds; left out with the reason when the
-        extra is missing.
+        Add the 2-D mu(I) finite-element solve (a few seconds; the continuum extra).
+    dem : sequence of DEMResult, optional
+        DEM runs of this hopper and material (:func:`hopperflow.dem.load`), each a row.
+    theories : sequence of str, optional
+        The names to evaluate (default: all of the table).
+
+    Examples
+    --------
+    >>> from hopperflow import Hopper, Material
+    >>> c = compare(Hopper.cone(30.0, outlet_diameter=0.032),
+    ...             Material(particle_diameter=0.004, particle_density=2500.0,
+    ...                      particle_friction=0.3), theories=["nsd", "beverloo"])
+    >>> round(c.theories["nsd"].C, 4), c.inputs["r1"]
+    (2.6423, 10.0)
     """
-    name = geometry if isinstance(geometry, str) else resolve_geometry(geometry).name
-    geo = resolve_geometry(name, alpha_deg)
-    if length is not None:
-        if not geo.per_length:
-            raise InputError("length is the slot length of a wedge; a cone has none")
-        geo = type(geo)(geo.half_angle_deg, length=length)
-    elif geo.per_length:
-        raise InputError("a wedge needs its slot length (length / --length) for W in kg/s")
-    size = float(outlet_size(geo, outlet_diameter, outlet_width))
-    d = float(_validate.as_finite("particle diameter", particle_diameter))
-    if d <= 0:
-        raise InputError(f"particle diameter must be > 0 m; got {particle_diameter!r}")
-    rho_p = float(_validate.positive("density", density, " kg/m^3"))
-    g = float(_validate.positive("g", g, " m/s^2"))
-    params = sun_sundaresan_parameters(mu)
-    phi = float(params.phi_c) if phi is None else phi
-    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
-    rho_b = rho_p * phi
-    scale = float(_c_scale(rho_b, size, d, k, g, geo))
-    r0 = float(geo.arch_radius(size))
-    outlet = {geo.outlet_option: size}
-    theories: dict[str, Theory] = {}
+    hopper, material = resolve(hopper, material)
+    _check(hopper, material)
+    names = list(THEORIES) if theories is None else list(theories)
+    for n in names:
+        if n not in THEORIES:
+            raise InputError(f"unknown theory {n!r}; allowed: " + ", ".join(THEORIES))
+    predictions: dict[str, Prediction] = {}
     left_out: dict[str, str] = {}
-    common = (f"rho_b = phi rho_p = {rho_b:.5g} kg/m^3", f"C with k = {k:g}")
+    for n in names:
+        entry = THEORIES[n]
+        if entry.opt_in and not (continuum and n == "continuum"):
+            left_out[n] = f"not asked for ({source(n)}: {entry.opt_in})"
+            continue
+        runs = list(dem or ()) if "run" in entry.options else [None]
+        for i, run in enumerate(runs or [None]):
+            options = {"run": run} if "run" in entry.options else {}
+            row = n if i == 0 else f"{n}-{i + 1}"
+            why = entry.reason(hopper, material, **options)
+            if why is None:
+                try:
+                    predictions[row] = entry.predict(hopper, material, **options)
+                    continue
+                except NotApplicable as exc:
+                    why = str(exc)
+            left_out[row] = why
+    return Comparison(_inputs(hopper, material), predictions, left_out, hopper, material)
 
-    def radial(name, V, notes):
-        W = float(discharge_rate(V, rho_p, phi, g=g, geometry=geo, **outlet))
-        theories[name] = Theory(W, W / scale, (*notes, *common))
 
-    smooth = ("smooth walls, gravity along -r", f"r1 = {r1:g}")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", UnboundedFlowWarning)
-        for model in MODELS:
-            V = float(flow_rate(mu, model, r1=r1, geometry=geo))
-            extra = ("K: arithmetic mean of the NSD profile",) if model == "hgt" else ()
-            radial(model, V, (*smooth, *extra, MODELS[model].description))
-    for w in caught:
-        for model in MODELS:
-            theories[model] = Theory(
-                theories[model].W, theories[model].C, (*theories[model].notes, str(w.message))
+def _check(hopper: Hopper, material: Material) -> None:
+    """What every rate and C of a comparison needs."""
+    if hopper.outlet is None:
+        raise InputError(
+            f"a comparison needs the outlet: give {source('outlet_diameter')} (a cone) or "
+            f"{source('outlet_width')} (a wedge)"
+        )
+    if material.particle_diameter is None:
+        raise InputError(
+            f"a comparison needs the particle diameter ({source('particle_diameter')})"
+        )
+    if material.bulk_density is None:
+        have = material.particle_density is not None or material.bulk_density is not None
+        raise InputError(
+            "a comparison needs the bulk density: give "
+            + (
+                f"{source('solids_fraction')}, or {source('particle_friction')} for phi_c(mu)"
+                if have
+                else f"{source('particle_density')} or {source('bulk_density')}"
             )
-    if delta_deg is None:
-        left_out["hgt-delta"] = "needs the effective angle of internal friction (delta)"
-    else:
-        W, V = correlations.hgt_delta(rho_b, size, delta_deg, geo, r1=r1, g=g)
-        theories["hgt-delta"] = Theory(
-            float(W), float(W) / scale, (*smooth, f"K from delta = {delta_deg:g} deg", *common)
         )
-    if tan_phi_w is None:
-        for rough in ("rough-nsd", "rough-no-nsd"):
-            left_out[rough] = "needs the wall friction (tan_phi_w)"
-    else:
-        from .stress_field import rough_wall
+    if hopper.geometry.per_length and hopper.slot_length is None:
+        raise InputError(f"a wedge needs its slot length ({source('slot_length')}) for W in kg/s")
 
-        res = rough_wall.rough(
-            mu, alpha_deg, tan_phi_w, ("nsd", "no-nsd"), geo.name, "vertical", r1
-        )
-        for model, m in res.items():
-            Vb = m["methods"]["slice"]["V_hat"]
-            Va = m["methods"]["perturbation"]["V_hat"]
-            Wa = float(discharge_rate(Va, rho_p, phi, g=g, geometry=geo, **outlet))
-            radial(
-                f"rough-{model}",
-                Vb,
-                (
-                    f"wall friction tan(phi_w) = {tan_phi_w:g}, vertical gravity, r1 = {r1:g}",
-                    "W from the slice balance; the perturbation gives "
-                    f"W = {Wa:.5g} kg/s (C = {Wa / scale:.4f}), spread {m['spread']:.1%}",
-                    f"wall/mean velocity {m['wall_velocity_ratio']:.3f}",
-                ),
-            )
-    d_over_r0 = d / r0
-    try:
-        sol = mu_i_model.solve(d_over_r0, r1=r1, geometry=geo, phi=phi)
-        radial(
-            "mu-i",
-            sol.V_hat,
-            (*smooth, f"{JOP_2006_GLASS_BEADS.name}", f"d/r0 = {d_over_r0:.4g}"),
-        )
-    except InputError as exc:
-        left_out["mu-i"] = str(exc)
-    if geo.per_length:
-        W = float(correlations.beverloo_slot(rho_b, size, geo.length, d, k=k, g=g))
-        theories["beverloo"] = Theory(
-            W, W / scale, ("slot form, C = 0.58 (circular value)", *common)
-        )
-        left_out["rose-tanaka"] = "a hopper factor for conical hoppers; not for slots"
-        left_out["brown-richards"] = "the minimum-energy rate given here is for cones"
-    else:
-        W = float(correlations.beverloo(rho_b, size, d, k=k, g=g))
-        theories["beverloo"] = Theory(W, W / scale, ("flat-bottomed bin, C = 0.58", *common))
-        W = float(correlations.rose_tanaka(rho_b, size, alpha_deg, d, beta_d_deg, k=k, g=g))
-        theories["rose-tanaka"] = Theory(
-            W, W / scale, (f"beta_d = {beta_d_deg:g} deg", "hopper factor times Beverloo", *common)
-        )
-        W = float(correlations.brown_richards(rho_b, size, alpha_deg, g=g))
-        theories["brown-richards"] = Theory(
-            W, W / scale, ("minimum energy, arch on the outlet, no empty annulus", *common)
-        )
-    if not continuum:
-        left_out["continuum"] = "not asked for (--continuum: a 2-D finite-element solve)"
-    else:
-        from . import continuum as cont
 
-        if not cont.available():
-            left_out["continuum"] = (
-                'needs Python >= 3.12 and the continuum extra: pip install "hopperflow[continuum]"'
-            )
-        else:
-            try:
-                theories["continuum"] = _continuum_theory(
-                    geo, size, d, rho_p, phi, r0, r1, tan_phi_w, g, scale, k
-                )
-            except SolverError as exc:
-                left_out["continuum"] = f"the 2-D solve did not converge: {exc}"
-    if not dem:
-        left_out["dem"] = "no DEM run given (--dem DIR)"
-    for i, run in enumerate(dem or ()):
-        theories["dem" if i == 0 else f"dem-{i + 1}"] = _dem_theory(
-            run, mu, geo, size, d, scale / rho_b, r1
-        )
-    ordered = {k2: theories[k2] for k2 in THEORIES if k2 in theories}
-    ordered.update({k2: t for k2, t in theories.items() if k2.startswith("dem-")})
-    inputs = {
-        "mu": mu,
+def _inputs(hopper: Hopper, material: Material) -> dict:
+    """The resolved inputs, under the keys of earlier versions, and the case they make."""
+    from .case import to_case
+    from .correlations import BETA_D_DEFAULT
+
+    geo = hopper.geometry
+    beta = material.stagnant_zone_angle_deg
+    return {
+        "mu": material.mu,
         "geometry": geo.name,
         "alpha_deg": geo.half_angle_deg,
-        geo.outlet_option: size,
-        "length": geo.length if geo.per_length else None,
-        "particle_diameter": d,
-        "density": rho_p,
-        "phi": phi,
-        "bulk_density": rho_b,
-        "r1": r1,
-        "r0": r0,
-        "delta_deg": delta_deg,
-        "beta_d_deg": beta_d_deg,
-        "k": k,
-        "g": g,
-        "tan_phi_w": tan_phi_w,
+        geo.outlet_option: hopper.outlet,
+        "length": hopper.slot_length,
+        "particle_diameter": material.particle_diameter,
+        "density": material.particle_density,
+        "phi": material.solids_fraction,
+        "bulk_density": material.bulk_density,
+        "r1": hopper.r1,
+        "r1_axis": hopper.r1_axis,
+        "fill_height": hopper.fill_height,
+        "r0": hopper.r0,
+        "delta_deg": material.delta_deg,
+        "beta_d_deg": BETA_D_DEFAULT if beta is None else beta,
+        "k": material.beverloo_k,
+        "g": hopper.g,
+        "tan_phi_w": hopper.wall_friction,
+        "case": to_case(hopper, material),
     }
-    return Comparison(inputs, ordered, left_out)
 
 
-def _continuum_theory(geo, size, d, rho_p, phi, r0, r1, tan_phi_w, g, scale, k) -> Theory:
-    import math
-
-    from .continuum import ContinuumInputs, solve
-
-    height = r1 * r0 * math.cos(geo.alpha) - size / 2 / math.tan(geo.alpha)
-    wall = {"wall": "coulomb", "wall_friction": tan_phi_w} if tan_phi_w is not None else {}
-    res = solve(
-        ContinuumInputs(
-            alpha_deg=geo.half_angle_deg, outlet=size, height=height, particle_diameter=d,
-            geometry=geo.name, density=rho_p, phi=phi, g=g, **wall,
-        )
-    )  # fmt: skip
-    W = res.W * (geo.length if geo.per_length else 1.0)
-    ex = res.eta_min_extrapolated
-    notes = (
-        f"2-D mu(I) (Jop et al. 2006 glass beads), {'Coulomb' if wall else 'no-slip'} walls, "
-        f"top at r1 = {r1:g} on the axis (height {height:.4g} m)",
-        f"eta_min = {res.inputs.eta_min:g}; extrapolated to 0: C (k = 0 form) "
-        f"{ex['C']:.4f} against {res.C:.4f}"
-        if ex.get("C") is not None
-        else "no extrapolation",
-        f"{res.dofs} dofs; {res.status}",
-        f"rho_b = phi rho_p; C with k = {k:g}",
-    )
-    return Theory(float(W), float(W / scale), notes)
-
-
-def _dem_theory(run, mu, geo, size, d, scale_per_density, r1) -> Theory:
-    """A DEM run as a row of the comparison, after checking that it is this hopper."""
-    p = run.inputs
-    mine = {
-        "geometry": geo.name,
-        "half-angle": geo.half_angle_deg,
-        "outlet": size,
-        "d": d,
-        "mu": mu,
-    }
-    theirs = {"geometry": p.geometry, "half-angle": p.alpha_deg, "outlet": p.outlet,
-              "d": p.particle_diameter, "mu": p.mu}  # fmt: skip
-    for key, a in mine.items():
-        b = theirs[key]
-        same = a == b if isinstance(a, str) else abs(float(a) - float(b)) <= 1e-9 * abs(float(a))
-        if not same:
-            raise InputError(
-                f"the DEM run is of another hopper or material ({key} {b} against {a} here); "
-                "give runs of the compared hopper"
-            )
-    if run.W is None or run.bulk_density is None:
-        raise InputError(f"the DEM run has no measured rate ({run.status}); run it again")
-    W = run.W if not geo.per_length else run.W / p.slot * geo.length
-    err = run.W_err if not geo.per_length else run.W_err / p.slot * geo.length
-    C = W / (run.bulk_density * scale_per_density)
-    notes = (
-        f"measured: W = {W:.4g} +- {err:.2g} kg/s, C +- {C * err / W:.2g}",
-        f"rho_b = {run.bulk_density:.5g} kg/m^3 measured (phi = {run.phi_bulk:.4f})",
-        f"{p.particles} particles, {p.protocol} protocol, wall friction {p.mu_wall:g}",
-        f"free surface r1/r0 = {run.r1_hat:.3f}"
-        + (
-            f" (the radial theories here are at r1 = {r1:g}: give --r1 {run.r1_hat:.3g} to "
-            "match, or see `dem compare`)"
-            if abs(run.r1_hat - r1) > 0.05 * r1
-            else ""
-        ),
-    )
-    return Theory(float(W), float(C), notes, float(C * err / W))
+def _cell(x, fmt) -> str:
+    return "-" if x is None else format(x, fmt)
 
 
 def format_text(cmp: Comparison) -> str:
     inp = cmp.inputs
-    size_key = "outlet_diameter" if "outlet_diameter" in inp else "outlet_width"
+    h = cmp.hopper
     lines = [
-        f"mu = {inp['mu']:g}, {inp['alpha_deg']:g}-degree {inp['geometry']}, "
-        f"{size_key.replace('_', ' ')} = {inp[size_key]:g} m, d = {inp['particle_diameter']:g} m, "
-        f"rho_p = {inp['density']:g} kg/m^3, phi = {inp['phi']:.4f}",
+        f"mu = {_cell(inp['mu'], 'g')}, {h.describe()}, d = {inp['particle_diameter']:g} m, "
+        f"rho_p = {_cell(inp['density'], 'g')} kg/m^3, phi = {_cell(inp['phi'], '.4f')}, "
+        f"r1 = {h.r1:g} at the wall ({h.r1_axis:.4g} on the axis)",
         f"{'theory':<16}{'W [kg/s]':>14}{'C':>9}  assumptions",
     ]
     for name, t in cmp.theories.items():
-        lines.append(f"{name:<16}{t.W:>14.5g}{t.C:>9.4f}  " + "; ".join(t.notes[:3]))
+        lines.append(
+            f"{name:<16}{_cell(t.W, '>14.5g'):>14}{_cell(t.C, '>9.4f'):>9}  "
+            + "; ".join(t.all_notes[:3])
+        )
     for name, why in cmp.left_out.items():
         lines.append(f"{name:<16}{'-':>14}{'-':>9}  left out: {why}")
     return "\n".join(lines)
 
 
 def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
-    """C of each theory over mu in [0, 1] for the same hopper: the microstructural models
-    and their HGT vary with mu (vectorised); the others do not take mu and keep the value
-    of the comparison (their C does not depend on the bulk density either)."""
+    """C of each theory over mu in [0, 1] for the same hopper: the theories whose entry
+    has a ``C_of_mu`` vary with mu (the microstructural models and their HGT, vectorised;
+    the rough walls on a coarse grid); the others do not take mu and keep the value of the
+    comparison (their C does not depend on the bulk density either). Theories without a
+    rate and DEM runs (a point at one mu) are not curves."""
     mu = np.linspace(0.0, 1.0, 41) if mu_grid is None else np.asarray(mu_grid, dtype=float)
-    inp = cmp.inputs
-    geo = resolve_geometry(inp["geometry"], inp["alpha_deg"])
-    if geo.per_length:
-        geo = type(geo)(geo.half_angle_deg, length=inp["length"])
-    size = inp[geo.outlet_option]
-    scale = float(
-        _c_scale(1.0, size, inp["particle_diameter"], inp["k"], inp["g"], geo)
-    )  # per unit bulk density: C = W / (rho_b * scale)
-    r0 = float(geo.arch_radius(size))
-    factor = geo.flux_factor() * geo.velocity_scale(r0, inp["g"]) * geo.extent / scale
     out = {"mu": mu}
-    rough_mu = np.linspace(float(mu.min()), float(mu.max()), 6)  # a table (~0.4 s) each
     for name, t in cmp.theories.items():
-        if name.startswith("dem"):  # a measurement at one mu: a point, not a curve
+        entry = THEORIES.get(name)
+        if entry is None or name == "dem" or t.C is None:
             continue
-        if name in MODELS:
-            out[name] = factor * np.asarray(flow_rate(mu, name, r1=inp["r1"], geometry=geo))
-        elif name.startswith("rough-"):  # depends on mu too: on a coarser grid
-            from .stress_field import rough_wall
-
-            model = name.removeprefix("rough-")
-            C = []
-            for m in rough_mu:
-                try:
-                    fld = rough_wall.field(
-                        float(m), geo.half_angle_deg, inp["tan_phi_w"], model, geo.name
-                    )
-                    C.append(factor * rough_wall.slice_rate(fld, inp["r1"]))
-                except (InputError, SolverError):  # above that mu's cap: no value
-                    C.append(np.nan)
-            out[name] = np.interp(mu, rough_mu, np.array(C), left=np.nan, right=np.nan)
+        if entry.C_of_mu is not None:
+            out[name] = np.asarray(entry.C_of_mu(cmp.hopper, cmp.material, mu), dtype=float)
         else:
             out[name] = np.full(mu.shape, t.C)
     return out
 
 
 def figure(curves: dict, mu_value: float, points=None):
-    """C against mu for every theory, the compared mu marked; ``points`` are measured
-    ``{label: (mu, C, C_err)}`` (DEM runs), drawn with error bars."""
+    """C against mu for every theory (the styles of its table entry), the compared mu
+    marked; ``points`` are measured ``{label: (mu, C, C_err)}`` (DEM runs), with error
+    bars."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
 
-    from .plotting import FIGURE_WIDTH, MODEL_STYLE, STYLE
+    from .plotting import FIGURE_WIDTH, STYLE
 
-    extra = {
-        "hgt-delta": ("#56B4E9", "-.", r"HGT, K($\delta$)"),
-        "mu-i": ("#CC79A7", "-", r"$\mu(I)$, glass beads"),
-        "beverloo": ("0.2", "-", "Beverloo"),
-        "rough-nsd": ("#0072B2", "-.", "with NSD, rough walls"),
-        "rough-no-nsd": ("#D55E00", "-.", "without NSD, rough walls"),
-        "rose-tanaka": ("#E69F00", "--", "Rose & Tanaka"),
-        "brown-richards": ("0.5", ":", "Brown & Richards"),
-        "continuum": ("#009E73", "--", r"2-D $\mu(I)$ continuum"),
-    }
     with rc_context(STYLE):
         fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
         ax = fig.subplots()
         for name, C in curves.items():
             if name == "mu":
                 continue
-            style = MODEL_STYLE.get(name)
-            if style is None:
-                colour, ls, label = extra.get(name, ("0.4", "-", name))
-                style = {"color": colour, "linestyle": ls, "label": label}
+            entry = THEORIES.get(name)
+            style = entry.style if entry else {"color": "0.4", "linestyle": "-", "label": name}
             ax.plot(curves["mu"], C, **style)
         for label, (m, C, err) in (points or {}).items():
             ax.errorbar([m], [C], yerr=[err], fmt="o", ms=3, color="black", capsize=1.5,
                         elinewidth=0.6, label=label, zorder=5)  # fmt: skip
-        ax.axvline(mu_value, color="0.7", linewidth=0.6)
+        if mu_value is not None:
+            ax.axvline(mu_value, color="0.7", linewidth=0.6)
         ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
         ax.set_ylabel(r"Beverloo coefficient $C$ [-]")
         ax.set_xlim(-0.02, 1.0)
@@ -463,14 +252,15 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     curves = C_against_mu(cmp)
     points = {}
     for name, t in cmp.theories.items():
-        if name.startswith("dem"):
+        if name.split("-")[0] == "dem":
             points[name.upper()] = (cmp.inputs["mu"], t.C, t.C_err)
     fig = figure(curves, cmp.inputs["mu"], points)
     paths = save_figure(fig, out / "compare_C", formats)
     head = ("theory", "W [kg/s]", "C", "assumptions")
-    rows = [(n, f"{t.W:.5g}", f"{t.C:.4f}", "; ".join(t.notes)) for n, t in cmp.theories.items()]
+    rows = [(n, _cell(t.W, ".5g"), _cell(t.C, ".4f"), "; ".join(t.all_notes))
+            for n, t in cmp.theories.items()]  # fmt: skip
     rows += [(n, "-", "-", "left out: " + why) for n, why in cmp.left_out.items()]
-    inputs = ", ".join(f"{k} = {v}" for k, v in cmp.inputs.items() if v is not None)
+    inputs = ", ".join(f"{k} = {v}" for k, v in cmp.inputs.items() if v is not None and k != "case")
     md = ["# hopperflow comparison", "", inputs, "", "| " + " | ".join(head) + " |"]
     md += ["|" + "---|" * len(head)]
     md += ["| " + " | ".join(x.replace("|", "\\|") for x in r) + " |" for r in rows]
@@ -499,4 +289,4 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     return paths
 
 
-__all__ = ["THEORIES", "Comparison", "Theory", "compare", "format_text"]
+__all__ = ["THEORIES", "Comparison", "compare", "format_text"]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate
+from . import _names, _validate
 from .discharge import G_STANDARD, discharge_rate, outlet_size
 from .errors import InputError
 from .geometry import resolve as resolve_geometry
@@ -48,10 +48,12 @@ def _measured(C, W, form, measurement, geometry):
         return "C_small_angle" if form == "small-angle" else "C_exact", float(
             _validate.positive("measured C", C)
         )
-    names = ("density", geometry.outlet_option)
+    names = {"density": "particle_density", geometry.outlet_option: geometry.outlet_option}
     missing = [k for k in names if measurement.get(k) is None]
     if missing:
-        raise InputError("a measured W needs " + " and ".join(missing).replace("_", " "))
+        given = _names.current()  # the command line's spellings, where it called
+        spelled = [given.get(names[k], k.replace("_", " ")) for k in missing]
+        raise InputError("a measured W needs " + " and ".join(spelled))
     return "W", float(_validate.positive("measured W", W, " kg/s"))
 
 

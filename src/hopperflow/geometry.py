@@ -48,6 +48,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _validate
+from ._names import name
 from .errors import InputError
 
 #: Half-angle [deg] of the default geometry (the paper's 30-degree cone).
@@ -62,15 +63,13 @@ BEVERLOO_C = 0.58
 def _half_angle(value) -> float:
     if type(value) is float and 0.0 < value < 90.0:
         return value
-    arr = _validate.as_finite("alpha (hopper half-angle)", value)
+    label = name("half_angle_deg")
+    arr = _validate.as_finite(label, value)
     if arr.ndim:
-        raise InputError(
-            "alpha (hopper half-angle) must be one number in (0, 90) deg; "
-            f"got {_validate._show(value)}"
-        )
+        raise InputError(f"{label} must be one number in (0, 90) deg; got {_validate._show(value)}")
     a = float(arr)
     if not 0.0 < a < 90.0:
-        raise InputError(f"alpha (hopper half-angle) must lie in (0, 90) deg; got {value!r}")
+        raise InputError(f"{label} must lie in (0, 90) deg; got {value!r}")
     return a
 
 

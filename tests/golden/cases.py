@@ -10,7 +10,9 @@ directory); its output is the JSON that the last prints, or the file ``read`` na
 # fmt: off
 MU = ["--mu", "0.3"]
 CONE_HOPPER = ["--alpha", "30", "--outlet-diameter", "0.1"]
-WEDGE_HOPPER = ["--geometry", "wedge", "--alpha", "30", "--outlet-width", "0.1", "--length", "1"]
+WEDGE_HOPPER = [
+    "--geometry", "wedge", "--alpha", "30", "--outlet-width", "0.1", "--slot-length", "1",
+]
 DEM_CONE = [
     "dem", "run", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032",
     "--particle-diameter", "0.004", "--particles", "800", "--time", "0.1",
@@ -21,12 +23,12 @@ DEM_WEDGE = [
     "--geometry", "wedge",
 ]
 CONT_CONE = [
-    "continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05",
+    "continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
     "--particle-diameter", "0.001", "--mesh-size", "0.00083",
 ]
 CONT_WEDGE = [
     "continuum", "--geometry", "wedge", "--alpha", "30", "--outlet-width", "0.02",
-    "--height", "0.05", "--particle-diameter", "0.001", "--mesh-size", "0.00083",
+    "--fill-height", "0.05", "--particle-diameter", "0.001", "--mesh-size", "0.00083",
 ]
 
 CASES = {
@@ -34,20 +36,20 @@ CASES = {
     "solve-default": [["solve", *MU, "--json"]],
     "solve-wedge": [["solve", *MU, "--geometry", "wedge", "--json"]],
     "solve-hgt-delta": [["solve", "--mu", "0.1", "--model", "hgt", "--hgt-delta", "30", "--json"]],
-    "solve-r1-phi": [["solve", "--mu", "1.0", "--r1", "5", "--phi", "0.55", "--json"]],
+    "solve-r1-phi": [["solve", "--mu", "1.0", "--r1", "5", "--solids-fraction", "0.55", "--json"]],
     "solve-hgt-k-wedge": [
         ["solve", *MU, "--model", "hgt", "--hgt-k", "2.5", "--geometry", "wedge", "--json"]
     ],
     # discharge
-    "discharge-cone": [["discharge", *MU, *CONE_HOPPER, "--density", "2500", "--json"]],
-    "discharge-wedge": [["discharge", *MU, *WEDGE_HOPPER, "--density", "2500", "--json"]],
+    "discharge-cone": [["discharge", *MU, *CONE_HOPPER, "--particle-density", "2500", "--json"]],
+    "discharge-wedge": [["discharge", *MU, *WEDGE_HOPPER, "--particle-density", "2500", "--json"]],
     "discharge-annulus": [
         [
             "discharge",
             "--mu",
             "0.5",
             *CONE_HOPPER,
-            "--density",
+            "--particle-density",
             "1500",
             "--particle-diameter",
             "0.004",
@@ -88,7 +90,7 @@ CASES = {
             "fit",
             "--W",
             "20",
-            "--density",
+            "--particle-density",
             "2500",
             "--outlet-diameter",
             "0.1",
@@ -146,7 +148,7 @@ CASES = {
             "20",
             "--flow-function",
             "{tmp}/ff.toml",
-            "--density",
+            "--bulk-density",
             "1500",
             "--json",
         ],
@@ -162,7 +164,7 @@ CASES = {
             "0.032",
             "--particle-diameter",
             "0.004",
-            "--density",
+            "--particle-density",
             "2500",
             "--json",
         ],
@@ -177,11 +179,11 @@ CASES = {
             "wedge",
             "--outlet-width",
             "0.032",
-            "--length",
+            "--slot-length",
             "0.5",
             "--particle-diameter",
             "0.004",
-            "--density",
+            "--particle-density",
             "2500",
             "--json",
         ],
@@ -197,9 +199,9 @@ CASES = {
             "0.05",
             "--particle-diameter",
             "0.002",
-            "--density",
+            "--particle-density",
             "1200",
-            "--phi",
+            "--solids-fraction",
             "0.58",
             "--r1",
             "8",
@@ -211,13 +213,13 @@ CASES = {
             "1.2",
             "--g",
             "9.81",
-            "--tan-phi-w",
+            "--wall-friction",
             "0.2",
             "--json",
         ],
     ],
     # rough
-    "rough-cone": [["rough", *MU, "--alpha", "30", "--tan-phi-w", "0.3", "--json"]],
+    "rough-cone": [["rough", *MU, "--alpha", "30", "--wall-friction", "0.3", "--json"]],
     "rough-wedge": [
         [
             "rough",
@@ -240,7 +242,7 @@ CASES = {
             "0.5",
             "--alpha",
             "20",
-            "--tan-phi-w",
+            "--wall-friction",
             "0.1",
             "--gravity",
             "radial",
@@ -255,7 +257,7 @@ CASES = {
             *MU,
             "--alpha",
             "20,30",
-            "--tan-phi-w",
+            "--wall-friction",
             "0,0.2",
             "--model",
             "no-nsd",
@@ -281,7 +283,7 @@ CASES = {
             "0.032",
             "--particle-diameter",
             "0.004",
-            "--density",
+            "--particle-density",
             "2500",
             "--dem",
             "{tmp}/run",
@@ -293,7 +295,9 @@ CASES = {
     "continuum-wedge-coulomb": [
         [*CONT_WEDGE, "--wall", "coulomb", "--wall-friction", "0.2", "--json"]
     ],
-    "continuum-cone-phi": [[*CONT_CONE, "--phi", "0.55", "--density", "2000", "--json"]],
+    "continuum-cone-phi": [
+        [*CONT_CONE, "--solids-fraction", "0.55", "--particle-density", "2000", "--json"]
+    ],
     "compare-continuum": [
         [
             "compare",
@@ -304,7 +308,7 @@ CASES = {
             "0.02",
             "--particle-diameter",
             "0.001",
-            "--density",
+            "--particle-density",
             "2500",
             "--r1",
             "4",

@@ -20,6 +20,28 @@ VOLATILE = re.compile(
 )
 
 
+#: Keys renamed on purpose, recorded key -> the key now; the value must be the same.
+KEY_RENAMES = {
+    # dem run: a wedge's periodic depth (DEM numerics) is no longer spelled like the
+    # hopper's physical slot length (DEMInputs.slot_length -> periodic_depth)
+    "slot_length": "periodic_depth",
+}
+
+#: Messages reworded on purpose: (recorded text, the text now), replaced in the recorded
+#: strings in turn (every number is still compared). Issue #22: name the option the user
+#: types, not the internal parameter; issue #21: say where r1 is measured (the
+#: continuum's flat top meets the walls at r1 r0; its radial mu(I) flow uses the axis).
+TEXT_CHANGES = (
+    ("needs the wall friction (tan_phi_w)", "needs the wall friction (--wall-friction)"),
+    ("needs the effective angle of internal friction (delta)",
+     "needs the effective angle of internal friction (--delta)"),
+    ("walls, top at r1 = 4 on the axis (height 0.05196 m)",
+     "walls, flat top meeting the walls at r1 = 4 (3.464 on the axis), fill height 0.05196 m"),
+    ("(smooth walls, r1/r0 = 3.37, the same rheology)",
+     "(smooth walls, its top at r1/r0 = 3.37 on the axis, the same rheology)"),
+)  # fmt: skip
+
+
 def available(extra: str) -> bool:
     if extra == "dem":
         from hopperflow import dem
@@ -70,10 +92,11 @@ def differences(old, new, path="", rtol=1e-9, atol=1e-12) -> list[str]:
             return [f"{path}: a dict became {type(new).__name__}"]
         out = []
         for k, v in old.items():
-            if k not in new:
+            now = KEY_RENAMES.get(k, k) if k not in new else k
+            if now not in new:
                 out.append(f"{path}.{k}: missing")
             else:
-                out += differences(v, new[k], f"{path}.{k}", rtol, atol)
+                out += differences(v, new[now], f"{path}.{k}", rtol, atol)
         return out
     if isinstance(old, list):
         if not isinstance(new, list) or len(new) != len(old):
@@ -82,6 +105,9 @@ def differences(old, new, path="", rtol=1e-9, atol=1e-12) -> list[str]:
         for i, (a, b) in enumerate(zip(old, new, strict=True)):
             out += differences(a, b, f"{path}[{i}]", rtol, atol)
         return out
+    if isinstance(old, str):
+        for was, now in TEXT_CHANGES:
+            old = old.replace(was, now)
     if isinstance(old, bool) or old is None or isinstance(old, str):
         return [] if old == new else [f"{path}: {old!r} became {new!r}"]
     if isinstance(old, (int, float)):

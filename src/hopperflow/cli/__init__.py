@@ -70,8 +70,11 @@ def build_parser():
     )
     for module in COMMANDS:
         module.add_parser(sub)
+    from ._options import add_retired
+
     for sp in _commands(parser):  # every command documents the exit status
         sp.epilog = EPILOG
+        add_retired(sp)
     return parser
 
 
@@ -86,9 +89,25 @@ def _commands(parser):
                 yield from _commands(sp)
 
 
+def _spellings(args) -> dict:
+    """How the inputs of this command are spelled in its messages: its options."""
+    from ._common import OPTION_FLAGS
+    from ._options import spellings
+
+    model = {k: flag for k, flag in OPTION_FLAGS.items() if hasattr(args, k)}
+    return {**spellings(args), **model, **getattr(args, "spellings", {})}
+
+
 def _run(argv) -> int:
+    from .._names import given_as
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    with given_as(_spellings(args)):
+        return _dispatch(parser, args)
+
+
+def _dispatch(parser, args) -> int:
     if args.command is None:
         if args.cite:
             from ..citations import bibtex

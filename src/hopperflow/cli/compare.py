@@ -3,104 +3,95 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ._common import add_geometry_option, number, print_json
+from . import _options
+from ._common import print_json
 
 HELP = "W and Beverloo's C from every theory that applies, for one hopper and one material"
+
+FLAGS = (
+    "--mu", "--geometry", "--alpha", "--outlet-diameter", "--outlet-width", "--slot-length",
+    "--particle-diameter", "--particle-density", "--bulk-density", "--solids-fraction",
+    "--r1", "--fill-height", "--delta", "--beta-d", "--beverloo-c", "--beverloo-k", "--g",
+    "--wall-friction", "--phi-w", "--flow-function",
+)  # fmt: skip
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("compare", help=HELP, description=HELP + ".")
-    p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
-    p.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
-    add_geometry_option(p)
-    p.add_argument("--outlet-diameter", type=number, default=None, help="cone outlet [m]")
-    p.add_argument("--outlet-width", type=number, default=None, help="wedge slot width [m]")
-    p.add_argument("--length", type=number, default=None, help="wedge slot length [m]")
-    p.add_argument(
-        "--particle-diameter", type=number, required=True, help="particle diameter d [m]"
-    )
-    p.add_argument("--density", type=number, required=True, help="particle density [kg/m^3]")
-    p.add_argument("--phi", type=number, default=None, help="solids fraction (phi_c(mu))")
-    p.add_argument("--r1", type=number, default=None, help="top radius / arch radius (10)")
-    p.add_argument(
-        "--delta", type=number, default=None, help="internal friction angle [deg] for hgt-delta"
+    _options.add_case(p)
+    _options.add(
+        p,
+        *FLAGS,
+        help={
+            "--wall-friction": "wall friction tan(phi_w): the rough-wall theories, Jenike and "
+            "Coulomb walls in the continuum",
+            "--delta": "effective angle of internal friction [deg]: hgt-delta and Jenike",
+            "--flow-function": "Jenike's critical outlet from a flow function (TOML file)",
+        },
     )
     p.add_argument(
-        "--beta-d",
-        type=number,
-        default=None,
-        help="Rose-Tanaka stagnant-zone angle [deg], cone only (default 45)",
-    )
-    p.add_argument("--beverloo-k", type=number, default=1.5, help="Beverloo k (default 1.5)")
-    p.add_argument("--g", type=number, default=9.80665, help="gravity [m/s^2] (9.80665)")
-    p.add_argument(
-        "--tan-phi-w", type=number, default=None, help="wall friction (rough-wall theories)"
-    )
-    p.add_argument(
-        "--dem", metavar="DIR", nargs="+", default=None, help="DEM run directories (dem run)"
-    )
+        "--dem", metavar="DIR", nargs="+", default=None, type=_options.path_arg,
+        help="DEM run directories (dem run)",
+    )  # fmt: skip
     p.add_argument(
         "--continuum",
         action="store_true",
         help="add the 2-D mu(I) solve (the continuum extra, Python >= 3.12; a few seconds)",
     )
-    p.add_argument("--out", metavar="DIR", default=None, help="also write a figure and report")
+    p.add_argument("--out", metavar="DIR", default=None, type=_options.path_arg,
+                   help="also write a figure and report")  # fmt: skip
     p.add_argument("--format", default=None, help="figure formats with --out (default png,pdf)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(run=run, references=references)
+    p.set_defaults(run=run, references=references, spellings=SPELLINGS)
+
+
+#: How compare's own options are spelled in the reasons it gives.
+SPELLINGS = {"dem": "--dem DIR", "continuum": "--continuum"}
+
+
+REQUIRED = ("half_angle_deg", "outlet", "particle_diameter", ("particle_density", "bulk_density"))
+
+
+def _domain(args):
+    hopper, material, _ = _options.domain_of(args, required=REQUIRED)
+    return hopper, material
 
 
 def references(args) -> list[str]:
-    return [
-        "sun_sundaresan_2011",
-        "sun_sundaresan_2012",
-        "savage_1965",
-        "davidson_nedderman_1973",
-        "jop_2006",
-        "beverloo_1961",
-        "rose_tanaka_1956",
-        "brown_richards_1970",
-        "nedderman_1992",
-    ]
+    """What the theories that would be evaluated cite."""
+    from ..theories import THEORIES, resolve
+
+    hopper, material = resolve(*_domain(args))
+    keys = []
+    for name, entry in THEORIES.items():
+        if name == "continuum" and not args.continuum:
+            continue
+        run = None if not args.dem else True
+        options = {"run": run} if "run" in entry.options else {}
+        if name == "continuum" or entry.reason(hopper, material, **options) is None:
+            keys += [k for k in entry.references if k not in keys]
+    return keys
 
 
 def run(args) -> int:
     from .. import compare as cmp_mod
-    from ..radial import R1_DEFAULT
 
+    if args.format is not None and args.out is None:
+        raise InputError("--format applies with --out (the figure); leave it out")
+    fmts = None
+    if args.out is not None:
+        from .figures import formats
+
+        fmts = formats(args.format or "png,pdf")
+    hopper, material = _domain(args)
+    if material.stagnant_zone_angle_deg is not None and not hopper.geometry.axisymmetric:
+        raise InputError("--beta-d is Rose & Tanaka's cone factor; a wedge does not use it")
     dem_runs = None
     if args.dem:
         from ..dem import load
 
         dem_runs = [load(d) for d in args.dem]
-    fmts = None
-    if args.format is not None and args.out is None:
-        raise InputError("--format applies with --out (the figure); leave it out")
-    if args.beta_d is not None and args.geometry == "wedge":
-        raise InputError("--beta-d is Rose & Tanaka's cone factor; a wedge does not use it")
-    if args.out is not None:
-        from .figures import formats
-
-        fmts = formats(args.format or "png,pdf")
-    c = cmp_mod.compare(
-        args.mu,
-        args.alpha,
-        args.particle_diameter,
-        args.density,
-        args.geometry,
-        args.outlet_diameter,
-        args.outlet_width,
-        args.length,
-        args.phi,
-        R1_DEFAULT if args.r1 is None else args.r1,
-        args.delta,
-        45.0 if args.beta_d is None else args.beta_d,
-        args.beverloo_k,
-        args.g,
-        args.tan_phi_w,
-        dem_runs,
-        args.continuum,
-    )
+    c = cmp_mod.compare(hopper, material, continuum=args.continuum, dem=dem_runs)
     written = cmp_mod.write_report(c, args.out, fmts) if args.out is not None else []
     if args.json:
         print_json({**c.to_dict(), "written": [str(p) for p in written]})

@@ -5,34 +5,33 @@ from __future__ import annotations
 import sys
 
 from ..errors import InputError
-from ._common import number, outlet_of, print_json
+from . import _options
+from ._common import number, print_json
 
 HELP = "the 2-D continuum hopper: steady mu(I) discharge on FEniCSx (Python >= 3.12 extra)"
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("continuum", help=HELP, description=HELP + ".")
+    _options.add_case(p)
+    _options.add(
+        p, "--geometry", "--alpha", "--outlet-diameter", "--outlet-width", "--fill-height",
+        "--r1", "--particle-diameter", "--particle-density", "--solids-fraction",
+        "--wall-friction", "--phi-w", "--g",
+        help={
+            "--fill-height": "the material's (and the walls') top above the outlet [m]",
+            "--r1": "or where that top meets the walls, over the arch radius r0",
+            "--particle-density": "grain density [kg/m^3] (default 2500)",
+            "--solids-fraction": "solids fraction (default 0.6)",
+            "--wall-friction": "Coulomb wall friction tan(phi_w) (default: none, no-slip walls)",
+        },
+    )  # fmt: skip
     p.add_argument(
-        "--geometry", default=None, metavar="{cone,wedge}", help="default from the outlet option"
-    )
-    p.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
-    o = p.add_mutually_exclusive_group(required=True)
-    o.add_argument("--outlet-diameter", type=number, help="outlet diameter of a cone [m]")
-    o.add_argument("--outlet-width", type=number, help="slot width of a wedge [m]")
-    p.add_argument("--height", type=number, required=True, help="wall height above the outlet [m]")
-    p.add_argument("--particle-diameter", type=number, required=True, help="grain diameter d [m]")
+        "--wall", default=None, metavar="{no-slip,coulomb}",
+        help="wall (default: coulomb with a wall friction, else no-slip)",
+    )  # fmt: skip
     p.add_argument(
-        "--density", type=number, default=2500.0, help="grain density [kg/m^3] (default 2500)"
-    )
-    p.add_argument("--phi", type=number, default=0.6, help="solids fraction (default 0.6)")
-    p.add_argument(
-        "--wall", default="no-slip", metavar="{no-slip,coulomb}", help="wall (default no-slip)"
-    )
-    p.add_argument(
-        "--wall-friction", type=number, default=None, help="Coulomb wall friction (none)"
-    )
-    p.add_argument(
-        "--surcharge", type=number, default=0.0, help="top normal stress [Pa] (default 0)"
+        "--surcharge", type=number, default=None, help="top normal stress [Pa] (default 0)"
     )
     p.add_argument(
         "--mesh-size",
@@ -40,7 +39,8 @@ def add_parser(sub) -> None:
         default=None,
         help="element size at the outlet [m] (default: the outlet's half-width / 24)",
     )
-    p.add_argument("--out", metavar="DIR", default=None, help="write result, fields, figures")
+    p.add_argument("--out", metavar="DIR", default=None, type=_options.path_arg,
+                   help="write result, fields, figures")  # fmt: skip
     p.add_argument("--no-fields", action="store_true", help="with --out: no ParaView fields")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(run=run, references=references)
@@ -50,23 +50,21 @@ def references(args) -> list[str]:
     return ["jop_2006", "staron_2012", "barker_2015", "dolfinx_2023"]
 
 
+REQUIRED = ("half_angle_deg", "outlet", ("fill_height", "r1"), "particle_diameter")
+NUMERICS = ("wall", "surcharge", "mesh_size")
+
+
 def inputs_of(args):
+    """The continuum inputs, the hopper, the material and the numerics given."""
     from ..continuum import ContinuumInputs
 
-    geometry, outlet = outlet_of(args)
-    return ContinuumInputs(
-        alpha_deg=args.alpha,
-        outlet=outlet,
-        height=args.height,
-        particle_diameter=args.particle_diameter,
-        geometry=geometry,
-        density=args.density,
-        phi=args.phi,
-        wall=args.wall,
-        wall_friction=args.wall_friction,
-        surcharge=args.surcharge,
-        mesh_size=args.mesh_size,
-    )
+    hopper, material, extras = _options.domain_of(args, required=REQUIRED)
+    numerics = dict(extras.get("continuum", {}))
+    numerics.update({k: getattr(args, k) for k in NUMERICS if getattr(args, k) is not None})
+    if args.wall == "no-slip" and args.wall_friction is not None:
+        raise InputError("--wall-friction applies to a Coulomb wall (--wall coulomb)")
+    inputs = ContinuumInputs.from_domain(hopper, material, **numerics)
+    return inputs, hopper, material, numerics
 
 
 def _stage_line(st) -> None:
@@ -89,7 +87,7 @@ def run(args) -> int:
     from .. import continuum
     from ..continuum._engine import modules
 
-    inputs = inputs_of(args)
+    inputs, hopper, material, numerics = inputs_of(args)
     if args.out is not None:
         from pathlib import Path
 
@@ -104,14 +102,20 @@ def run(args) -> int:
     if MPI.COMM_WORLD.rank != 0:
         return 0  # under mpiexec only rank 0 reports
     if args.json:
-        print_json(res.to_json())
+        from ..case import to_case
+
+        data = res.to_json()
+        data["inputs"]["case"] = to_case(hopper, material, {"continuum": numerics})
+        print_json(data)
         return 0
     P = res.inputs
     unit = "kg/(s m)" if P.geometry == "wedge" else "kg/s"
     ex = res.eta_min_extrapolated
+    h = P.hopper
     print(
         f"continuum mu(I): {P.alpha_deg:g}-degree {P.geometry}, outlet {P.outlet:g} m, "
-        f"height {P.height:g} m, d = {P.particle_diameter:g} m, {P.wall} walls"
+        f"fill height {P.height:g} m (its top meets the walls at r1 = {h.r1:.4g}, crosses the "
+        f"axis at {h.r1_axis:.4g}), d = {P.particle_diameter:g} m, {P.wall} walls"
     )
     print(f"W = {res.W:.5g} {unit}, C = {res.C:.4f} at eta_min = {P.eta_min:g} ({res.status})")
     if ex.get("W") is not None:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import sys
 
 from ..errors import InputError
-from ._common import Parser, number, outlet_of, print_json
+from . import _options
+from ._common import Parser, number, print_json
 
 HELP = "run the hopper in DEM (LAMMPS, the dem extra) and compare runs with the models"
 
@@ -25,57 +26,36 @@ def add_parser(sub) -> None:
         "discharge with recycling) and measure W with its error, Beverloo's C and the "
         "radial profiles. Runs unchanged under `mpiexec -n N`.",
     )
-    r.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
-    r.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
-    o = r.add_mutually_exclusive_group(required=True)
-    o.add_argument("--outlet-diameter", type=number, help="outlet diameter of a cone [m]")
-    o.add_argument("--outlet-width", type=number, help="slot width of a wedge [m]")
-    r.add_argument("--particle-diameter", type=number, required=True, help="d [m]")
-    r.add_argument(
-        "--geometry", default=None, metavar="{cone,wedge}", help="default from the outlet option"
-    )
-    r.add_argument("--particles", type=int, default=3000, help="number of particles (default 3000)")
-    r.add_argument(
-        "--time", type=number, default=0.5, help="simulated discharge time [s] (default 0.5)"
-    )
-    r.add_argument(
-        "--protocol",
-        default="rain",
-        metavar="{rain,periodic,drain}",
-        help="what happens to discharged particles (default rain)",
-    )
-    r.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    r.add_argument(
-        "--size-spread", type=number, default=0.0, help="diameters uniform in d(1 +- s) (default 0)"
-    )
-    r.add_argument(
-        "--density", type=number, default=2500.0, help="particle density [kg/m^3] (default 2500)"
-    )
-    r.add_argument("--youngs-modulus", type=number, default=5e6, help="E [Pa] (default 5e6)")
-    r.add_argument("--poisson-ratio", type=number, default=0.3, help="nu (default 0.3)")
-    r.add_argument("--restitution", type=number, default=0.5, help="restitution (default 0.5)")
-    r.add_argument("--wall-friction", type=number, default=None, help="wall friction (default mu)")
-    r.add_argument(
-        "--timestep", type=number, default=None, help="[s] (default: Hertz contact time / 15)"
-    )
-    r.add_argument(
-        "--height", type=number, default=None, help="wall height [m] (default: from the count)"
-    )
-    r.add_argument(
-        "--slot-length", type=number, default=None, help="wedge's periodic depth [m] (default 8 d)"
-    )
-    r.add_argument("--out", metavar="DIR", required=True, help="run directory")
+    _options.add_case(r)
+    _options.add(
+        r, "--mu", "--alpha", "--outlet-diameter", "--outlet-width", "--particle-diameter",
+        "--geometry", "--particle-density", "--wall-friction", "--phi-w", "--slot-length",
+        "--beverloo-k", "--g",
+        help={
+            "--particle-density": "particle density [kg/m^3] (default 2500)",
+            "--wall-friction": "particle-wall friction (default mu)",
+            "--slot-length": "a wedge's physical slot length [m]: W is also given for it (the "
+            "run is periodic over --periodic-depth)",
+            "--beverloo-k": "Beverloo k of the run's C (default 1.5)",
+        },
+    )  # fmt: skip
+    for flag, kind, text in NUMERIC_OPTIONS:
+        r.add_argument(flag, type=kind, default=None, help=text)
+    r.add_argument("--out", metavar="DIR", required=True, type=_options.path_arg,
+                   help="run directory")  # fmt: skip
     r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    r.set_defaults(run=run, references=references)
+    r.set_defaults(run=run, references=references, command_path=["dem", "run"])
     c = dsub.add_parser(
         "compare",
         help="draw DEM runs beside the NSD, no-NSD, HGT and rough-wall predictions",
         description="Overlay the DEM profiles and C of one or more run directories on the "
         "models, each evaluated at the run's own measured free-surface radius.",
     )
-    c.add_argument("dirs", nargs="+", metavar="DIR", help="run directories of `dem run`")
-    c.add_argument("--out", metavar="FIG", default=None, help="figure file (.png/.pdf/.svg)")
+    c.add_argument("dirs", nargs="+", metavar="DIR", type=_options.path_arg,
+                   help="run directories of `dem run`")  # fmt: skip
+    c.add_argument("--out", metavar="FIG", default=None, type=_options.path_arg,
+                   help="figure file (.png/.pdf/.svg)")  # fmt: skip
     c.add_argument("--no-rough", action="store_true", help="leave out the rough-wall models")
     c.add_argument("--json", action="store_true", help="print the C table as JSON")
     c.set_defaults(run=compare, references=compare_references)
@@ -95,30 +75,51 @@ def compare_references(args) -> list[str]:
     return ["sun_sundaresan_2011", "sun_sundaresan_2012", "lammps_2022", "beverloo_1961"]
 
 
+#: The numerics of a run: (option, type, help); their defaults are DEMInputs' (a case
+#: file's [dem] table gives them too).
+NUMERIC_OPTIONS = (
+    ("--particles", int, "number of particles (default 3000)"),
+    ("--time", number, "simulated discharge time [s] (default 0.5)"),
+    ("--protocol", str, "what happens to discharged particles: rain, periodic, drain "
+     "(default rain)"),
+    ("--seed", int, "random seed (default 1)"),
+    ("--size-spread", number, "diameters uniform in d(1 +- s) (default 0)"),
+    ("--youngs-modulus", number, "E [Pa] (default 5e6)"),
+    ("--poisson-ratio", number, "nu (default 0.3)"),
+    ("--restitution", number, "restitution (default 0.5)"),
+    ("--timestep", number, "[s] (default: Hertz contact time / 15)"),
+    ("--wall-height", number, "height of the simulated walls [m] (default: from the count)"),
+    ("--periodic-depth", number, "a wedge's periodic depth [m] (default 8 d)"),
+)  # fmt: skip
+#: The DEMInputs field of each numeric option (where the names differ).
+FIELD = {"wall_height": "height"}
+REQUIRED = ("particle_friction", "half_angle_deg", "outlet", "particle_diameter")
+
+
 def inputs_of(args):
+    """The run's inputs, and the hopper, material and numerics they were built from."""
     from ..dem import DEMInputs
 
-    geometry, outlet = outlet_of(args)
-    return DEMInputs(
-        mu=args.mu,
-        alpha_deg=args.alpha,
-        outlet=outlet,
-        particle_diameter=args.particle_diameter,
-        geometry=geometry,
-        particles=args.particles,
-        time=args.time,
-        protocol=args.protocol,
-        seed=args.seed,
-        size_spread=args.size_spread,
-        density=args.density,
-        youngs_modulus=args.youngs_modulus,
-        poisson_ratio=args.poisson_ratio,
-        restitution=args.restitution,
-        wall_friction=args.wall_friction,
-        timestep=args.timestep,
-        height=args.height,
-        slot_length=args.slot_length,
-    )
+    hopper, material, extras = _options.domain_of(args, required=REQUIRED)
+    numerics = dict(extras.get("dem", {}))
+    for flag, _, _ in NUMERIC_OPTIONS:
+        dest = flag.lstrip("-").replace("-", "_")
+        if getattr(args, dest) is not None:
+            numerics[FIELD.get(dest, dest)] = getattr(args, dest)
+    return DEMInputs.from_domain(hopper, material, **numerics), hopper, material, numerics
+
+
+def _hopper_rate(result, hopper) -> dict:
+    """A wedge's rate per unit length and for the hopper's slot length, where it has one."""
+    if hopper.geometry.axisymmetric or result.W_per_length is None:
+        return {}
+    out = {"W_per_length": result.W_per_length}
+    if hopper.slot_length is not None:
+        L = hopper.slot_length
+        out.update(
+            slot_length=L, W=result.W_per_length * L, W_err=result.W_err / result.inputs.slot * L
+        )
+    return {"hopper": out}
 
 
 class _Bar:
@@ -161,7 +162,7 @@ def run(args) -> int:
     from .. import dem
     from ..dem._engine import lammps_module, world_rank
 
-    inputs = inputs_of(args)
+    inputs, hopper, material, numerics = inputs_of(args)
     lammps_module()  # the missing extra is named before any work
     bar = _Bar(
         max(1, round(inputs.time / inputs.recycle_interval))
@@ -174,23 +175,33 @@ def run(args) -> int:
         bar.close()
     if world_rank() != 0:
         return 0  # under mpiexec only rank 0 reports
+    extra = _hopper_rate(result, hopper)
     if args.json:
-        print_json(result.to_json())
+        from ..case import to_case
+
+        data = {**result.to_json(), **extra}
+        data["inputs"] = {**data["inputs"], "case": to_case(hopper, material, {"dem": numerics})}
+        print_json(data)
         return 0
-    _print(result)
+    _print(result, extra.get("hopper"))
     return 0
 
 
-def _print(res) -> None:
+def _print(res, hopper_rate=None) -> None:
     p = res.inputs
     where = (
         f"{p.alpha_deg:g}-degree {p.geometry}, outlet {p.outlet:g} m, d = {p.particle_diameter:g} m"
     )
     print(f"DEM: {where}, mu = {p.mu:g}, wall {p.mu_wall:g}, {p.particles} particles, {p.protocol}")
-    unit = "kg/s" + (f" over a {p.slot:g} m slot" if p.geometry == "wedge" else "")
+    unit = "kg/s" + (f" over the {p.slot:g} m periodic depth" if p.geometry == "wedge" else "")
     a, b = res.steady_window_s
     print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s "
           f"({'steady' if res.steady else 'NOT steady'})")  # fmt: skip
+    if hopper_rate is not None:
+        line = f"  {hopper_rate['W_per_length']:.4g} kg/(s m)"
+        if "W" in hopper_rate:
+            line += f"; {hopper_rate['W']:.4g} kg/s for the {hopper_rate['slot_length']:g} m slot"
+        print(line)
     if res.C is not None:
         print(
             f"C = {res.C:.4f} +- {res.C_err:.2g} (Beverloo, k = {p.beverloo_k:g}); "

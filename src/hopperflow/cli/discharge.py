@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
-from ._common import geometry_of, number, print_json
-from .solve import add_case_options, inputs, solutions
+from . import _options
+from ._common import print_json
+from .solve import add_case_options, domain, inputs, solutions
 from .solve import references as solve_references
 
 HELP = "mass discharge rate W and Beverloo coefficient C of each model"
@@ -13,24 +13,21 @@ HELP = "mass discharge rate W and Beverloo coefficient C of each model"
 def add_parser(sub) -> None:
     p = sub.add_parser("discharge", help=HELP, description=HELP + ".")
     add_case_options(p)
-    p.add_argument("--alpha", type=number, required=True, help="hopper half-angle [deg]")
-    p.add_argument(
-        "--outlet-diameter", type=number, default=None, help="outlet diameter of a cone [m]"
-    )
-    p.add_argument("--outlet-width", type=number, default=None, help="slot width of a wedge [m]")
-    p.add_argument(
-        "--length", type=number, default=None, help="slot length of a wedge [m] (W is for it)"
-    )
-    p.add_argument("--density", type=number, required=True, help="particle density [kg/m^3]")
-    p.add_argument("--g", type=number, default=None, help="gravity [m/s^2] (default 9.80665)")
-    p.add_argument(
+    _options.add(
+        p,
+        "--alpha",
+        "--outlet-diameter",
+        "--outlet-width",
+        "--slot-length",
+        "--particle-density",
+        "--bulk-density",
+        "--g",
         "--particle-diameter",
-        type=number,
-        default=0.0,
-        help="particle diameter [m] for Beverloo's empty annulus (default 0)",
-    )
-    p.add_argument("--beverloo-k", type=number, default=None, help="Beverloo k (default 1.5)")
-    p.add_argument("--beverloo-c", type=number, default=None, help="Beverloo C (default 0.58)")
+        "--beverloo-k",
+        "--beverloo-c",
+        help={"--particle-diameter": "particle diameter [m] for Beverloo's empty annulus "
+              "(default: none, no annulus)"},
+    )  # fmt: skip
     p.set_defaults(run=run, references=references)
 
 
@@ -38,64 +35,73 @@ def references(args) -> list[str]:
     return [*solve_references(args), "beverloo_1961"]
 
 
-def run(args) -> int:
+REQUIRED = ("half_angle_deg", "outlet", ("particle_density", "bulk_density"))
+
+
+def _models(sols, rho_p, phi, hopper) -> dict:
     from .. import discharge as dis
 
-    geometry = geometry_of(args, alpha=args.alpha, length=args.length)
-    outlet = {"outlet_diameter": args.outlet_diameter, "outlet_width": args.outlet_width}
-    size = dis.outlet_size(geometry, **outlet)  # refuse a wrong or missing outlet first
-    if geometry.per_length and args.length is None:
-        raise InputError("a wedge needs --length (the slot length [m]) for W in kg/s")
-    sols, params = solutions(args, geometry)
-    g = dis.G_STANDARD if args.g is None else args.g
-    C_bev = dis.BEVERLOO_C if args.beverloo_c is None else args.beverloo_c
-    k_bev = dis.BEVERLOO_K if args.beverloo_k is None else args.beverloo_k
-    phi = next(iter(sols.values())).phi
-    r0 = geometry.arch_radius(size)
-    per_length = geometry.per_length
+    geometry, outlet = hopper.geometry, {hopper.geometry.outlet_option: hopper.outlet}
     models = {}
     for name, s in sols.items():
-        W = dis.discharge_rate(s.V_hat, args.density, phi, g=g, geometry=geometry, **outlet)
+        W = dis.discharge_rate(s.V_hat, rho_p, phi, g=hopper.g, geometry=geometry, **outlet)
         models[name] = {"V_hat": s.V_hat, "W": W}
-        if per_length:
+        if geometry.per_length:
             models[name]["W_per_length"] = dis.discharge_rate(
-                s.V_hat, args.density, phi, g=g, geometry=geometry, per_length=True, **outlet
+                s.V_hat, rho_p, phi, g=hopper.g, geometry=geometry, per_length=True, **outlet
             )
         models[name]["C_small_angle"] = geometry.beverloo_coefficient(s.V_hat, "small-angle")
         models[name]["C_exact"] = geometry.beverloo_coefficient(s.V_hat, "exact")
+    return models
+
+
+def run(args) -> int:
+    from .. import discharge as dis
+    from .._names import source
+    from ..errors import InputError
+
+    hopper, material = domain(args, REQUIRED)
+    geometry = hopper.geometry
+    if geometry.per_length and hopper.slot_length is None:
+        raise InputError(
+            f"a wedge needs {source('slot_length')} (the slot length [m]) for W in kg/s"
+        )
+    sols, params = solutions(args, hopper, material)
+    phi = next(iter(sols.values())).phi
+    rho_p = material.particle_density
+    rho_p = material.bulk_density / phi if rho_p is None else rho_p
+    models = _models(sols, rho_p, phi, hopper)
+    d = material.particle_diameter or 0.0
     bev = {
-        "C": C_bev,
-        "k": k_bev,
-        "particle_diameter": args.particle_diameter,
+        "C": material.beverloo_c,
+        "k": material.beverloo_k,
+        "particle_diameter": d,
         "W": dis.beverloo_rate(
-            args.density,
-            phi,
-            C=C_bev,
-            particle_diameter=args.particle_diameter,
-            k=k_bev,
-            g=g,
-            geometry=geometry,
-            **outlet,
+            rho_p, phi, C=material.beverloo_c, particle_diameter=d, k=material.beverloo_k,
+            g=hopper.g, geometry=geometry, **{geometry.outlet_option: hopper.outlet},
         ),
-    }
+    }  # fmt: skip
     inp = {
-        **inputs(args, sols, params),
-        "alpha_deg": args.alpha,
-        geometry.outlet_option: size.item(),
-        "density": args.density,
-        "g": g,
-        "r0": r0,
+        **inputs(args, sols, params, hopper, material),
+        "alpha_deg": hopper.half_angle_deg,
+        geometry.outlet_option: hopper.outlet,
+        "density": rho_p,
+        "g": hopper.g,
+        "r0": hopper.r0,
     }
-    if per_length:
-        inp["length"] = args.length
+    if geometry.per_length:
+        inp["length"] = hopper.slot_length
     if args.json:
         print_json({"inputs": inp, "models": models, "beverloo": bev})
         return 0
-    where = f"L = {args.length:g} m, " if per_length else ""
+    _print(hopper, inp, models, bev, phi)
+    return 0
+
+
+def _print(hopper, inp, models, bev, phi) -> None:
     print(
-        f"mu = {args.mu:g}, {geometry.describe()}, {geometry.outlet_name} = {size.item():g} m, "
-        f"{where}rho = {args.density:g} kg/m^3, phi = {phi:.4f}, r0 = {r0:.4g} m, "
-        f"r1 = {inp['r1']:g}"
+        f"mu = {inp['mu']:g}, {hopper.describe()}, rho_p = {inp['density']:g} kg/m^3, "
+        f"phi = {phi:.4f}, r0 = {inp['r0']:.4g} m, r1 = {inp['r1']:g}"
     )
     print(f"{'model':<10}{'V_hat':>10}{'W [kg/s]':>14}{'C_small_angle':>15}{'C_exact':>10}")
     for name, m in models.items():
@@ -104,7 +110,6 @@ def run(args) -> int:
             f"{m['C_exact']:>10.4f}"
         )
     print(
-        f"{'Beverloo':<10}{'':>10}{bev['W']:>14.5g}{C_bev:>15.4f}{'':>10}"
-        f"   (C = {C_bev:g}, k = {k_bev:g}, d = {args.particle_diameter:g} m)"
+        f"{'Beverloo':<10}{'':>10}{bev['W']:>14.5g}{bev['C']:>15.4f}{'':>10}"
+        f"   (C = {bev['C']:g}, k = {bev['k']:g}, d = {bev['particle_diameter']:g} m)"
     )
-    return 0

@@ -5,15 +5,8 @@ from __future__ import annotations
 from dataclasses import asdict
 
 from ..errors import InputError
-from ._common import (
-    add_geometry_option,
-    add_hgt_options,
-    add_model_option,
-    geometry_of,
-    model_options,
-    number,
-    print_json,
-)
+from . import _options
+from ._common import add_hgt_options, add_model_option, model_options, number, print_json
 
 HELP = "the mu (or r1) that a measured Beverloo C or flow rate W needs"
 
@@ -33,19 +26,30 @@ def add_parser(sub) -> None:
         help="form the measured C was reduced with (default small-angle)",
     )
     add_model_option(p, default="nsd", allow_all=False)
-    add_geometry_option(p)
     add_hgt_options(p)
-    p.add_argument("--mu", type=number, default=None, help="friction when fitting r1 (default 0.3)")
-    p.add_argument("--r1", type=number, default=None, help="top radius when fitting mu (10)")
-    p.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
-    p.add_argument("--outlet-diameter", type=number, default=None, help="cone, with --W [m]")
-    p.add_argument("--outlet-width", type=number, default=None, help="wedge, with --W [m]")
-    p.add_argument("--length", type=number, default=None, help="wedge slot length, with --W [m]")
-    p.add_argument("--density", type=number, default=None, help="[kg/m^3], with --W")
-    p.add_argument("--phi", type=number, default=None, help="volume fraction (phi_c(mu))")
-    p.add_argument("--g", type=number, default=None, help="gravity [m/s^2] (9.80665)")
+    _options.add_case(p)
+    _options.add(
+        p, *FLAGS,
+        help={
+            "--mu": "friction when fitting r1 (default 0.3)",
+            "--r1": "top radius when fitting mu (10)",
+            "--alpha": "half-angle [deg] (default 30)",
+            "--outlet-diameter": "cone, with --W [m]",
+            "--outlet-width": "wedge, with --W [m]",
+            "--slot-length": "wedge slot length, with --W [m]",
+            "--particle-density": "[kg/m^3], with --W",
+            "--solids-fraction": "volume fraction (phi_c(mu))",
+        },
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(run=run, references=references)
+
+
+FLAGS = ("--mu", "--r1", "--geometry", "--alpha", "--outlet-diameter", "--outlet-width",
+         "--slot-length", "--particle-density", "--solids-fraction", "--g")  # fmt: skip
+#: Options that only a measured W uses.
+W_ONLY = ("--particle-density", "--outlet-diameter", "--outlet-width", "--slot-length",
+          "--solids-fraction", "--g")  # fmt: skip
 
 
 def references(args) -> list[str]:
@@ -54,47 +58,51 @@ def references(args) -> list[str]:
     return [*solve_references(args), "beverloo_1961"]
 
 
-def run(args) -> int:
-    from .. import fit
-    from ..radial import R1_DEFAULT
-
+def _refuse_unused(args) -> None:
     if args.unknown not in ("mu", "r1"):
         raise InputError(f"--for must be mu or r1; got {args.unknown!r}")
     if args.W is not None and args.form is not None:
         raise InputError("--form applies to a measured --C, not to --W; leave it out")
     if args.unknown == "mu" and args.mu is not None:
         raise InputError("--mu is what --for mu fits; leave it out (or use --for r1)")
+    if args.unknown == "r1" and args.r1 is not None:
+        raise InputError("--r1 is what --for r1 fits; leave it out")
     if args.C is not None:
-        for flag, value in (
-            ("--density", args.density),
-            ("--outlet-diameter", args.outlet_diameter),
-            ("--outlet-width", args.outlet_width),
-            ("--length", args.length),
-            ("--phi", args.phi),
-            ("--g", args.g),
-        ):
-            if value is not None:
+        for flag in W_ONLY:
+            if getattr(args, _options.OPTIONS[flag].dest) is not None:
                 raise InputError(f"{flag} applies to a measured --W, not to --C; leave it out")
-    geometry = geometry_of(args, alpha=args.alpha, length=args.length)
-    if args.W is not None and geometry.per_length and args.length is None:
-        raise InputError("a measured --W of a wedge needs --length (the slot length [m])")
+
+
+def run(args) -> int:
+    from .. import fit
+    from .._names import source
+    from ..radial import R1_DEFAULT
+
+    _refuse_unused(args)
+    hopper, material, _ = _options.domain_of(args, defaults={"half_angle_deg": 30.0})
+    geometry = hopper.geometry
+    if args.W is not None and geometry.per_length and hopper.slot_length is None:
+        raise InputError(
+            f"a measured --W of a wedge needs {source('slot_length')} (the slot length [m])"
+        )
+    W = args.W is not None
     common = {
         "model": args.model,
         "geometry": geometry,
         "form": args.form or "small-angle",
-        "density": args.density,
-        "outlet_diameter": args.outlet_diameter,
-        "outlet_width": args.outlet_width,
-        "phi": args.phi,
-        "g": args.g,
+        "density": material.particle_density if W else None,
+        "outlet_diameter": hopper.outlet_diameter if W else None,
+        "outlet_width": hopper.outlet_width if W else None,
+        "phi": material.solids_fraction if W else None,
+        "g": hopper.g if W else None,
         **model_options(args, [args.model]),
     }
     if args.unknown == "mu":
-        res = fit.fit_mu(args.C, args.W, r1=R1_DEFAULT if args.r1 is None else args.r1, **common)
+        r1 = R1_DEFAULT if hopper.r1 is None else hopper.r1
+        res = fit.fit_mu(args.C, args.W, r1=r1, **common)
     else:
-        if args.r1 is not None:
-            raise InputError("--r1 is what --for r1 fits; leave it out")
-        res = fit.fit_r1(args.C, args.W, mu=0.3 if args.mu is None else args.mu, **common)
+        mu = 0.3 if material.mu is None else material.mu
+        res = fit.fit_r1(args.C, args.W, mu=mu, **common)
     if args.json:
         print_json(asdict(res))
     else:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ._common import add_geometry_option, geometry_of, number, print_json
+from . import _options
+from ._common import number, print_json
 
 HELP = "Jenike's radial stress field: wall stresses, mass-flow limits, flow factor, outlet"
 CHART_HELP = "Jenike's design charts: the cone mass-flow limit, and flow-factor contours"
@@ -11,26 +12,18 @@ CHART_HELP = "Jenike's design charts: the cone mass-flow limit, and flow-factor 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("jenike", help=HELP, description=HELP + ".")
-    p.add_argument(
-        "--delta", type=number, required=True, help="effective angle of internal friction [deg]"
-    )
-    p.add_argument("--phi-w", type=number, required=True, help="wall friction angle [deg]")
-    p.add_argument(
-        "--alpha",
-        type=number,
-        default=None,
-        help="hopper half-angle [deg] (default: 1 deg below the cone's mass-flow limit)",
-    )
-    add_geometry_option(p)
-    p.add_argument(
-        "--flow-function",
-        metavar="FILE",
-        default=None,
-        help="TOML: sigma1 = [...], sigma_c = [...] [Pa], or a = ..., b = ... "
-        "(sigma_c = a sigma1 + b); gives the critical stress and B_min",
-    )
-    p.add_argument("--density", type=number, default=None, help="bulk density [kg/m^3] (B_min)")
-    p.add_argument("--g", type=number, default=None, help="gravity [m/s^2] (9.80665)")
+    _options.add_case(p)
+    _options.add(
+        p, "--delta", "--phi-w", "--wall-friction", "--alpha", "--geometry", "--flow-function",
+        "--bulk-density", "--g",
+        help={
+            "--alpha": "hopper half-angle [deg] (default: 1 deg below the cone's mass-flow "
+            "limit)",
+            "--flow-function": "TOML: sigma1 = [...], sigma_c = [...] [Pa], or a = ..., b = ... "
+            "(sigma_c = a sigma1 + b); gives the critical stress and B_min",
+            "--bulk-density": "bulk density rho_b [kg/m^3] (B_min)",
+        },
+    )  # fmt: skip
     p.add_argument(
         "--H",
         type=number,
@@ -42,7 +35,8 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run, references=references)
 
     c = sub.add_parser("jenike-chart", help=CHART_HELP, description=CHART_HELP + ".")
-    c.add_argument("--out", metavar="DIR", default="figures", help="output directory (figures)")
+    c.add_argument("--out", metavar="DIR", default="figures", type=_options.path_arg,
+                   help="output directory (figures)")  # fmt: skip
     c.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
     c.add_argument(
         "--deltas",
@@ -63,40 +57,61 @@ def references(args) -> list[str]:
     return ["jenike_1961", "jenike_1964", "nedderman_1992"]
 
 
-def run(args) -> int:
-    import math
+REQUIRED = ("internal_friction_angle_deg", ("wall_friction_angle_deg", "wall_friction"))
 
-    from .. import discharge
+
+def _domain(args):
+    """The hopper (its half-angle 1 deg below the cone's limit where none is given) and the
+    material, the limit (None for a wedge) and the notes so far."""
     from ..stress_field import jenike as J
 
-    geometry = geometry_of(args)
-    if args.density is not None and args.flow_function is None:
-        raise InputError("--density applies with --flow-function (for B_min); leave it out")
-    if args.g is not None and args.flow_function is None:
+    given = set()
+    hopper, material, _ = _options.domain_of(args, required=REQUIRED, given_out=given)
+    if args.bulk_density is not None and material.flow_function is None:
+        raise InputError("--bulk-density applies with --flow-function (for B_min); leave it out")
+    if args.g is not None and material.flow_function is None:
         raise InputError("--g applies with --flow-function (for B_min); leave it out")
-    if args.flow_function is not None and args.density is None:
-        raise InputError("--flow-function needs --density (the bulk density [kg/m^3])")
-    flow_function = (
-        J.FlowFunction.from_toml(args.flow_function) if args.flow_function is not None else None
-    )
-    notes = []
-    limit = None
-    if geometry.axisymmetric:
-        limit = J.mass_flow_limit(args.delta, args.phi_w)
+    if material.flow_function is not None and material.bulk_density is None:
+        raise InputError("--flow-function needs --bulk-density (the bulk density [kg/m^3])")
+    delta, phi_w = material.delta_deg, hopper.wall_friction_angle_deg
+    notes, limit = [], None
+    if hopper.geometry.axisymmetric:
+        limit = J.mass_flow_limit(delta, phi_w)
     else:
-        J._check_inputs(args.delta, args.phi_w)
+        J._check_inputs(delta, phi_w)
         notes.append(
             "wedge: the radial stress field exists for every half-angle tested, so it gives "
             "no plane-flow mass-flow limit; none is reported (no criterion is cited here)"
         )
-    alpha = args.alpha
-    if alpha is None:
+    if "half_angle_deg" not in given:
         if limit is None:
             raise InputError("a wedge needs --alpha (the half-angle [deg])")
         alpha = round(limit.exact_deg - 1.0, 6)
         notes.append(f"alpha not given: {alpha:g} deg, 1 deg below the exact limit")
-    geometry = geometry_of(args, alpha=alpha)
-    fld = J.field(args.delta, args.phi_w, alpha, geometry)
+        hopper = hopper.replace(geometry=type(hopper.geometry)(alpha))
+    return hopper, material, limit, notes
+
+
+def _outlet(out, notes, material, hopper, ff, H) -> None:
+    from ..stress_field import jenike as J
+
+    if ff is None:
+        raise InputError("B_min needs the flow factor: give --H for a wedge")
+    outlet = J.critical_outlet(material.flow_function, ff, material.bulk_density, H, hopper.g)
+    out["critical_stress"] = outlet.critical_stress
+    out["B_min"] = outlet.B_min
+    out["arches"] = outlet.arches
+    notes.append(outlet.note)
+
+
+def run(args) -> int:
+    from ..case import to_case
+    from ..stress_field import jenike as J
+
+    hopper, material, limit, notes = _domain(args)
+    delta, phi_w, alpha = material.delta_deg, hopper.wall_friction_angle_deg, hopper.half_angle_deg
+    geometry = hopper.geometry
+    fld = J.field(delta, phi_w, alpha, geometry)
     if limit is not None and fld.other_s_axis is not None:
         notes.append(
             f"alpha lies between the closed-form ({limit.closed_form_deg:.4f} deg) and the exact "
@@ -109,14 +124,12 @@ def run(args) -> int:
         notes.append("flow factor needs Jenike's plane-flow H(alpha): give --H for a wedge")
     out = {
         "inputs": {
-            "delta_deg": args.delta,
-            "phi_w_deg": args.phi_w,
-            "alpha_deg": alpha,
-            "geometry": geometry.name,
-            "H": H,
-            "flow_function": args.flow_function,
-            "density": args.density,
-            "units": "stresses over rho_b g r",
+            "delta_deg": delta, "phi_w_deg": phi_w, "alpha_deg": alpha,
+            "geometry": geometry.name, "H": H,
+            "flow_function": args.flow_function or (args.case if material.flow_function
+                                                    else None),
+            "density": material.bulk_density, "units": "stresses over rho_b g r",
+            "case": to_case(hopper, material),
         },
         "s_axis": fld.s_axis,
         "s_wall": fld.s_wall,
@@ -127,29 +140,30 @@ def run(args) -> int:
             "exact": None if limit is None else limit.exact_deg,
             "closed_form": None if limit is None else limit.closed_form_deg,
         },
-    }
-    if flow_function is not None:
-        if ff is None:
-            raise InputError("B_min needs the flow factor: give --H for a wedge")
-        g = discharge.G_STANDARD if args.g is None else args.g
-        outlet = J.critical_outlet(flow_function, ff, args.density, H, g)
-        out["critical_stress"] = outlet.critical_stress
-        out["B_min"] = outlet.B_min
-        out["arches"] = outlet.arches
-        notes.append(outlet.note)
+    }  # fmt: skip
+    if material.flow_function is not None:
+        _outlet(out, notes, material, hopper, ff, H)
     out["notes"] = notes
     if args.json:
         print_json(out)
         return 0
+    _print(out, fld, limit, geometry, ff, H)
+    return 0
+
+
+def _print(out, fld, limit, geometry, ff, H) -> None:
+    import math
+
+    inp = out["inputs"]
     print(
-        f"Jenike field, {geometry.describe()} at alpha = {alpha:g} deg, delta = {args.delta:g} "
-        f"deg, phi_w = {args.phi_w:g} deg (stresses over rho_b g r)"
+        f"Jenike field, {geometry.describe()} at alpha = {inp['alpha_deg']:g} deg, delta = "
+        f"{inp['delta_deg']:g} deg, phi_w = {inp['phi_w_deg']:g} deg (stresses over rho_b g r)"
     )
     print(f"  s at the axis {fld.s_axis:.6g}, at the wall {fld.s_wall:.6g}")
+    ratio = fld.wall_shear_stress / fld.wall_normal_stress
     print(
         f"  wall normal stress {fld.wall_normal_stress:.6g}, shear {fld.wall_shear_stress:.6g} "
-        f"(ratio {fld.wall_shear_stress / fld.wall_normal_stress:.6f} = tan "
-        f"{math.degrees(math.atan(fld.wall_shear_stress / fld.wall_normal_stress)):.4f} deg)"
+        f"(ratio {ratio:.6f} = tan {math.degrees(math.atan(ratio)):.4f} deg)"
     )
     if limit is not None:
         print(
@@ -158,7 +172,7 @@ def run(args) -> int:
         )
     if ff is not None:
         print(f"  flow factor ff = {ff:.4f} (H = {H:.4g})")
-    if flow_function is not None:
+    if "B_min" in out:
         if out["B_min"] is None:
             print("  B_min: none (see note)")
         else:
@@ -166,9 +180,8 @@ def run(args) -> int:
                 f"  critical stress {out['critical_stress'] or 0:.6g} Pa, B_min = "
                 f"{out['B_min']:.4g} m"
             )
-    for note in notes:
+    for note in out["notes"]:
         print(f"  note: {note}")
-    return 0
 
 
 def run_chart(args) -> int:

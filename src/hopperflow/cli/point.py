@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from . import _options
 from ._common import number, params_of, print_json
 
 HELP = "material-point run of the 3-D model under a preset flow"
@@ -18,16 +19,21 @@ def add_parser(sub) -> None:
         metavar="{simple-shear,conical-radial,plane-radial,compression}",
         help="preset velocity gradient, unit rate of its natural strain",
     )
-    p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
+    _options.add_case(p)
+    _options.add(
+        p, "--mu", "--solids-fraction", "--particle-diameter",
+        help={
+            "--solids-fraction": "initial volume fraction (phi_c + 0.005)",
+            "--particle-diameter": "particle d [m] (default 1: p in units of k/d)",
+        },
+    )  # fmt: skip
     p.add_argument("--strain", type=number, default=20.0, help="total strain (default 20)")
-    p.add_argument("--phi", type=number, default=None, help="volume fraction (phi_c + 0.005)")
     p.add_argument("--Z0", type=number, default=None, help="initial Z (default f(phi))")
     p.add_argument("--no-nsd", action="store_true", help="drop the normal-stress terms")
     p.add_argument(
         "--norm", default="half", metavar="{half,full}", help="norm of |A|, |S| (default half)"
     )
     p.add_argument("--stiffness", type=number, default=1.0, help="particle k [N/m] (default 1)")
-    p.add_argument("--diameter", type=number, default=1.0, help="particle d [m] (default 1)")
     p.add_argument(
         "--params",
         metavar="FILE",
@@ -35,8 +41,10 @@ def add_parser(sub) -> None:
         help="TOML file of material-constant overrides (name = value)",
     )
     p.add_argument("--points", type=int, default=201, help="output points (201)")
-    p.add_argument("--out", metavar="FILE.csv", default=None, help="time series as CSV")
-    p.add_argument("--plot", metavar="FILE", default=None, help="figure (.png, .pdf, .svg)")
+    p.add_argument("--out", metavar="FILE.csv", default=None, type=_options.path_arg,
+                   help="time series as CSV")  # fmt: skip
+    p.add_argument("--plot", metavar="FILE", default=None, type=_options.path_arg,
+                   help="figure (.png, .pdf, .svg)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p.set_defaults(run=run, references=references)
@@ -44,6 +52,14 @@ def add_parser(sub) -> None:
 
 def references(args) -> list[str]:
     return ["sun_sundaresan_2011"]
+
+
+def _case(material) -> dict:
+    """The case-file tables of the run: its material (a material point has no hopper)."""
+    from ..case import to_case
+    from ..domain import Hopper
+
+    return {"hopper": {}, "material": to_case(Hopper(), material)["material"]}
 
 
 def run(args) -> int:
@@ -60,16 +76,19 @@ def run(args) -> int:
     for target in (args.out, args.plot):
         if target is not None:
             check_writable(target)
+    _, material, _ = _options.domain_of(
+        args, defaults={"particle_diameter": 1.0}, required=("particle_friction",)
+    )
     res = point.simulate(
         args.flow,
         args.strain,
-        args.mu,
+        material.mu,
         params_of(args),
         nsd=not args.no_nsd,
         Z0=args.Z0,
-        phi0=args.phi,
+        phi0=material.solids_fraction,
         stiffness=args.stiffness,
-        diameter=args.diameter,
+        diameter=material.particle_diameter,
         norm=args.norm,
         n_out=args.points,
     )
@@ -90,21 +109,22 @@ def run(args) -> int:
         save_figure(plot_point(res), path.with_suffix(""), (path.suffix.lstrip("."),))
     inputs = {
         "flow": args.flow,
-        "mu": args.mu,
+        "mu": material.mu,
         "strain": args.strain,
         "nsd": not args.no_nsd,
         "norm": args.norm,
         "phi0": float(res.phi[0]),
         "Z0": float(res.Z[0]),
         "stiffness": args.stiffness,
-        "diameter": args.diameter,
+        "diameter": material.particle_diameter,
+        "case": _case(material),
     }
     final = res.final()
     if args.json:
         print_json({"inputs": inputs, "final": final})
         return 0
     print(
-        f"{args.flow}, mu = {args.mu:g}, strain = {args.strain:g}, "
+        f"{args.flow}, mu = {material.mu:g}, strain = {args.strain:g}, "
         f"{'with' if not args.no_nsd else 'without'} NSD, norm {args.norm}"
     )
     for key in (

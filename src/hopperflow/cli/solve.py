@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
+from . import _options
 from ._common import (
-    add_geometry_option,
     add_hgt_options,
     add_model_option,
     add_params_option,
     fmt,
-    geometry_of,
     model_options,
     models_of,
-    number,
     params_of,
     print_json,
 )
@@ -34,20 +32,20 @@ def add_case_options(p) -> None:
     """Options that fix one radial case: shared by ``solve`` and ``discharge``."""
     from ..radial import R1_DEFAULT
 
-    p.add_argument(
-        "--mu", type=number, required=True, help="particle friction coefficient (fits: 0..1)"
+    _options.add_case(p)
+    _options.add(
+        p,
+        "--mu",
+        "--geometry",
+        "--r1",
+        "--solids-fraction",
+        help={
+            "--mu": "particle friction coefficient (fits: 0..1)",
+            "--r1": f"top radius / arch radius (default {R1_DEFAULT:g}, inferred from the paper)",
+            "--solids-fraction": "solids volume fraction (default phi_c(mu))",
+        },
     )
     add_model_option(p)
-    add_geometry_option(p)
-    p.add_argument(
-        "--r1",
-        type=number,
-        default=R1_DEFAULT,
-        help=f"top radius / arch radius (default {R1_DEFAULT:g}, inferred from the paper)",
-    )
-    p.add_argument(
-        "--phi", type=number, default=None, help="solids volume fraction (default phi_c(mu))"
-    )
     add_params_option(p)
     add_hgt_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -59,53 +57,68 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run, references=references)
 
 
-def solutions(args, geometry=None):
+def domain(args, required=()):
+    """The hopper and material of a radial case (``mu`` required; ``r1`` 10 by default)."""
+    from ..radial import R1_DEFAULT
+
+    hopper, material, _ = _options.domain_of(args, required=("particle_friction", *required))
+    if hopper.r1 is None:
+        hopper = hopper.replace(r1=R1_DEFAULT)
+    return hopper, material
+
+
+def solutions(args, hopper, material):
     """``{model: RadialSolution}`` and the overrides, for the case the options describe."""
-    from ..radial import solve
+    from ..radial import MODELS, solve
 
     models = models_of(args.model)
     params = params_of(args)
     options = model_options(args, models)
-    geometry = geometry_of(args) if geometry is None else geometry
     out = {}
     for model in models:
-        from ..radial import MODELS
-
         own = {k: v for k, v in options.items() if k in MODELS[model].options}
         out[model] = solve(
-            args.mu, model, r1=args.r1, phi=args.phi, params=params, geometry=geometry, **own
-        )
+            material.mu, model, r1=hopper.r1, phi=material.solids_fraction, params=params,
+            geometry=hopper.geometry, **own,
+        )  # fmt: skip
     return out, params
 
 
-def inputs(args, sols, params) -> dict:
+def inputs(args, sols, params, hopper, material) -> dict:
+    from ..case import to_case
+
     any_sol = next(iter(sols.values()))
     return {
-        "mu": args.mu,
+        "mu": material.mu,
         "geometry": any_sol.geometry.name,
         "r1": any_sol.r1,
         "phi": any_sol.phi,
-        "phi_source": "given" if args.phi is not None else "phi_c(mu)",
+        "phi_source": "given" if material.solids_fraction is not None else "phi_c(mu)",
         "params_file": args.params,
         "overrides": params or {},
         "hgt_K": args.hgt_K,
         "hgt_delta": args.hgt_delta,
+        "case": to_case(hopper, material),
     }
 
 
 def references(args) -> list[str]:
+    from ..geometry import GEOMETRIES
     from ..radial import MODELS
 
     keys = ["sun_sundaresan_2011"]
     for m in models_of(args.model):
         keys += MODELS[m].references
-    keys += geometry_of(args).references
+    geometry = args.geometry or ("wedge" if getattr(args, "outlet_width", None) else "cone")
+    if geometry in GEOMETRIES:
+        keys += GEOMETRIES[geometry].references
     return keys
 
 
 def run(args) -> int:
-    sols, params = solutions(args)
-    inp = inputs(args, sols, params)
+    hopper, material = domain(args)
+    sols, params = solutions(args, hopper, material)
+    inp = inputs(args, sols, params, hopper, material)
     if args.json:
         print_json({"inputs": inp, "models": {k: s.summary() for k, s in sols.items()}})
         return 0

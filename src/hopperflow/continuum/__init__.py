@@ -129,8 +129,8 @@ def _measure(solver, sol, failure, versions, extrapolate):
     radial = _radial_mu_i(P) if W is not None else None
     if radial is not None:
         notes.append(
-            f"the radial mu(I) flow of this hopper (smooth walls, r1/r0 = {radial['r1']:.3g}, "
-            f"the same rheology): C = {radial['C']:.4g}"
+            "the radial mu(I) flow of this hopper (smooth walls, its top at r1/r0 = "
+            f"{radial['r1']:.3g} on the axis, the same rheology): C = {radial['C']:.4g}"
         )
     res = ContinuumResult(
         inputs=P,

@@ -9,6 +9,7 @@ from dataclasses import dataclass, fields
 
 from .. import _validate
 from .._hopper import HopperShape
+from .._names import name, source
 from ..correlations import G_STANDARD
 from ..errors import InputError
 from ..materials.mu_i import JOP_2006_GLASS_BEADS
@@ -19,6 +20,9 @@ MIN_OUTLET_GRAINS = 5.0
 WARN_OUTLET_GRAINS = 10.0
 #: At least this many elements across the outlet's half-width.
 MIN_ELEMENTS_ACROSS = 4.0
+#: The grains' density [kg/m^3] and solids fraction [-] where the material gives none.
+DEFAULT_DENSITY = 2500.0
+DEFAULT_PHI = 0.6
 
 
 def _pos(name, value, unit=""):
@@ -30,7 +34,9 @@ class ContinuumInputs(HopperShape):
     """One hopper for the steady mu(I) solver.
 
     ``outlet`` is the outlet diameter of a cone or the slot width of a wedge [m];
-    ``height`` the height of the walls above the outlet [m]; ``phi`` the (uniform) solids
+    ``height`` the fill height: the walls' and the flat top's height above the outlet [m]
+    (the top meets the walls at ``r1 = 1 + height / (r0 cos alpha)`` times the arch radius
+    ``r0``, and crosses the axis at ``(height + apex depth) / r0``); ``phi`` the (uniform) solids
     fraction, ``rho_b = phi * density``. ``wall`` is ``'no-slip'`` or ``'coulomb'`` (with
     ``wall_friction``); ``surcharge`` the normal stress on the top [Pa]. ``mesh_size``
     is the element size at the outlet [m] (default 1/24 of the outlet's half-width),
@@ -40,6 +46,8 @@ class ContinuumInputs(HopperShape):
     the strain rate (in units of ``sqrt(g / R)``), stopped once ``W`` changes by less
     than ``rtol`` from one stage to the next. ``half_domain=False`` solves a wedge on its
     whole cross-section, without the symmetry line (a check of the symmetry).
+    :meth:`from_domain` builds the inputs from a :class:`~hopperflow.domain.Hopper` and a
+    :class:`~hopperflow.domain.Material`; :attr:`hopper` and :attr:`material` give them back.
     """
 
     alpha_deg: float
@@ -47,8 +55,8 @@ class ContinuumInputs(HopperShape):
     height: float
     particle_diameter: float
     geometry: str = "cone"
-    density: float = 2500.0
-    phi: float = 0.6
+    density: float = DEFAULT_DENSITY
+    phi: float = DEFAULT_PHI
     wall: str = "no-slip"
     wall_friction: float | None = None
     surcharge: float = 0.0
@@ -66,38 +74,55 @@ class ContinuumInputs(HopperShape):
 
     def __post_init__(self):
         self._geometry_name()  # a Cone or Wedge: its name, the same angle
+        self._check_hopper()
+        self._check_material()
+        self._check_wall()
+        self._check_outlet_and_height()
+        self._check_mesh()
+        self._check_regularisation()
+
+    def _check_hopper(self) -> None:
         if self.geometry not in ("cone", "wedge"):
             raise InputError(f"unknown geometry {self.geometry!r}; allowed: cone, wedge")
-        a = float(_validate.as_finite("alpha (half-angle)", self.alpha_deg))
+        a = float(_validate.as_finite(name("half_angle_deg"), self.alpha_deg))
         if not 0 < a < 90:
-            raise InputError(f"alpha (half-angle) must lie in (0, 90) deg; got {a:g}")
-        _pos("outlet size", self.outlet, " m")
-        _pos("height", self.height, " m")
-        _pos("particle diameter", self.particle_diameter, " m")
-        _pos("particle density", self.density, " kg/m^3")
-        _pos("g", self.g, " m/s^2")
-        phi = float(_validate.as_finite("phi (solids fraction)", self.phi))
+            raise InputError(f"{name('half_angle_deg')} must lie in (0, 90) deg; got {a:g}")
+        _pos(name(f"outlet_{'diameter' if self.geometry == 'cone' else 'width'}"), self.outlet,
+             " m")  # fmt: skip
+        _pos(name("fill_height"), self.height, " m")
+        _pos(name("g"), self.g, " m/s^2")
+        if not self.half_domain and self.geometry == "cone":
+            raise InputError("a cone is axisymmetric: it is solved on its half domain only")
+
+    def _check_material(self) -> None:
+        _pos(name("particle_diameter"), self.particle_diameter, " m")
+        _pos(name("particle_density"), self.density, " kg/m^3")
+        phi = float(_validate.as_finite(name("solids_fraction"), self.phi))
         if not 0 < phi < 1:
-            raise InputError(f"phi (solids fraction) must lie in (0, 1); got {phi:g}")
+            raise InputError(f"{name('solids_fraction')} must lie in (0, 1); got {phi:g}")
+        for key in ("mu_s", "mu_2", "I0"):
+            _pos(key, getattr(self, key))
+        if self.mu_2 < self.mu_s:
+            raise InputError(f"mu_2 ({self.mu_2:g}) must not be below mu_s ({self.mu_s:g})")
+
+    def _check_wall(self) -> None:
         if self.wall not in ("no-slip", "coulomb"):
             raise InputError(f"unknown wall condition {self.wall!r}; allowed: no-slip, coulomb")
         if self.wall == "coulomb":
             if self.wall_friction is None:
-                raise InputError("a Coulomb wall needs its friction (--wall-friction)")
-            mw = float(_validate.as_finite("wall friction", self.wall_friction))
+                raise InputError(f"a Coulomb wall needs its friction ({source('wall_friction')})")
+            mw = float(_validate.as_finite(name("wall_friction"), self.wall_friction))
             if mw < 0:
-                raise InputError(f"wall friction must be >= 0; got {mw:g}")
+                raise InputError(f"{name('wall_friction')} must be >= 0; got {mw:g}")
         elif self.wall_friction is not None:
-            raise InputError("--wall-friction applies to a Coulomb wall (--wall coulomb)")
-        if not self.half_domain and self.geometry == "cone":
-            raise InputError("a cone is axisymmetric: it is solved on its half domain only")
+            raise InputError(
+                f"{source('wall_friction')} applies to a Coulomb wall (--wall coulomb)"
+            )
         s = float(_validate.as_finite("surcharge", self.surcharge))
         if s < 0:
             raise InputError(f"surcharge must be >= 0 Pa (a normal stress on the top); got {s:g}")
-        for name in ("mu_s", "mu_2", "I0"):
-            _pos(name, getattr(self, name))
-        if self.mu_2 < self.mu_s:
-            raise InputError(f"mu_2 ({self.mu_2:g}) must not be below mu_s ({self.mu_s:g})")
+
+    def _check_outlet_and_height(self) -> None:
         grains = self.outlet / self.particle_diameter
         if grains < MIN_OUTLET_GRAINS:
             raise InputError(
@@ -109,15 +134,20 @@ class ContinuumInputs(HopperShape):
             warnings.warn(
                 f"the outlet is only {grains:.3g} grains wide: the continuum rate ignores the "
                 "grain-scale effects (Beverloo's empty annulus) that matter there",
-                stacklevel=3,
+                stacklevel=4,
             )
         if self.height < self.outlet / 2:
             raise InputError(
-                f"height {self.height:g} m is under half the outlet; allowed: >= "
-                f"{self.outlet / 2:g} m"
+                f"{name('fill_height')} {self.height:g} m is under half the outlet; allowed: "
+                f">= {self.outlet / 2:g} m"
             )
         if self.height > 200 * self.outlet:
-            raise InputError("height over 200 outlet sizes: the mesh would be enormous")
+            raise InputError(
+                f"{name('fill_height')} over 200 outlet sizes: the mesh would be enormous "
+                f"(allowed: up to {200 * self.outlet:g} m)"
+            )
+
+    def _check_mesh(self) -> None:
         h = self.h_outlet
         if h > self.half / MIN_ELEMENTS_ACROSS:
             raise InputError(
@@ -132,6 +162,8 @@ class ContinuumInputs(HopperShape):
             )
         if not 1 <= self.mesh_growth <= 50:
             raise InputError(f"mesh growth must lie in [1, 50]; got {self.mesh_growth:g}")
+
+    def _check_regularisation(self) -> None:
         eps = tuple(float(e) for e in self.eps)
         if not eps or any(not (math.isfinite(e) and e > 0) for e in eps):
             raise InputError("eps stages must be positive numbers")
@@ -143,6 +175,57 @@ class ContinuumInputs(HopperShape):
         e0, e1 = _pos("eta_min_start", self.eta_min_start), _pos("eta_min", self.eta_min)
         if e1 > e0:
             raise InputError("eta_min must not exceed eta_min_start")
+
+    # --- the domain objects ------------------------------------------------------------
+    @classmethod
+    def from_domain(cls, hopper, material, **numerics) -> ContinuumInputs:
+        """The inputs for a :class:`~hopperflow.domain.Hopper` (its outlet and fill height
+        needed; Coulomb walls with its wall friction, no-slip walls without, unless
+        ``wall`` says otherwise: no-slip walls then take no friction) and a
+        :class:`~hopperflow.domain.Material` (its particle diameter needed; density 2500
+        kg/m^3 and solids fraction 0.6 where not given; its mu(I) set), with the solver's
+        ``numerics`` (``mesh_size``, ``surcharge``, ``eps``, ``eta_min``, ...)."""
+        for value, what in ((hopper.outlet, "the outlet"), (hopper.fill_height, "the fill "
+                            f"({source('fill_height')} or {source('r1')})"),
+                            (material.particle_diameter, "the particle diameter")):  # fmt: skip
+            if value is None:
+                raise InputError(f"the continuum solve needs {what}")
+        wall = numerics.pop("wall", None)
+        if wall is None:
+            wall = "no-slip" if hopper.wall_friction is None else "coulomb"
+        mi = material.mu_i
+        return cls(
+            alpha_deg=hopper.half_angle_deg, outlet=hopper.outlet, height=hopper.fill_height,
+            particle_diameter=material.particle_diameter, geometry=hopper.name,
+            density=DEFAULT_DENSITY if material.particle_density is None
+            else material.particle_density,
+            phi=DEFAULT_PHI if material.solids_fraction is None else material.solids_fraction,
+            wall=wall, wall_friction=hopper.wall_friction if wall == "coulomb" else None,
+            g=hopper.g, mu_s=mi.mu_s, mu_2=mi.mu_2, I0=mi.I0, **numerics,
+        )  # fmt: skip
+
+    @property
+    def hopper(self):
+        """This solve's :class:`~hopperflow.domain.Hopper`."""
+        from ..domain import Hopper
+        from ..geometry import GEOMETRIES
+
+        friction = self.wall_friction if self.wall == "coulomb" else None
+        geometry = GEOMETRIES[self.geometry](self.alpha_deg)
+        return Hopper(geometry, self.outlet, fill_height=self.height, wall_friction=friction,
+                      g=self.g)  # fmt: skip
+
+    @property
+    def material(self):
+        """This solve's :class:`~hopperflow.domain.Material` (its mu(I) set)."""
+        from ..domain import Material
+        from ..materials.mu_i import MuIParameters
+
+        jop = JOP_2006_GLASS_BEADS
+        same = (self.mu_s, self.mu_2, self.I0) == (jop.mu_s, jop.mu_2, jop.I0)
+        mi = jop if same else MuIParameters(self.mu_s, self.mu_2, self.I0, "continuum inputs")
+        return Material(particle_diameter=self.particle_diameter, particle_density=self.density,
+                        solids_fraction=self.phi, mu_i=mi)  # fmt: skip
 
     @property
     def h_outlet(self) -> float:

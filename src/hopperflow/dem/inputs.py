@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, fields
 
 from .. import _validate
 from .._hopper import HopperShape
+from .._names import name, source
 from ..correlations import BEVERLOO_K, G_STANDARD
 from ..errors import InputError
 
@@ -25,6 +26,8 @@ PROTOCOLS = {
 MIN_STEPS_PER_CONTACT = 5.0
 #: The default time step resolves a contact in this many steps.
 DEFAULT_STEPS_PER_CONTACT = 15.0
+#: Particle density [kg/m^3] where the material gives none (published hopper DEM).
+DEFAULT_DENSITY = 2500.0
 
 
 def tangential_damping_ratio(nu: float) -> float:
@@ -68,7 +71,9 @@ class DEMInputs(HopperShape):
 
     Lengths in m, times in s, SI throughout. ``outlet`` is the outlet diameter of a cone
     or the slot width of a wedge; a wedge is periodic along its slot over
-    ``slot_length`` (default 8 particle diameters). ``wall_friction`` defaults to the
+    ``periodic_depth`` (numerics, default 8 particle diameters; not the hopper's physical
+    slot length, to which :func:`hopperflow.theories` and ``dem run`` convert the rate per
+    unit length). ``wall_friction`` defaults to the
     particle friction ``mu``; ``timestep`` to the Hertz contact time at the free-fall
     speed over the hopper's height divided by 15; ``height`` (outlet to the top of the
     walls) to what holds the particles at a loose solids fraction of 0.3.
@@ -85,14 +90,14 @@ class DEMInputs(HopperShape):
     protocol: str = "rain"
     seed: int = 1
     size_spread: float = 0.0
-    density: float = 2500.0
+    density: float = DEFAULT_DENSITY
     youngs_modulus: float = 5e6
     poisson_ratio: float = 0.3
     restitution: float = 0.5
     wall_friction: float | None = None
     timestep: float | None = None
     height: float | None = None
-    slot_length: float | None = None
+    periodic_depth: float | None = None
     recycle_interval: float = 0.01
     sample_interval: float = 0.02
     bin_width: float = 1.0
@@ -104,23 +109,47 @@ class DEMInputs(HopperShape):
     def __post_init__(self):
         if self._checked:
             return
-        v = _Checks
         self._geometry_name()  # a Cone or Wedge: its name, the same angle
+        self._check_choices()
+        self._check_hopper_and_material()
+        self._check_contact_and_numerics()
+        self._check_outlet()
+        self._check_depth_and_height()
+        self._check_time_step()
+        object.__setattr__(self, "_checked", True)
+
+    def _check_choices(self) -> None:
         if self.geometry not in ("cone", "wedge"):
             raise InputError(f"unknown geometry {self.geometry!r}; allowed: cone, wedge")
         if self.protocol not in PROTOCOLS:
             raise InputError(
                 f"unknown protocol {self.protocol!r}; allowed: " + ", ".join(PROTOCOLS)
             )
-        v.nonnegative("mu (particle friction)", self.mu)
+        if not isinstance(self.particles, int) or isinstance(self.particles, bool):
+            raise InputError(f"particles must be a whole number; got {self.particles!r}")
+        if not 10 <= self.particles <= 2_000_000:
+            raise InputError(f"particles must lie in [10, 2000000]; got {self.particles}")
+        if not isinstance(self.seed, int) or not 1 <= self.seed < 2**31 - 1:
+            raise InputError(f"seed must be a whole number in [1, 2^31 - 2]; got {self.seed!r}")
+
+    def _check_hopper_and_material(self) -> None:
+        v = _Checks
+        v.nonnegative(name("particle_friction"), self.mu)
         if self.wall_friction is not None:
-            v.nonnegative("wall friction", self.wall_friction)
+            v.nonnegative(name("wall_friction"), self.wall_friction)
         a = float(self.alpha_deg)
         if not (math.isfinite(a) and 0 < a < 90):
-            raise InputError(f"alpha (half-angle) must lie in (0, 90) deg; got {a:g}")
-        v.positive("particle diameter", self.particle_diameter, " m")
-        v.positive("outlet size", self.outlet, " m")
-        v.positive("particle density", self.density, " kg/m^3")
+            raise InputError(f"{name('half_angle_deg')} must lie in (0, 90) deg; got {a:g}")
+        v.positive(name("particle_diameter"), self.particle_diameter, " m")
+        v.positive(name(f"outlet_{'diameter' if self.geometry == 'cone' else 'width'}"),
+                   self.outlet, " m")  # fmt: skip
+        v.positive(name("particle_density"), self.density, " kg/m^3")
+        v.positive(name("g"), self.g, " m/s^2")
+        if not 0 <= self.beverloo_k < 5:
+            raise InputError(f"{name('beverloo_k')} must lie in [0, 5); got {self.beverloo_k:g}")
+
+    def _check_contact_and_numerics(self) -> None:
+        v = _Checks
         v.positive("Young's modulus", self.youngs_modulus, " Pa")
         if not 0 <= self.poisson_ratio < 0.5:
             raise InputError(f"Poisson ratio must lie in [0, 0.5); got {self.poisson_ratio:g}")
@@ -130,16 +159,9 @@ class DEMInputs(HopperShape):
             raise InputError(
                 f"size spread (relative half-width) must lie in [0, 0.5); got {self.size_spread:g}"
             )
-        if not isinstance(self.particles, int) or isinstance(self.particles, bool):
-            raise InputError(f"particles must be a whole number; got {self.particles!r}")
-        if not 10 <= self.particles <= 2_000_000:
-            raise InputError(f"particles must lie in [10, 2000000]; got {self.particles}")
-        if not isinstance(self.seed, int) or not 1 <= self.seed < 2**31 - 1:
-            raise InputError(f"seed must be a whole number in [1, 2^31 - 2]; got {self.seed!r}")
         v.positive("simulated time", self.time, " s")
         v.positive("recycle interval", self.recycle_interval, " s")
         v.positive("sample interval", self.sample_interval, " s")
-        v.positive("g", self.g, " m/s^2")
         if not 0.25 <= self.bin_width <= 20:
             raise InputError(
                 f"bin width must lie in [0.25, 20] particle diameters; got {self.bin_width:g}"
@@ -149,8 +171,10 @@ class DEMInputs(HopperShape):
                 "sector fraction (of the half-angle) must lie in (0, 1]; got "
                 f"{self.sector_fraction:g}"
             )
-        if not 0 <= self.beverloo_k < 5:
-            raise InputError(f"Beverloo k must lie in [0, 5); got {self.beverloo_k:g}")
+        if self.recycle_interval > self.time:
+            raise InputError("the recycle interval is longer than the simulated time")
+
+    def _check_outlet(self) -> None:
         ratio = self.outlet / self.d_max
         if ratio < 2:
             raise InputError(
@@ -161,19 +185,22 @@ class DEMInputs(HopperShape):
             warnings.warn(
                 f"the outlet is only {ratio:.2g} particle diameters wide: it will jam "
                 "(arches form below about 3-5 diameters)",
-                stacklevel=3,
+                stacklevel=4,
             )
-        if self.slot_length is not None:
-            v.positive("slot length", self.slot_length, " m")
+
+    def _check_depth_and_height(self) -> None:
+        v = _Checks
+        if self.periodic_depth is not None:
+            v.positive("periodic depth", self.periodic_depth, " m")
             if self.geometry != "wedge":
-                raise InputError("slot length is the periodic depth of a wedge; a cone has none")
-            if self.slot_length < 3 * self.d_max:
+                raise InputError("the periodic depth is a wedge's (DEM numerics); a cone has none")
+            if self.periodic_depth < 3 * self.d_max:
                 raise InputError(
-                    f"slot length {self.slot_length:g} m is under 3 particle diameters; "
+                    f"periodic depth {self.periodic_depth:g} m is under 3 particle diameters; "
                     "the periodic slot needs at least 3"
                 )
         if self.height is not None:
-            v.positive("hopper height", self.height, " m")
+            v.positive("wall height", self.height, " m")
             fits = self.capacity(self.height)
             if self.particles > fits:
                 raise InputError(
@@ -181,8 +208,8 @@ class DEMInputs(HopperShape):
                     f"(at most {fits} at the filling solids fraction 0.3); allowed: fewer "
                     "particles or a taller hopper"
                 )
-        if self.recycle_interval > self.time:
-            raise InputError("the recycle interval is longer than the simulated time")
+
+    def _check_time_step(self) -> None:
         dt = self.dt
         limit = self.contact_time / MIN_STEPS_PER_CONTACT
         if not dt <= limit:
@@ -193,7 +220,6 @@ class DEMInputs(HopperShape):
             )
         if self.steps(self.time) > 50_000_000:
             raise InputError("the run needs over 5e7 time steps; shorten it or raise the time step")
-        object.__setattr__(self, "_checked", True)
 
     # --- derived quantities --------------------------------------------------------------
     @property
@@ -210,8 +236,10 @@ class DEMInputs(HopperShape):
 
     @property
     def slot(self) -> float:
-        """Periodic depth of a wedge [m]."""
-        return 8 * self.particle_diameter if self.slot_length is None else float(self.slot_length)
+        """Periodic depth of a wedge [m] (``periodic_depth``, default 8 particle diameters)."""
+        if self.periodic_depth is None:
+            return 8 * self.particle_diameter
+        return float(self.periodic_depth)
 
     def mean_particle_volume(self) -> float:
         d, s = self.particle_diameter, self.size_spread
@@ -268,12 +296,17 @@ class DEMInputs(HopperShape):
             wall_friction=self.mu_wall,
             timestep=self.dt,
             height=self.wall_height,
-            slot_length=self.slot if self.geometry == "wedge" else None,
+            periodic_depth=self.slot if self.geometry == "wedge" else None,
         )
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> DEMInputs:
+        """The inputs from :meth:`to_dict` (a run directory's ``result.json``); the key
+        ``slot_length`` of earlier run directories is read as ``periodic_depth``."""
+        d = dict(d)
+        if "slot_length" in d and "periodic_depth" not in d:
+            d["periodic_depth"] = d.pop("slot_length")
         names = {f.name for f in fields(cls) if not f.name.startswith("_")}
         unknown = set(d) - names
         if unknown:
@@ -282,6 +315,51 @@ class DEMInputs(HopperShape):
 
     def same_run(self, other: DEMInputs) -> bool:
         return self.to_dict() == other.to_dict()
+
+    # --- the domain objects ------------------------------------------------------------
+    @classmethod
+    def from_domain(cls, hopper, material, **numerics) -> DEMInputs:
+        """The run of a :class:`~hopperflow.domain.Hopper` (its half-angle and outlet; its
+        wall friction, else the particle friction) filled with a
+        :class:`~hopperflow.domain.Material` (its friction coefficient and particle
+        diameter needed; particle density 2500 kg/m^3 where not given; its Beverloo k),
+        with the ``numerics`` (``particles``, ``time``, ``protocol``, ``periodic_depth``,
+        ``height``, ...). The fill is set by the particle count, not by the hopper's r1
+        or fill height (the run measures its free surface); the hopper's slot length is
+        not the periodic depth (a run's rate per unit length converts to it)."""
+        needs = {
+            "the outlet": hopper.outlet,
+            f"the particle friction ({source('particle_friction')})": material.mu,
+            f"the particle diameter ({source('particle_diameter')})": material.particle_diameter,
+        }
+        for what, value in needs.items():
+            if value is None:
+                raise InputError(f"a DEM run needs {what}")
+        density = material.particle_density
+        return cls(
+            mu=material.mu, alpha_deg=hopper.half_angle_deg, outlet=hopper.outlet,
+            particle_diameter=material.particle_diameter, geometry=hopper.name,
+            density=DEFAULT_DENSITY if density is None else density,
+            wall_friction=hopper.wall_friction, beverloo_k=material.beverloo_k, g=hopper.g,
+            **numerics,
+        )  # fmt: skip
+
+    @property
+    def hopper(self):
+        """This run's :class:`~hopperflow.domain.Hopper` (its wall friction resolved)."""
+        from ..domain import Hopper
+        from ..geometry import GEOMETRIES
+
+        return Hopper(GEOMETRIES[self.geometry](self.alpha_deg), self.outlet,
+                      wall_friction=self.mu_wall, g=self.g)  # fmt: skip
+
+    @property
+    def material(self):
+        """This run's :class:`~hopperflow.domain.Material`."""
+        from ..domain import Material
+
+        return Material(particle_diameter=self.particle_diameter, particle_density=self.density,
+                        particle_friction=self.mu, beverloo_k=self.beverloo_k)  # fmt: skip
 
 
 __all__ = ["PROTOCOLS", "DEMInputs", "hertz_contact_time", "tangential_damping_ratio"]

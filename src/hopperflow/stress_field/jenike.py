@@ -65,6 +65,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _validate
+from .._names import name
 from ..errors import InputError, SolverError
 from ..geometry import resolve as resolve_geometry
 from . import _shooting
@@ -84,25 +85,28 @@ FOLD_SCAN = np.geomspace(1e-5, 3.0, 24)
 #: above 0.07 for phi_w up to delta - 0.1 deg) or with a mean stress below _S_FLOOR stops.
 _FROZEN = 1e-3
 _S_FLOOR = 1e-12
+#: The narrowest hopper [deg] whose field is computed: below it s0 (~ alpha) falls under
+#: the scan of the root search and the field overflows.
+MIN_ALPHA_DEG = 0.1
 
 
-def _angle(name: str, value, lo: float, hi: float, lo_open: bool = True) -> float:
-    x = _validate.as_finite(name, value)
+def _angle(label: str, value, lo: float, hi: float, lo_open: bool = True) -> float:
+    x = _validate.as_finite(label, value)
     if x.ndim:
-        raise InputError(f"{name} must be one number; got {_validate._show(value)}")
+        raise InputError(f"{label} must be one number; got {_validate._show(value)}")
     x = float(x)
     if (x <= lo if lo_open else x < lo) or x >= hi:
         bracket = "(" if lo_open else "["
-        raise InputError(f"{name} must lie in {bracket}{lo:g}, {hi:g}) deg; got {value!r}")
+        raise InputError(f"{label} must lie in {bracket}{lo:g}, {hi:g}) deg; got {value!r}")
     return x
 
 
 def _check_inputs(delta_deg, phi_w_deg):
-    delta = _angle("delta (effective angle of internal friction)", delta_deg, 0.0, 90.0)
-    phi_w = _validate.as_finite("phi_w (wall friction angle)", phi_w_deg)
+    delta = _angle(name("internal_friction_angle_deg"), delta_deg, 0.0, 90.0)
+    phi_w = _validate.as_finite(name("wall_friction_angle_deg"), phi_w_deg)
     if phi_w.ndim or not 0.0 <= float(phi_w) < delta:
         raise InputError(
-            f"phi_w (wall friction angle) must lie in [0, delta) = [0, {delta:g}) deg; "
+            f"{name('wall_friction_angle_deg')} must lie in [0, delta) = [0, {delta:g}) deg; "
             f"got {_validate._show(phi_w_deg)}"
         )
     return delta, float(phi_w)
@@ -485,7 +489,12 @@ def field(delta_deg, phi_w_deg, alpha_deg, geometry="cone", n: int = 201) -> Jen
     JenikeField
     """
     prob = _problem(delta_deg, phi_w_deg, geometry)
-    alpha_deg = _angle("alpha (hopper half-angle)", alpha_deg, 0.0, 90.0)
+    alpha_deg = _angle(name("half_angle_deg"), alpha_deg, 0.0, 90.0)
+    if alpha_deg < MIN_ALPHA_DEG:
+        raise InputError(
+            f"{name('half_angle_deg')} must be at least {MIN_ALPHA_DEG:g} deg for Jenike's field "
+            f"(its shooting from the axis resolves no narrower hopper); got {alpha_deg:g}"
+        )
     geometry = resolve_geometry(resolve_geometry(geometry).name, alpha_deg)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 3 <= n <= 10**6:
         raise InputError(f"n (profile points) must be an integer in [3, 1e6]; got {n!r}")
@@ -549,9 +558,16 @@ def _window_brackets(prob, alpha: float, geometry, alpha_deg):
 def _no_field_message(prob, geometry, alpha_deg) -> str:
     if prob.n:
         try:
-            limit = f"{math.degrees(prob.fold()[0]):.4f} deg"
+            fold = math.degrees(prob.fold()[0])
+            limit = f"{fold:.4f} deg"
         except SolverError:
-            limit = "unknown"
+            fold, limit = None, "unknown"
+        if fold is not None and alpha_deg < fold:
+            return (
+                f"no radial stress field found at alpha = {alpha_deg:g} deg, below the "
+                f"mass-flow limit ({limit}) for delta = {prob.delta:g} deg, phi_w = "
+                f"{prob.phi_w:g} deg: the shooting found no root at this half-angle"
+            )
         return (
             f"alpha = {alpha_deg:g} deg lies beyond the mass-flow limit ({limit}) for "
             f"delta = {prob.delta:g} deg, phi_w = {prob.phi_w:g} deg: no mass-flow radial "

@@ -1,0 +1,219 @@
+"""What every theory entry shares: the entry type, its prediction, the documented defaults
+a comparison fills in, and the reduction of a rate to Beverloo's coefficient."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+from .._names import DESCRIPTION, source
+from ..domain import Hopper, Material
+from ..errors import InputError, UnboundedFlowWarning
+
+
+class NotApplicable(Exception):
+    """Raised by a prediction that finds, while computing, that its theory does not apply
+    to this hopper and material (the reason is the message); the comparison leaves the
+    theory out with it."""
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """What one theory predicts for one hopper and material.
+
+    ``W`` [kg/s] (a wedge: over the hopper's slot length) and Beverloo's ``C`` in both
+    forms: ``C`` with the material's empty annulus ``k`` and ``C_no_annulus`` with
+    ``k = 0`` (the exact-geometry form of the radial theories), both from the bulk
+    density the rate used: ``C = W / (rho_b sqrt(g) (D_o - k d)^(5/2))``, a slot
+    ``W / (rho_b sqrt(g) L (B - k d)^(3/2))``. ``W`` and ``C`` are None for a theory that
+    gives no rate (Jenike's mass-flow check). ``assumptions`` say what the theory took
+    for granted, ``notes`` what came out beside the rate; ``values`` holds a theory's own
+    numbers (the mass-flow limit, the flow factor); ``C_err`` a measurement's standard
+    error (DEM).
+    """
+
+    W: float | None
+    C: float | None
+    C_no_annulus: float | None = None
+    assumptions: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    C_err: float | None = None
+    values: Mapping = field(default_factory=dict)
+
+    @property
+    def all_notes(self) -> tuple[str, ...]:
+        """Assumptions, then notes: the ``notes`` of the comparison's JSON."""
+        return (*self.assumptions, *self.notes)
+
+    def to_dict(self) -> dict:
+        out = {"W": self.W, "C": self.C, "C_no_annulus": self.C_no_annulus,
+               "notes": list(self.all_notes), "assumptions": list(self.assumptions)}  # fmt: skip
+        if self.C_err is not None:
+            out["C_err"] = self.C_err
+        return {**out, **self.values}
+
+
+def _applies_always(hopper, material, **options):
+    return None
+
+
+@dataclass(frozen=True)
+class Theory:
+    """One entry of :data:`hopperflow.theories.THEORIES`.
+
+    ``predict(hopper, material, **options) -> Prediction``; ``applies(hopper, material,
+    **options)`` returns None or the reason the theory does not apply (after the fields
+    in ``needs`` are checked: a missing one is its own reason). ``options`` are the
+    keyword options the two take (``run`` for a DEM run); an ``opt_in`` theory (expensive)
+    is evaluated only when asked for, and its text says what it costs. ``C_of_mu(hopper,
+    material, mu)`` gives C over an array of friction coefficients for the theories that
+    depend on mu (the comparison's figure); the others are drawn flat.
+    """
+
+    name: str
+    label: str
+    color: str
+    linestyle: str
+    predict: Callable = field(repr=False)
+    applies: Callable = field(default=_applies_always, repr=False)
+    needs: tuple[str, ...] = ()
+    options: tuple[str, ...] = ()
+    opt_in: str | None = None
+    C_of_mu: Callable | None = field(default=None, repr=False)
+    references: tuple[str, ...] = ()
+    description: str = ""
+
+    @property
+    def style(self) -> dict:
+        return {"color": self.color, "linestyle": self.linestyle, "label": self.label}
+
+    def reason(self, hopper: Hopper, material: Material, **options) -> str | None:
+        """None if the theory applies to ``hopper`` and ``material``, else why not."""
+        for f in self.needs:
+            obj = hopper if hasattr(hopper, f) else material
+            if getattr(obj, f) is None:
+                return f"needs the {DESCRIPTION.get(f, f)} ({source(f)})"
+        return self.applies(hopper, material, **options)
+
+
+# --------------------------------------------------------------- the documented defaults
+def resolve(hopper: Hopper, material: Material):
+    """The hopper and material with the defaults a comparison uses where they are not
+    given: ``r1 = 10`` (Sun & Sundaresan 2012, inferred from their rates) and the solids
+    fraction ``phi_c(mu)`` of Sun & Sundaresan (2011) where no two of the particle
+    density, bulk density and solids fraction fix it."""
+    from ..materials.sun_sundaresan import sun_sundaresan_parameters
+    from ..radial import R1_DEFAULT
+
+    if hopper.r1 is None and hopper.fill_height is None:
+        hopper = hopper.replace(r1=R1_DEFAULT)
+    if material.solids_fraction is None and material.mu is not None:
+        phi = float(sun_sundaresan_parameters(material.mu).phi_c)
+        material = material.replace(solids_fraction=phi)
+    return hopper, material
+
+
+@dataclass(frozen=True)
+class Basis:
+    """The numbers every rate of one hopper and material shares: the geometry with its
+    slot length, the outlet size ``size`` [m], the arch radius ``r0`` [m], ``r1``, the
+    densities, ``k``, ``g`` and the scales that turn ``W`` into ``C``."""
+
+    hopper: Hopper
+    material: Material
+    size: float
+    d: float
+    rho_p: float | None
+    phi: float | None
+    rho_b: float
+    r1: float
+    r0: float
+    scale: float  # C = W / scale
+    scale0: float  # the same with k = 0
+
+    @classmethod
+    def of(cls, hopper: Hopper, material: Material) -> Basis:
+        hopper, material = resolve(hopper, material)
+        for f, obj in (("outlet", hopper), ("particle_diameter", material),
+                       ("bulk_density", material)):  # fmt: skip
+            if getattr(obj, f) is None:
+                raise InputError(f"a rate and its C need the {DESCRIPTION.get(f, f)} "
+                                 f"({source(f)})")  # fmt: skip
+        geo = hopper.geometry
+        if geo.per_length and geo.length is None:
+            raise InputError(
+                f"a wedge needs its slot length ({source('slot_length')}) for W in kg/s"
+            )
+        size, d, rho_b = hopper.outlet, material.particle_diameter, material.bulk_density
+        scale = float(_c_scale(rho_b, size, d, material.beverloo_k, hopper.g, geo))
+        scale0 = float(_c_scale(rho_b, size, d, 0.0, hopper.g, geo))
+        return cls(hopper, material, size, d, material.particle_density,
+                   material.solids_fraction, rho_b, hopper.r1, float(geo.arch_radius(size)),
+                   scale, scale0)  # fmt: skip
+
+    @property
+    def geometry(self):
+        return self.hopper.geometry
+
+    @property
+    def g(self) -> float:
+        return self.hopper.g
+
+    @property
+    def k(self) -> float:
+        return self.material.beverloo_k
+
+    @property
+    def outlet(self) -> dict:
+        """``{'outlet_diameter': D_o}`` or ``{'outlet_width': B}``."""
+        return {self.geometry.outlet_option: self.size}
+
+    @property
+    def common(self) -> tuple[str, ...]:
+        """The notes every rate from this bulk density carries."""
+        return (f"rho_b = phi rho_p = {self.rho_b:.5g} kg/m^3", f"C with k = {self.k:g}")
+
+    @property
+    def smooth(self) -> tuple[str, ...]:
+        return ("smooth walls, gravity along -r", f"r1 = {self.r1:g}")
+
+    def rate(self, W, assumptions=(), notes=(), **extra) -> Prediction:
+        """The prediction of a rate ``W`` [kg/s] from this bulk density."""
+        W = float(W)
+        return Prediction(W, W / self.scale, W / self.scale0, tuple(assumptions),
+                          (*self.common, *notes), **extra)  # fmt: skip
+
+    def C_factor(self) -> float:
+        """``C = factor * V_hat`` for a radial rate ``V_hat`` (C does not depend on the
+        bulk density)."""
+        geo = self.geometry
+        per_density = float(_c_scale(1.0, self.size, self.d, self.k, self.g, geo))
+        return geo.flux_factor() * geo.velocity_scale(self.r0, self.g) * geo.extent / per_density
+
+
+def _c_scale(bulk_density, size, particle_diameter, k, g, geometry):
+    """``rho_b sqrt(g) (size - k d)^(m + 1/2)`` times the extent: C = W / this."""
+    from ..correlations import beverloo_core
+
+    return (
+        beverloo_core(
+            bulk_density, size, particle_diameter, 1.0, k, g, geometry.m + 0.5, geometry.outlet_name
+        )
+        * geometry.extent
+    )
+
+
+def unbounded_warnings(call):
+    """``(result, messages)`` of ``call()``: the UnboundedFlowWarnings it raised as notes;
+    every other warning is passed on."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnboundedFlowWarning)
+        result = call()
+    notes = []
+    for w in caught:
+        if issubclass(w.category, UnboundedFlowWarning):
+            notes.append(str(w.message))
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return result, tuple(notes)
