@@ -10,6 +10,7 @@ import json
 import math
 import os
 import random
+import re
 import signal
 import warnings
 
@@ -114,6 +115,29 @@ BASES = {
         "--json",
     ],
 }
+#: Valid but extreme numbers: each must give finite output, or be refused naming the
+#: input and the range that works (exit 2), never a catch-all "outside the range" (exit 3).
+EXTREME = ["1e-300", "1e-150", "1e-12", "0.999999", "1e6", "1e12", "1e150", "1e300", "89.9999"]
+#: Command lines fuzzed with EXTREME values, option by option.
+EXTREME_BASES = {
+    "solve-hgt": ["solve", "--mu", "0.3", "--model", "hgt", "--hgt-k", "2", "--r1", "10"],
+    "solve-hgt-delta": ["solve", "--mu", "0.3", "--model", "hgt", "--hgt-delta", "30"],
+    "discharge": [*BASES["discharge"], "--particle-diameter", "0.001", "--g", "9.8",
+                  "--r1", "10", "--solids-fraction", "0.6"],
+    "fit-W": [*BASES["fit-W"], "--solids-fraction", "0.6", "--g", "9.8", "--alpha", "30"],
+    "sweep": ["sweep", "--mu", "0.3", "--r1", "10", "--alpha", "30"],
+    "jenike": [*BASES["jenike"], "--flow-function", "ff.toml", "--bulk-density", "1500"],
+    "rough": ["rough", "--mu", "0.3", "--alpha", "30", "--wall-friction", "0.1", "--json"],
+    "compare": [*BASES["compare"], "--delta", "35", "--r1", "10", "--solids-fraction", "0.6",
+                "--g", "9.81", "--beverloo-k", "1.5"],
+}  # fmt: skip
+#: Option values that a base needs to be what it is (not fuzzed).
+NOT_NUMBERS = {"--model", "--geometry", "--flow-function", "--flow"}
+#: Catch-all wording that names no input: the class issue #22 closed.
+CATCH_ALL = "inputs lie outside the range"
+#: A Python label in a command-line message: the option the user typed should be named.
+LEAKED = re.compile(r"(?<![-\w])(alpha|mu|phi|delta|phi_w|tan\(phi_w\)|hgt_K|hgt_delta|r1) \(")
+
 # commands that are slow when they succeed: fuzzed with bad values only (they refuse fast)
 SLOW = {
     "reproduce": ["reproduce", "--out"],
@@ -170,8 +194,8 @@ def _cases():
     dem_base += ["--particle-diameter", "0.004", "--out", "run"]
     dem_options = ["--mu", "--alpha", "--outlet-diameter", "--particle-diameter",
                    "--particle-density", "--youngs-modulus", "--poisson-ratio", "--restitution",
-                   "--wall-friction", "--timestep", "--wall-height", "--time", "--particles", "--size-spread",
-                   "--periodic-depth", "--seed"]  # fmt: skip
+                   "--wall-friction", "--timestep", "--wall-height", "--time", "--particles",
+                   "--size-spread", "--periodic-depth", "--seed"]  # fmt: skip
     refused_everywhere = ["nan", "-1", "-1e-9", "inf", "abc", "", "1e999", "-inf"]
     for option in dem_options:
         for value in rng.sample(refused_everywhere, 3):
@@ -204,6 +228,76 @@ def _cases():
         ("unknown", ["frobnicate"]),
         ("geometry", ["solve", "--mu", "0.3", "--geometry", "sphere"]),
     ]
+    cases += _extreme_cases(rng) + _path_cases() + _case_file_cases(rng)
+    return cases
+
+
+def _extreme_cases(rng):
+    """Each numeric option of each EXTREME_BASES line at three extreme values."""
+    cases = []
+    for name, base in EXTREME_BASES.items():
+        for i, tok in enumerate(base):
+            if tok.startswith("--") and tok not in NOT_NUMBERS and i + 1 < len(base):
+                if base[i + 1].startswith("--"):
+                    continue
+                for value in rng.sample(EXTREME, 3):
+                    argv = list(base)
+                    argv[i + 1] = value
+                    cases.append((f"extreme-{name}", argv))
+    return cases
+
+
+#: A line of each command that writes a file or directory, its path option last.
+WRITERS = [
+    ["figures", "--out"], ["reproduce", "--out"], ["sweep", "--mu", "0.3", "--out"],
+    ["point", "--flow", "simple-shear", "--mu", "0.3", "--out"],
+    ["point", "--flow", "simple-shear", "--mu", "0.3", "--plot"],
+    ["rough", "--mu", "0.3", "--alpha", "30", "--wall-friction", "0.1", "--out"],
+    ["rough-chart", "--out"], ["jenike-chart", "--out"], [*BASES["compare"], "--out"],
+    ["dem", "run", "--out"], ["dem", "compare", "run", "--out"],
+    ["continuum", "--alpha", "30", "--out"], ["solve", "--mu", "0.3", "--case"],
+]  # fmt: skip
+
+
+def _path_cases():
+    """An empty path, anywhere one is taken, is refused (not the current directory)."""
+    return [("empty-path", [*argv, value]) for argv in WRITERS for value in ("", " ")]
+
+
+#: Case files that every command taking one must refuse, naming the file and the key.
+BAD_CASES = [
+    "[hopper]\nhalf_angle = 30\n[material]\n",
+    "[hopper]\noutlet_diameter_mm = 32\n[material]\n",
+    "[hopper]\n[material]\nparticle_density_g_cm3 = 2.5\n",
+    "[hopper]\ncolour = 'red'\n[material]\n",
+    "[hopper]\nhalf_angle_deg = '30'\n[material]\n",
+    "[hopper]\nhalf_angle_deg = 95\n[material]\n",
+    "[hopper]\n[material]\nparticle_friction = nan\n",
+    "[hopper]\n[material]\nparticle_friction = inf\n",
+    "[hopper]\n[material]\nsolids_fraction = [0.6]\n",
+    "[hopper]\n[material]\nparticle_diameter_m = -0.004\n",
+    "[hopper]\ngeometry = 'sphere'\n[material]\n",
+    "[hopper]\ngeometry = 'wedge'\noutlet_diameter_m = 0.1\n[material]\n",
+    "[hopper]\n[material]\n[dem]\nparticles = 1.5\n",
+    "[hopper]\n[material]\n[continuum]\nmesh_size_mm = 1\n",
+    "[material]\nparticle_friction = 0.3\n",
+    "[hopper]\n",
+    "[hopper\n",
+    "hopper = 3\n[material]\n",
+]
+#: Commands that take a case file, with what they need besides it.
+CASE_COMMANDS = [
+    ["compare"], ["discharge"], ["solve"], ["fit", "--C", "1.4"], ["point", "--flow",
+    "simple-shear"], ["rough"], ["rough-chart"], ["jenike"], ["case"],
+    ["continuum"], ["dem", "run", "--out", "run"],
+]  # fmt: skip
+
+
+def _case_file_cases(rng):
+    cases = []
+    for i, text in enumerate(BAD_CASES):
+        for command in rng.sample(CASE_COMMANDS, 3):
+            cases.append((f"case-{i}", [*command, "--case", "case.toml"], text))
     return cases
 
 
@@ -211,12 +305,25 @@ CASES = _cases()
 
 
 def test_fuzz_suite_is_seeded_and_large():
-    assert len(CASES) > 150 and CASES == _cases()
+    assert len(CASES) > 300 and CASES == _cases()
+    names = {c[0].split("-")[0] for c in CASES}
+    assert {"extreme", "case", "empty"} <= names
 
 
-@pytest.mark.parametrize("name, argv", CASES, ids=[f"{n}-{i}" for i, (n, _) in enumerate(CASES)])
-def test_command_line_ends_cleanly(name, argv, capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+@pytest.mark.parametrize("case", CASES, ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)])
+def test_command_line_ends_cleanly(case, capsys, tmp_path, monkeypatch):
+    name, argv = case[:2]
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    inputs = {}
+    if len(case) > 2:  # a case file the command is given
+        inputs["case.toml"] = case[2]
+    if "ff.toml" in argv:
+        inputs["ff.toml"] = "a = 0.4\nb = 120.0\n"
+    for fname, text in inputs.items():
+        (tmp_path / fname).write_text(text)
+    argv = [str(tmp_path / a) if a in inputs else a for a in argv]
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(TIME_LIMIT)
     try:
@@ -238,7 +345,14 @@ def test_command_line_ends_cleanly(name, argv, capsys, tmp_path, monkeypatch):
         assert out == "" or name == "reproduce"
         assert len(err.strip().splitlines()) == 1, err
         # nothing half-written: a failing command leaves the directory as it found it
-        assert sorted(os.listdir(tmp_path)) == [], os.listdir(tmp_path)
+        assert sorted(os.listdir(work)) == [], os.listdir(work)
+        # the input is named as the user gave it, with what is allowed
+        assert CATCH_ALL not in err, err
+        assert not LEAKED.search(err), err
+        if name.startswith("case-"):
+            assert code == 2 and "case.toml" in err, err
+        if name == "empty-path":
+            assert code == 2 and "empty" in err, err
 
 
 # ------------------------------------------------------------------ the public API

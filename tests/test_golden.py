@@ -37,6 +37,8 @@ def test_every_subcommand_is_in_the_golden_set():
     parser = build_parser()
     commands = {a for a in parser._subparsers._group_actions[0].choices}
     used = {argv[0] for case in CASES.values() for argv in case}
-    # figure commands write pictures, not numbers: their figures are tested elsewhere
-    assert commands - used <= {"figures", "jenike-chart", "rough-chart"}
+    # figure commands write pictures, not numbers: their figures are tested elsewhere;
+    # `case` (added with the domain objects, so never recorded) prints the case file it
+    # resolves, which tests/test_case.py checks against the other commands' inputs
+    assert commands - used <= {"figures", "jenike-chart", "rough-chart", "case"}
     assert len(CASES) >= 35

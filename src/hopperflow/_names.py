@@ -97,6 +97,24 @@ def given_as(spellings: Mapping[str, str]) -> Iterator[None]:
         _GIVEN.reset(token)
 
 
+class Label:
+    """``name(key)`` when formatted: a check's label made once, spelled at the moment a
+    message is written (no cost when the input is fine)."""
+
+    __slots__ = ("key",)
+
+    def __init__(self, key: str):
+        self.key = key
+
+    def __str__(self) -> str:
+        return name(self.key)
+
+    __format__ = object.__format__
+
+    def __repr__(self) -> str:
+        return f"Label({self.key!r})"
+
+
 def add(spellings: Mapping[str, str]) -> None:
     """Add ``spellings`` to those in force until the enclosing :func:`given_as` block ends
     (the command line opens one around each command)."""

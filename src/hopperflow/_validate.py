@@ -77,6 +77,27 @@ def finite_float(name: str, value: float) -> None:
         finite_result(name, value)
 
 
+def rate_or_refuse(quantity: str, value, parts, unit: str = "kg/s") -> None:
+    """Refuse a rate beyond the largest float, naming the input that drives it and how far
+    it may go. ``parts`` are ``(input key or None, value, power)`` with ``value`` the
+    product of ``value ** power``; the named input is the keyed part with the largest
+    share of the magnitude, and its allowed range holds the others fixed."""
+    if np.all(np.isfinite(value)):
+        return
+    from ._names import name, source
+
+    top = math.log10(np.finfo(float).max)
+    logs = [(k, float(np.max(v)), p, p * math.log10(float(np.max(v)))) for k, v, p in parts]
+    total = sum(lg for *_, lg in logs)
+    key, v, p, lg = max((x for x in logs if x[0] is not None), key=lambda x: x[3])
+    allowed = 10 ** ((top - (total - lg)) / p)
+    raise InputError(
+        f"{quantity} overflows at these inputs (about 1e{total:.0f} {unit}, beyond the "
+        f"largest number, 1.8e308): {name(key)} = {v:g}; allowed: {source(key)} below "
+        f"{allowed:.3g} with the others as given"
+    )
+
+
 def maybe_scalar(arr):
     """A Python float for 0-d results, the array otherwise."""
     arr = np.asarray(arr)

@@ -217,6 +217,8 @@ def read_case(path) -> CaseFields:
             continue
         if not isinstance(raw, dict):
             _refuse(path, f"[{head}] {sub} = {raw!r}: ", f"must be a table [{name}]")
+        if not raw and not required:
+            continue  # an empty optional table (as in the template) is no table
         tables[name] = _table(path, name, raw)
         known = {k.field: k.key for k in keys}
         labels.update({f: f"{path}: [{name}] {known[f]}" for f in tables[name]})
@@ -262,13 +264,13 @@ def build(fields: CaseFields, overrides: Mapping | None = None, labels: Mapping 
         tables.setdefault(table, {}).update(values)
     with given_as({**fields.labels, **(labels or {})}):
         hopper = Hopper(**hopper_kwargs(tables.get("hopper", {})))
-        material = Material(**_material_kwargs(tables))
+        material = Material(**_material_kwargs(tables, fields.path))
     extras = {t: v for t, v in tables.items() if t in ("dem", "continuum")}
     return hopper, material, extras
 
 
-def _material_kwargs(tables) -> dict:
-    from .materials.mu_i import MuIParameters
+def _material_kwargs(tables, path) -> dict:
+    from .materials.mu_i import JOP_2006_GLASS_BEADS, MuIParameters
     from .stress_field.jenike import FlowFunction
 
     kw = dict(tables.get("material", {}))
@@ -279,15 +281,16 @@ def _material_kwargs(tables) -> dict:
         elif set(ff) == {"a", "b"}:
             kw["flow_function"] = FlowFunction.line(ff["a"], ff["b"])
         else:
-            raise InputError(
-                "[material.flow_function] takes sigma1_pa = [...] and sigma_c_pa = [...], "
-                f"or a = ... and b_pa = ...; got {', '.join(sorted(ff)) or 'nothing'}"
-            )
+            _refuse(path, "[material.flow_function]: ", "takes sigma1_pa = [...] and "
+                    "sigma_c_pa = [...], or a = ... and b_pa = ...; got "
+                    + ", ".join(sorted(ff)))  # fmt: skip
     mi = tables.get("material.mu_i")
     if mi is not None:
         if set(mi) != {"mu_s", "mu_2", "I0"}:
-            raise InputError("[material.mu_i] takes all of mu_s, mu_2 and i0")
-        kw["mu_i"] = MuIParameters(mi["mu_s"], mi["mu_2"], mi["I0"], "case file")
+            _refuse(path, "[material.mu_i]: ", "takes all of mu_s, mu_2 and i0")
+        jop = JOP_2006_GLASS_BEADS
+        same = (mi["mu_s"], mi["mu_2"], mi["I0"]) == (jop.mu_s, jop.mu_2, jop.I0)
+        kw["mu_i"] = jop if same else MuIParameters(mi["mu_s"], mi["mu_2"], mi["I0"], "case file")
     return kw
 
 
@@ -372,7 +375,7 @@ def template() -> str:
             text = f"{k.key} = {value}" if value is not None else f"# {k.key} = "
             lines.append(f"{text:<40} # {k.help}" if k.help else text)
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines).rstrip() + "\n"
 
 
 __all__ = ["CaseFields", "build", "load_case", "read_case", "template", "to_case", "to_toml"]

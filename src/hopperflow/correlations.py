@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from . import _validate
+from ._names import Label
 from .errors import InputError
 from .geometry import BEVERLOO_C
 
@@ -38,12 +39,12 @@ BETA_D_DEFAULT = 45.0
 
 def _effective(size, particle_diameter, k, name):
     size = _validate.positive(name, size, " m")
-    d = _validate.as_finite("particle diameter", particle_diameter)
+    d = _validate.as_finite(Label("particle_diameter"), particle_diameter)
     if np.any(d < 0):
-        raise InputError(f"particle diameter must be >= 0 m; got {_validate._show(d)}")
-    k = _validate.as_finite("Beverloo k", k)
+        raise InputError(f"{Label('particle_diameter')} must be >= 0 m; got {_validate._show(d)}")
+    k = _validate.as_finite(Label("beverloo_k"), k)
     if np.any(k < 0):
-        raise InputError(f"Beverloo k must be >= 0; got {_validate._show(k)}")
+        raise InputError(f"{Label('beverloo_k')} must be >= 0; got {_validate._show(k)}")
     eff = size - k * d
     if np.any(eff <= 0):
         raise InputError(
@@ -52,20 +53,24 @@ def _effective(size, particle_diameter, k, name):
     return eff
 
 
-def _finite(W):
-    if not np.all(np.isfinite(W)):
-        raise InputError("the rate overflows for these inputs; give physical sizes and densities")
+def _finite(W, outlet_key, size, exponent, rho_b, g, other=1.0):
+    """W, or the one-line refusal naming the outlet or density that overflows it."""
+    _validate.rate_or_refuse(
+        "W", W,
+        [(outlet_key, size, exponent), ("bulk_density", rho_b, 1), ("g", g, 0.5),
+         (None, other, 1)],
+    )  # fmt: skip
     return _validate.maybe_scalar(W)
 
 
 def beverloo_core(rho_b, size, particle_diameter, C, k, g, exponent, name):
     """``C rho_b sqrt(g) (size - k d)^exponent``, checked: the one Beverloo formula that
     the circular, the slot and the geometry-driven forms share."""
-    rho = _validate.positive("bulk density", rho_b, " kg/m^3")
-    C = _validate.positive("Beverloo C", C)
+    rho = _validate.positive(Label("bulk_density"), rho_b, " kg/m^3")
+    C = _validate.positive(Label("beverloo_c"), C)
     g = _validate.positive("g", g, " m/s^2")
     eff = _effective(size, particle_diameter, k, name)
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow: refused by the callers
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):  # overflow: refused below
         return C * rho * np.sqrt(g) * eff**exponent
 
 
@@ -103,7 +108,7 @@ def beverloo(
     W = beverloo_core(
         bulk_density, outlet_diameter, particle_diameter, C, k, g, 2.5, "outlet diameter"
     )
-    return _finite(W)
+    return _finite(W, "outlet_diameter", outlet_diameter, 2.5, bulk_density, g, C)
 
 
 @_validate.public
@@ -127,10 +132,10 @@ def beverloo_slot(
     >>> round(beverloo_slot(1500.0, 0.1, 1.0), 4)
     86.1548
     """
-    L = _validate.positive("slot length", length, " m")
+    L = _validate.positive(Label("slot_length"), length, " m")
     W = beverloo_core(bulk_density, outlet_width, particle_diameter, C, k, g, 1.5, "outlet width")
-    with np.errstate(over="ignore", invalid="ignore"):
-        return _finite(L * W)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        return _finite(L * W, "outlet_width", outlet_width, 1.5, bulk_density, g, C * L)
 
 
 @_validate.public
@@ -149,8 +154,8 @@ def rose_tanaka_factor(alpha_deg, beta_d_deg=BETA_D_DEFAULT):
     >>> round(rose_tanaka_factor(30.0), 4)   # (tan 30 tan 45)^-0.35
     1.212
     """
-    a = _validate.in_open_interval("alpha (hopper half-angle)", alpha_deg, 0, 90, " deg")
-    b = _validate.in_open_interval("beta_d (stagnant-zone angle)", beta_d_deg, 0, 90, " deg")
+    a = _validate.in_open_interval(Label("half_angle_deg"), alpha_deg, 0, 90, " deg")
+    b = _validate.in_open_interval(Label("stagnant_zone_angle_deg"), beta_d_deg, 0, 90, " deg")
     F = (np.tan(np.radians(a)) * np.tan(np.radians(b))) ** -0.35
     return _validate.maybe_scalar(np.where(a < 90.0 - b, F, 1.0))
 
@@ -168,7 +173,8 @@ def rose_tanaka(
 ):
     """Beverloo times Rose & Tanaka's hopper factor (:func:`rose_tanaka_factor`) [kg/s]."""
     F = rose_tanaka_factor(alpha_deg, beta_d_deg)
-    return _finite(F * beverloo(bulk_density, outlet_diameter, particle_diameter, C, k, g))
+    W = F * beverloo(bulk_density, outlet_diameter, particle_diameter, C, k, g)
+    return _finite(W, "outlet_diameter", outlet_diameter, 2.5, bulk_density, g, F * C)
 
 
 @_validate.public
@@ -186,16 +192,16 @@ def brown_richards(bulk_density, outlet_diameter, alpha_deg, g=G_STANDARD):
     >>> round(brown_richards(1500.0, 0.1, 30.0), 4)
     8.5387
     """
-    rho = _validate.positive("bulk density", bulk_density, " kg/m^3")
-    D = _validate.positive("outlet diameter", outlet_diameter, " m")
-    a = np.radians(
-        _validate.in_open_interval("alpha (hopper half-angle)", alpha_deg, 0, 90, " deg")
-    )
+    rho = _validate.positive(Label("bulk_density"), bulk_density, " kg/m^3")
+    D = _validate.positive(Label("outlet_diameter"), outlet_diameter, " m")
+    a = np.radians(_validate.in_open_interval(Label("half_angle_deg"), alpha_deg, 0, 90, " deg"))
     g = _validate.positive("g", g, " m/s^2")
-    shape = (1 - np.cos(a) ** 1.5) / np.sin(a) ** 2.5
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        # below 1e-8 rad the leading term (3/4) a^(-1/2) is exact to rounding, and the
+        # quotient would lose its digits (and at last underflow)
+        shape = np.where(a < 1e-8, 0.75 / np.sqrt(a), (1 - np.cos(a) ** 1.5) / np.sin(a) ** 2.5)
         W = math.pi / 6 * rho * np.sqrt(g) * D**2.5 * shape
-    return _finite(W)
+    return _finite(W, "outlet_diameter", D, 2.5, rho, g, math.pi / 6 * np.max(shape))
 
 
 @_validate.public
@@ -209,7 +215,7 @@ def hgt_delta(bulk_density, outlet_size, delta_deg, geometry, r1=math.inf, g=G_S
     """
     from .radial.hourglass import K_from_friction_angle, hgt_flow_rate
 
-    rho = float(_validate.positive("bulk density", bulk_density, " kg/m^3"))
+    rho = float(_validate.positive(Label("bulk_density"), bulk_density, " kg/m^3"))
     g = float(_validate.positive("g", g, " m/s^2"))
     K = float(K_from_friction_angle(delta_deg))
     m = geometry.m
@@ -222,6 +228,10 @@ def hgt_delta(bulk_density, outlet_size, delta_deg, geometry, r1=math.inf, g=G_S
         V = math.sqrt((K + 1) / (m * K - m - 1))
     else:
         V = float(hgt_flow_rate(K, r1, geometry))
-    r0 = float(geometry.arch_radius(outlet_size))
-    W = rho * geometry.flux_factor() * V * geometry.velocity_scale(r0, g) * geometry.extent
-    return _finite(W), V
+    geometry.arch_radius(outlet_size)  # checks the size
+    # rho F V sqrt(g r0^(2m+1)) L = rho sqrt(g) size^(m+1/2) C_exact(V) L: no r0^(2m+1)
+    C = geometry.flux_ratio() * V / math.sqrt(2 * math.sin(geometry.alpha))
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        W = rho * math.sqrt(g) * float(outlet_size) ** (m + 0.5) * C * geometry.extent
+    key = geometry.outlet_option
+    return _finite(W, key, outlet_size, m + 0.5, rho, g, C * geometry.extent), V

@@ -17,9 +17,12 @@ model with microstructure evolution. arXiv:1207.1751; Powder Technol. 242 (2013)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _validate
+from ._names import name
 from .errors import InputError
 from .geometry import BEVERLOO_C, BEVERLOO_FORMS, resolve
 
@@ -133,24 +136,23 @@ def discharge_rate(
     """
     geometry = resolve(geometry, alpha_deg)
     V = _validate.positive("V_hat", V_hat)
-    rho = _validate.positive("density", density, " kg/m^3")
-    phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
-    g = _validate.positive("g", g, " m/s^2")
-    r0 = geometry.arch_radius(outlet_size(geometry, outlet_diameter, outlet_width))
+    rho = _validate.positive(name("particle_density"), density, " kg/m^3")
+    phi = _validate.in_open_interval(name("solids_fraction"), phi, 0, 1)
+    g = _validate.positive(name("g"), g, " m/s^2")
+    size = outlet_size(geometry, outlet_diameter, outlet_width)
+    geometry.arch_radius(size)  # checks the size
     extent = _extent(geometry, per_length)
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is an input error below
-        W = rho * phi * geometry.flux_factor() * V * geometry.velocity_scale(np.asarray(r0), g)
-        W = W * extent
-    _finite_or_range("W", W)
+    # W = rho phi F V sqrt(g r0^(2m+1)) = rho phi sqrt(g) size^(m+1/2) C_exact(V): no
+    # intermediate r0^(2m+1) to overflow at small half-angles
+    C = geometry.flux_ratio() * V / math.sqrt(2 * math.sin(geometry.alpha))
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):  # overflow: refused below
+        W = rho * phi * np.sqrt(g) * np.asarray(size) ** (geometry.m + 0.5) * C * extent
+    _validate.rate_or_refuse(
+        "W", W,
+        [(geometry.outlet_option, size, geometry.m + 0.5), ("particle_density", rho, 1),
+         ("g", g, 0.5), (None, phi * C * extent, 1)],
+    )  # fmt: skip
     return _validate.maybe_scalar(W)
-
-
-def _finite_or_range(name, value) -> None:
-    if not np.all(np.isfinite(value)):
-        raise InputError(
-            f"{name} overflows for these inputs; give sizes, densities and g for which it "
-            "is a finite number"
-        )
 
 
 @_validate.public
@@ -196,13 +198,16 @@ def beverloo_rate(
     from .correlations import beverloo_core
 
     geometry = resolve(geometry)
-    rho = _validate.positive("density", density, " kg/m^3")
-    phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
+    rho = _validate.positive(name("particle_density"), density, " kg/m^3")
+    phi = _validate.in_open_interval(name("solids_fraction"), phi, 0, 1)
     D = outlet_size(geometry, outlet_diameter, outlet_width)
     W = beverloo_core(
         rho * phi, D, particle_diameter, C, k, g, geometry.m + 0.5, geometry.outlet_name
     )
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         W = W * _extent(geometry, per_length)
-    _finite_or_range("W", W)
+    _validate.rate_or_refuse(
+        "W", W, [(geometry.outlet_option, D, geometry.m + 0.5), ("particle_density", rho, 1),
+                 (None, phi * C * _extent(geometry, per_length), 1), ("g", g, 0.5)],
+    )  # fmt: skip
     return _validate.maybe_scalar(W)

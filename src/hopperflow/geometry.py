@@ -56,12 +56,15 @@ DEFAULT_HALF_ANGLE = 30.0
 
 BEVERLOO_FORMS = ("small-angle", "exact")
 
+#: Half-angles [deg] at or below this are refused: their radians underflow.
+MIN_HALF_ANGLE = 1e-300
+
 #: Beverloo's measured discharge coefficient for circular orifices [-] (Beverloo et al. 1961).
 BEVERLOO_C = 0.58
 
 
 def _half_angle(value) -> float:
-    if type(value) is float and 0.0 < value < 90.0:
+    if type(value) is float and MIN_HALF_ANGLE < value < 90.0:
         return value
     label = name("half_angle_deg")
     arr = _validate.as_finite(label, value)
@@ -70,6 +73,10 @@ def _half_angle(value) -> float:
     a = float(arr)
     if not 0.0 < a < 90.0:
         raise InputError(f"{label} must lie in (0, 90) deg; got {value!r}")
+    if a <= MIN_HALF_ANGLE:  # near 1e-322 deg the angle is 0 in radians
+        raise InputError(
+            f"{label} must lie in (0, 90) deg, above {MIN_HALF_ANGLE:g}; got {value!r}"
+        )
     return a
 
 
@@ -134,13 +141,17 @@ class _Geometry:
         """
         _validate.choice("Beverloo form", form, BEVERLOO_FORMS)
         V = _validate.positive("V_hat", V_hat)
-        two_sin = 2 * math.sin(self.alpha)
-        if form == "small-angle":
-            C = self.small_angle_factor * V / math.sqrt(two_sin)
-        else:
-            C = self.flux_factor() * V / two_sin ** (self.m + 0.5)
+        root = math.sqrt(2 * math.sin(self.alpha))
+        factor = self.small_angle_factor if form == "small-angle" else self.flux_ratio()
+        with np.errstate(over="ignore"):
+            C = factor * V / root
         _validate.finite_result("C", C)
         return _validate.maybe_scalar(C)
+
+    def flux_ratio(self) -> float:
+        """``F / (2 sin alpha)**m`` in closed form (no underflow at small angles): the
+        exact ``C = flux_ratio V_hat / sqrt(2 sin alpha)``."""
+        raise NotImplementedError
 
     # ------------------------------------------------------------- bulk friction
     #: Name of the bulk friction in messages, and its bounds (value, as printed) where
@@ -211,6 +222,10 @@ class Cone(_Geometry):
         # 2 pi (1 - cos a), written without the cancellation at small angles
         return 4 * math.pi * math.sin(self.alpha / 2) ** 2
 
+    def flux_ratio(self) -> float:
+        # 4 pi sin^2(a/2) / (4 sin^2 a) = pi / (4 cos^2(a/2))
+        return math.pi / (4 * math.cos(self.alpha / 2) ** 2)
+
     @property
     def extent(self) -> float:
         """What ``W`` is for: the whole outlet of a cone."""
@@ -252,7 +267,7 @@ class Wedge(_Geometry):
         super().__post_init__()
         if self.length is not None:
             object.__setattr__(
-                self, "length", float(_validate.positive("length (slot length)", self.length, " m"))
+                self, "length", float(_validate.positive(name("slot_length"), self.length, " m"))
             )
 
     bulk_friction_bounds: ClassVar[tuple] = ((-1.0, "-1"), (1.0, "1"))
@@ -270,6 +285,9 @@ class Wedge(_Geometry):
 
     def flux_factor(self) -> float:
         return 2 * self.alpha
+
+    def flux_ratio(self) -> float:
+        return self.alpha / math.sin(self.alpha)
 
     @property
     def extent(self) -> float:

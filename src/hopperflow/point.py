@@ -31,6 +31,7 @@ import numpy as np
 
 from . import _validate
 from . import constitutive as cm
+from ._names import Label
 from .errors import InputError, SolverError
 from .materials.sun_sundaresan import SunSundaresanParameters, resolve_parameters
 
@@ -202,7 +203,7 @@ def simulate(
         )
     params = resolve_parameters(mu, params)
     phi0 = params.phi_c + 0.005 if phi0 is None else phi0
-    phi0 = float(_validate.in_open_interval("phi (solids volume fraction)", phi0, 0, 1))
+    phi0 = float(_validate.in_open_interval(Label("solids_fraction"), phi0, 0, 1))
     A0 = np.zeros((3, 3)) if A0 is None else _as_gradient(A0)
     if not np.allclose(A0, A0.T, atol=1e-12) or abs(np.trace(A0)) > 1e-12:
         raise InputError("the initial fabric A0 must be symmetric and traceless")

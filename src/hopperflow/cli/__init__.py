@@ -14,6 +14,7 @@ import warnings
 from ..errors import InputError, SolverError
 from . import (
     _common,
+    case,
     compare,
     continuum,
     dem,
@@ -42,6 +43,7 @@ COMMANDS = (
     rough,
     dem,
     continuum,
+    case,
 )
 
 EPILOG = (
@@ -70,11 +72,12 @@ def build_parser():
     )
     for module in COMMANDS:
         module.add_parser(sub)
-    from ._options import add_retired
+    from ._options import add_retired, guard_paths
 
     for sp in _commands(parser):  # every command documents the exit status
         sp.epilog = EPILOG
         add_retired(sp)
+        guard_paths(sp)
     return parser
 
 

@@ -27,6 +27,18 @@ def path_arg(text: str) -> str:
     return text
 
 
+#: Metavars that name a path: every such option and argument refuses an empty one.
+PATH_METAVARS = ("FILE", "DIR", "FIG", "FILE.csv")
+
+
+def guard_paths(parser) -> None:
+    """The one rule for paths: every file or directory option of ``parser`` takes
+    :func:`path_arg` (``--out ""`` is refused, not taken as the current directory)."""
+    for action in parser._actions:
+        if action.metavar in PATH_METAVARS:
+            action.type = path_arg
+
+
 @dataclass(frozen=True)
 class Option:
     flag: str
@@ -110,7 +122,6 @@ def add_case(p) -> None:
     p.add_argument(
         "--case",
         metavar="FILE",
-        type=path_arg,
         default=None,
         help="a case file (TOML, `hopperflow case --template`); options override it",
     )
@@ -128,7 +139,7 @@ def add(p, *flags, help=None, type=None) -> None:
     for flag in flags:
         o = OPTIONS[flag]
         kind = type.get(flag, o.type)
-        metavar = "{cone,wedge}" if flag == "--geometry" else None
+        metavar = "{cone,wedge}" if flag == "--geometry" else "FILE" if kind is path_arg else None
         groups.get(flag, p).add_argument(
             flag, type=kind, default=None, metavar=metavar, help=help.get(flag, o.help)
         )
@@ -203,9 +214,10 @@ def domain_of(args, defaults=None, required=(), given_out=None):
     _names.add(labels)
     if given_out is not None:
         given_out.update(merged)
-    _require(args, merged, required)
     _check_outlet(tables.get("hopper", {}), given["hopper"], labels)
-    return build(CaseFields(fields.path, tables, from_file), given, labels)
+    built = build(CaseFields(fields.path, tables, from_file), given, labels)
+    _require(args, merged, required)  # after the values given are checked
+    return built
 
 
 _HOPPER_FIELDS = {o.field for o in OPTIONS.values() if o.table == "hopper"}

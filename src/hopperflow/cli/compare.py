@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
         },
     )
     p.add_argument(
-        "--dem", metavar="DIR", nargs="+", default=None, type=_options.path_arg,
+        "--dem", metavar="DIR", nargs="+", default=None,
         help="DEM run directories (dem run)",
     )  # fmt: skip
     p.add_argument(
@@ -38,7 +38,7 @@ def add_parser(sub) -> None:
         action="store_true",
         help="add the 2-D mu(I) solve (the continuum extra, Python >= 3.12; a few seconds)",
     )
-    p.add_argument("--out", metavar="DIR", default=None, type=_options.path_arg,
+    p.add_argument("--out", metavar="DIR", default=None,
                    help="also write a figure and report")  # fmt: skip
     p.add_argument("--format", default=None, help="figure formats with --out (default png,pdf)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -39,7 +39,7 @@ def add_parser(sub) -> None:
         default=None,
         help="element size at the outlet [m] (default: the outlet's half-width / 24)",
     )
-    p.add_argument("--out", metavar="DIR", default=None, type=_options.path_arg,
+    p.add_argument("--out", metavar="DIR", default=None,
                    help="write result, fields, figures")  # fmt: skip
     p.add_argument("--no-fields", action="store_true", help="with --out: no ParaView fields")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -41,7 +41,7 @@ def add_parser(sub) -> None:
     )  # fmt: skip
     for flag, kind, text in NUMERIC_OPTIONS:
         r.add_argument(flag, type=kind, default=None, help=text)
-    r.add_argument("--out", metavar="DIR", required=True, type=_options.path_arg,
+    r.add_argument("--out", metavar="DIR", required=True,
                    help="run directory")  # fmt: skip
     r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -52,9 +52,9 @@ def add_parser(sub) -> None:
         description="Overlay the DEM profiles and C of one or more run directories on the "
         "models, each evaluated at the run's own measured free-surface radius.",
     )
-    c.add_argument("dirs", nargs="+", metavar="DIR", type=_options.path_arg,
+    c.add_argument("dirs", nargs="+", metavar="DIR",
                    help="run directories of `dem run`")  # fmt: skip
-    c.add_argument("--out", metavar="FIG", default=None, type=_options.path_arg,
+    c.add_argument("--out", metavar="FIG", default=None,
                    help="figure file (.png/.pdf/.svg)")  # fmt: skip
     c.add_argument("--no-rough", action="store_true", help="leave out the rough-wall models")
     c.add_argument("--json", action="store_true", help="print the C table as JSON")

@@ -35,7 +35,7 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run, references=references)
 
     c = sub.add_parser("jenike-chart", help=CHART_HELP, description=CHART_HELP + ".")
-    c.add_argument("--out", metavar="DIR", default="figures", type=_options.path_arg,
+    c.add_argument("--out", metavar="DIR", default="figures",
                    help="output directory (figures)")  # fmt: skip
     c.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
     c.add_argument(

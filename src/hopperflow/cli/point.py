@@ -41,9 +41,9 @@ def add_parser(sub) -> None:
         help="TOML file of material-constant overrides (name = value)",
     )
     p.add_argument("--points", type=int, default=201, help="output points (201)")
-    p.add_argument("--out", metavar="FILE.csv", default=None, type=_options.path_arg,
+    p.add_argument("--out", metavar="FILE.csv", default=None,
                    help="time series as CSV")  # fmt: skip
-    p.add_argument("--plot", metavar="FILE", default=None, type=_options.path_arg,
+    p.add_argument("--plot", metavar="FILE", default=None,
                    help="figure (.png, .pdf, .svg)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 

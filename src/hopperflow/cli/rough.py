@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
-        "--out", metavar="FILE", default=None, type=_options.path_arg,
+        "--out", metavar="FILE", default=None,
         help="a sweep's rows as FILE.csv or FILE.json",
     )  # fmt: skip
     p.set_defaults(run=run, references=references)
@@ -178,7 +178,7 @@ def add_chart_parser(sub) -> None:
         },
     )  # fmt: skip
     p.add_argument("--points", type=int, default=9, help="tan(phi_w) values (default 9)")
-    p.add_argument("--out", metavar="DIR", default="figures", type=_options.path_arg,
+    p.add_argument("--out", metavar="DIR", default="figures",
                    help="output directory (figures)")  # fmt: skip
     p.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
     p.add_argument(
@@ -186,7 +186,6 @@ def add_chart_parser(sub) -> None:
         metavar="DIR",
         nargs="+",
         default=None,
-        type=_options.path_arg,
         help="DEM run directories (dem run) of this mu, angle and geometry: their C is drawn",
     )
     p.set_defaults(run=run_chart, references=references)

@@ -33,7 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import _validate
+from .._names import Label
 from ..errors import ExtrapolationWarning, InputError
+
+_MU = Label("particle_friction")
 
 #: Fit coefficients ``(x1, x2, x3)`` of ``x(mu) = x1*exp(x2*mu) + x3`` (Sun & Sundaresan 2011).
 FRICTION_FITS: dict[str, tuple[float, float, float]] = {
@@ -180,11 +183,9 @@ def check_mu(mu) -> np.ndarray:
     """Validate a friction coefficient: finite and >= 0; warn outside [0, 1]."""
     if type(mu) is float and MU_FIT_RANGE[0] <= mu <= MU_FIT_RANGE[1]:
         return np.asarray(mu)  # the common case, without the array checks
-    arr = _validate.as_finite("mu (particle friction coefficient)", mu)
+    arr = _validate.as_finite(_MU, mu)
     if (arr < 0).any():
-        raise InputError(
-            f"mu (particle friction coefficient) must be >= 0; got {_validate._show(mu)}"
-        )
+        raise InputError(f"{_MU} must be >= 0; got {_validate._show(mu)}")
     lo, hi = MU_FIT_RANGE
     if (arr > hi).any():
         warnings.warn(

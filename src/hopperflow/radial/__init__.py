@@ -24,6 +24,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .. import _validate
+from .._names import Label
 from ..errors import InputError, UnboundedFlowWarning
 from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
 from ..geometry import resolve as _resolve_geometry
@@ -441,7 +442,7 @@ def solve(
     if phi is None:
         phi = params.phi_c
     if not (type(phi) is float and 0 < phi < 1):  # else: the one-line error, or a float
-        phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+        phi = float(_validate.in_open_interval(Label("solids_fraction"), phi, 0, 1))
     r = _grid(r1v, n)
     fields = entry.profiles(params, r1v, geometry, phi, r, **opts)
     for value in fields.values():

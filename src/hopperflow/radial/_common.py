@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .. import _validate
+from .._names import Label
 from ..errors import InputError
 
 #: Default top-surface radius ``r1 / r0``. Sun & Sundaresan (2012) do not state it; it is
@@ -20,16 +21,16 @@ R1_DEFAULT = 10.0
 #: Largest top radius accepted; the solvers are checked up to here.
 R1_MAX = 1e6
 
+_R1 = Label("r1")
+
 
 def check_r1(r1):
     """``r1`` as a float (one valid float: the fast path) or an array; refuse r1 <= 1."""
     if type(r1) is float and 1 < r1 <= R1_MAX:
         return r1
-    arr = _validate.as_finite("r1 (top radius / arch radius)", r1)
+    arr = _validate.as_finite(_R1, r1)
     if (arr <= 1).any() or (arr > R1_MAX).any():
-        raise InputError(
-            f"r1 (top radius / arch radius) must lie in (1, {R1_MAX:g}]; got {_validate._show(r1)}"
-        )
+        raise InputError(f"{_R1} must lie in (1, {R1_MAX:g}]; got {_validate._show(r1)}")
     return arr
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.integrate import solve_bvp as _scipy_solve_bvp
 
 from .. import _validate
+from .._names import Label
 from ..errors import SolverError
 from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
 from ._common import check_r1
@@ -73,7 +74,7 @@ def solve_bvp(
     geometry = _DEFAULT_GEOMETRY if geometry is None else geometry
     m = geometry.m
     r1 = float(check_r1(r1))
-    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+    phi = float(_validate.in_open_interval(Label("solids_fraction"), phi, 0, 1))
 
     def f(r, y, p):
         V = p[0]

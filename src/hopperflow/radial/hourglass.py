@@ -30,9 +30,12 @@ Cambridge University Press. doi:10.1017/CBO9780511600043
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import _validate
+from .._names import Label, name, source
 from ..errors import InputError
 from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
 from ._common import check_r1, expm1_ratio
@@ -52,24 +55,49 @@ def K_from_friction_angle(delta_deg):
     >>> round(K_from_friction_angle(30.0), 12)
     3.0
     """
-    d = _validate.as_finite("hgt delta (internal friction angle)", delta_deg)
+    d = _validate.as_finite(Label("hgt_delta"), delta_deg)
     if ((d < 0) | (d >= 90)).any():
         raise InputError(
-            "hgt delta (internal friction angle) must lie in [0, 90) deg; "
-            f"got {_validate._show(delta_deg)}"
+            f"{Label('hgt_delta')} must lie in [0, 90) deg; got {_validate._show(delta_deg)}"
         )
     s = np.sin(np.radians(d))
     return _validate.maybe_scalar((1 + s) / (1 - s))
 
 
 def check_K(K) -> np.ndarray:
-    arr = _validate.as_finite("hgt K (constant stress ratio)", K)
+    arr = _validate.as_finite(name("hgt_K"), K)
     if (arr < 1).any():
         raise InputError(
-            "hgt K (constant stress ratio) must be >= 1 (K < 1 would make the "
+            f"{name('hgt_K')} must be >= 1 (K < 1 would make the "
             f"hoop stress smaller than the radial one); got {_validate._show(K)}"
         )
     return arr
+
+
+#: Largest exponent m (K - 1) ln r1 of the stress profile's factor r^(m(K-1)) (e^700 is
+#: near the largest float).
+MAX_STRESS_EXPONENT = 700.0
+
+
+def check_stress_range(K: float, r1: float, geometry, key: str) -> None:
+    """Refuse a K so large over ``r1`` that the stress profile's factor ``r^(m(K-1))``
+    overflows, naming the input ``key`` it came from (``hgt_K``, ``hgt_delta``) and the
+    range that works."""
+    m, L = geometry.m, math.log(r1)
+    if m * (K - 1) * L <= MAX_STRESS_EXPONENT:
+        return
+    K_max = 1 + MAX_STRESS_EXPONENT / (m * L)
+    r1_max = math.exp(MAX_STRESS_EXPONENT / (m * (K - 1)))
+    if key == "hgt_delta":
+        delta_max = math.degrees(math.asin((K_max - 1) / (K_max + 1)))
+        allowed = f"{source(key)} below {delta_max:.6g} deg"
+    else:
+        allowed = f"{source(key)} below {K_max:.4g}" if key == "hgt_K" else f"K below {K_max:.4g}"
+    raise InputError(
+        f"K = {K:.4g} over r1 = {r1:g} makes the stress profile overflow (r1^(m(K - 1)) beyond "
+        f"e^{MAX_STRESS_EXPONENT:g}); allowed: {allowed} at this r1, or {source('r1')} below "
+        f"{r1_max:.6g} at this K"
+    )
 
 
 @_validate.public
@@ -123,7 +151,7 @@ def hgt_stress(r, K, r1, phi, V_hat=None, geometry=None):
     m = (_DEFAULT_GEOMETRY if geometry is None else geometry).m
     K = check_K(K)
     r1 = check_r1(r1)
-    phi = _validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1)
+    phi = _validate.in_open_interval(Label("solids_fraction"), phi, 0, 1)
     r = _validate.positive("r", r)
     V = hgt_flow_rate(K, r1, geometry) if V_hat is None else _validate.positive("V_hat", V_hat)
     x, L = np.log(r), np.log(r1)
@@ -165,8 +193,10 @@ def flow_rate(params, r1, geometry, hgt_K=None, hgt_delta=None):
 
 
 def profiles(params, r1: float, geometry, phi: float, r, hgt_K=None, hgt_delta=None):
-    K, source = model_K(params, r1, geometry, hgt_K, hgt_delta)
+    K, origin = model_K(params, r1, geometry, hgt_K, hgt_delta)
     K = float(K)
+    key = "hgt_K" if hgt_K is not None else "hgt_delta" if hgt_delta is not None else "K"
+    check_stress_range(K, float(r1), geometry, key)
     V = float(hgt_flow_rate(K, r1, geometry))
     Ks = np.full_like(r, K)
     return {
@@ -178,7 +208,7 @@ def profiles(params, r1: float, geometry, phi: float, r, hgt_K=None, hgt_delta=N
         "Kz": Ks.copy() if geometry.axisymmetric else None,
         "sigma_rr": hgt_stress(r, K, r1, phi, V, geometry),
         "hgt_K": K,
-        "hgt_K_source": source,
+        "hgt_K_source": origin,
     }
 
 

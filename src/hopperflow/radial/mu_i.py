@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate
+from .._names import Label
 from ..errors import InputError
 from ..geometry import DEFAULT as _DEFAULT_GEOMETRY
 from ..materials.mu_i import JOP_2006_GLASS_BEADS, MuIParameters
@@ -96,7 +97,7 @@ def solve(
     """
     geometry = _DEFAULT_GEOMETRY if geometry is None else geometry
     d = float(_validate.positive("d/r0 (particle diameter over arch radius)", d_over_r0))
-    phi = float(_validate.in_open_interval("phi (solids volume fraction)", phi, 0, 1))
+    phi = float(_validate.in_open_interval(Label("solids_fraction"), phi, 0, 1))
     if d > 1:
         raise InputError(
             f"d/r0 (particle diameter over arch radius) must be <= 1: a continuum description "

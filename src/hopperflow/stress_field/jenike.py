@@ -673,7 +673,7 @@ class FlowFunction:
 
     sigma1: tuple[float, ...]
     sigma_c: tuple[float, ...]
-    source: str = "table"
+    source: str = dataclass_field(default="table", compare=False)  # a label, not the data
 
     @classmethod
     def line(cls, a: float, b: float) -> FlowFunction:

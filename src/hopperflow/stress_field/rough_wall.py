@@ -66,6 +66,7 @@ from scipy.interpolate import CubicSpline
 
 from .. import _validate
 from .. import constitutive as cm
+from .._names import name, source
 from ..errors import InputError, SolverError
 from ..geometry import resolve as resolve_geometry
 from ..materials.sun_sundaresan import resolve_parameters
@@ -285,9 +286,9 @@ def _table(mu: float, nsd: bool, geometry_name: str, overrides: tuple) -> FixedP
 def fixed_point_table(mu, model: str = "nsd", geometry="cone", params=None) -> FixedPointTable:
     """The fixed-point fabric ``A*(t)`` and ``rho, kappa, kappa3`` over the shear (cached)."""
     _validate.choice("model", model, ("nsd", "no-nsd"))
-    mu = float(_validate.as_finite("mu (particle friction coefficient)", mu))
+    mu = float(_validate.as_finite(name("particle_friction"), mu))
     if mu < 0:
-        raise InputError(f"mu (particle friction coefficient) must be >= 0; got {mu:g}")
+        raise InputError(f"{name('particle_friction')} must be >= 0; got {mu:g}")
     overrides = tuple(sorted(dict(params or {}).items()))
     return _table(mu, model == "nsd", resolve_geometry(geometry).name, overrides)
 
@@ -504,18 +505,29 @@ def _trapz(y, x):
     return h / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum())
 
 
+#: The narrowest hopper [deg] whose rough-wall field is computed: below ~0.05 deg the
+#: integration across theta (and the perturbation's dense output) breaks down.
+MIN_ALPHA_DEG = 0.1
+
+
 def _check_case(mu, alpha_deg, tan_phi_w, model, geometry, gravity, params):
     _validate.choice("gravity", gravity, GRAVITY)
     geometry = resolve_geometry(geometry, alpha_deg)
+    if geometry.half_angle_deg < MIN_ALPHA_DEG:
+        raise InputError(
+            f"{name('half_angle_deg')} must be at least {MIN_ALPHA_DEG:g} deg for the "
+            f"rough-wall field (its integration across theta breaks down below); got "
+            f"{geometry.half_angle_deg:g}"
+        )
     T = fixed_point_table(mu, model, geometry, params)
-    tpw = float(_validate.as_finite("tan(phi_w) (wall friction)", tan_phi_w))
+    tpw = float(_validate.as_finite(name("wall_friction"), tan_phi_w))
     if tpw < 0:
-        raise InputError(f"tan(phi_w) (wall friction) must be >= 0; got {tpw:g}")
+        raise InputError(f"{name('wall_friction')} must be >= 0; got {tpw:g}")
     if tpw >= T.cap:
         raise InputError(
-            f"tan(phi_w) = {tpw:g} is at or above the wall-friction cap {T.cap:.6g} of the "
-            f"{model} model at mu = {T.mu:g}: the fabric cannot carry that shear at a slipping "
-            "wall; allowed: tan(phi_w) < cap"
+            f"{name('wall_friction')} = {tpw:g} is at or above the wall-friction cap "
+            f"{T.cap:.6g} of the {model} model at mu = {T.mu:g}: the fabric cannot carry that "
+            f"shear at a slipping wall; allowed: {source('wall_friction')} below the cap"
         )
     return geometry, T, tpw
 
@@ -898,7 +910,11 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
             if abs(b - a) < 1e-9 * max(1.0, abs(b)):  # V_hat to ~1e-9 (r1^lam)
                 break
         else:
-            raise SolverError("no homogeneous mode found for the perturbation")
+            raise SolverError(
+                "no homogeneous mode found for the perturbation estimate at alpha = "
+                f"{fld.alpha_deg:g} deg, tan(phi_w) = {fld.tan_phi_w:g} (its secant did not "
+                "converge in 60 steps)"
+            )
         lam = b
     dYrt, dYtt = Y_p + y1 * Y_h
     _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
@@ -934,8 +950,8 @@ def rough(
         V_a, lam = perturbation_rate(fld, r1)
         V_b = slice_rate(fld, r1)
         methods = {}
-        for name, V in (("perturbation", V_a), ("slice", V_b)):
-            methods[name] = {
+        for method, V in (("perturbation", V_a), ("slice", V_b)):
+            methods[method] = {
                 "V_hat": V,
                 "C_exact": geo.beverloo_coefficient(V, "exact"),
                 "C_small_angle": geo.beverloo_coefficient(V, "small-angle"),

@@ -4,7 +4,7 @@ with the flow factor and, given a flow function, the smallest outlet that does n
 
 from __future__ import annotations
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ._base import NotApplicable, Prediction
 
 
@@ -50,7 +50,7 @@ def predict(hopper, material):
         notes.append("wedge: this field gives no plane-flow mass-flow limit")
     try:
         fld = J.field(delta, phi_w, alpha, geo)
-    except InputError as exc:
+    except (InputError, SolverError) as exc:
         raise NotApplicable(" ".join(str(exc).split())) from None
     ff = J.flow_factor(fld)
     values.update(s_axis=fld.s_axis, wall_normal_stress=fld.wall_normal_stress,

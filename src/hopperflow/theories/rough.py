@@ -11,15 +11,14 @@ import numpy as np
 from ..errors import InputError, SolverError
 from ._base import Basis, NotApplicable, Theory
 
-#: Below this half-angle [deg] the field's integration across theta breaks down.
-MIN_ALPHA = 0.1
-
 
 def _applies(model: str, hopper, material, **options):
     from ..stress_field import rough_wall
 
-    if hopper.half_angle_deg < MIN_ALPHA:
-        return f"the rough-wall field needs a half-angle of at least {MIN_ALPHA:g} deg"
+    if hopper.half_angle_deg < rough_wall.MIN_ALPHA_DEG:
+        return (
+            f"the rough-wall field needs a half-angle of at least {rough_wall.MIN_ALPHA_DEG:g} deg"
+        )
     cap = rough_wall.wall_friction_cap(material.mu, model, hopper.geometry)
     if hopper.wall_friction >= cap:
         return (
@@ -39,7 +38,7 @@ def _predict(model: str, hopper, material):
     try:
         res = rough_wall.rough(material.mu, hopper.half_angle_deg, tpw, (model,),
                                b.geometry.name, "vertical", b.r1)[model]  # fmt: skip
-    except InputError as exc:
+    except (InputError, SolverError) as exc:  # no field, or no perturbation mode
         raise NotApplicable(" ".join(str(exc).split())) from None
     Vb = res["methods"]["slice"]["V_hat"]
     Va = res["methods"]["perturbation"]["V_hat"]
