@@ -190,77 +190,11 @@ def simulate(
     """
     name, L_of_t = _velocity_gradient(flow)
     _validate.choice("norm", norm, cm.NORMS)
-    strain = float(_validate.positive("strain", strain))
-    if not STRAIN_RANGE[0] <= strain <= STRAIN_RANGE[1]:
-        raise InputError(
-            f"strain must lie in [{STRAIN_RANGE[0]:g}, {STRAIN_RANGE[1]:g}]; got {strain:g}"
-        )
-    if isinstance(n_out, bool) or not isinstance(n_out, (int, np.integer)):
-        raise InputError(f"output points (n_out, --points) must be an integer; got {n_out!r}")
-    if not 2 <= n_out <= MAX_POINTS:
-        raise InputError(
-            f"output points (n_out, --points) must lie in [2, {MAX_POINTS}]; got {n_out}"
-        )
+    strain = _check_run(strain, n_out)
     params = resolve_parameters(mu, params)
-    phi0 = params.phi_c + 0.005 if phi0 is None else phi0
-    phi0 = float(_validate.in_open_interval(Label("solids_fraction"), phi0, 0, 1))
-    A0 = np.zeros((3, 3)) if A0 is None else _as_gradient(A0)
-    if not np.allclose(A0, A0.T, atol=1e-12) or abs(np.trace(A0)) > 1e-12:
-        raise InputError("the initial fabric A0 must be symmetric and traceless")
-    if np.max(np.abs(A0)) > 1:
-        raise InputError(
-            "the initial fabric A0 must have entries in [-1, 1] (A = <n n> - I/3 lies in "
-            "[-1/3, 2/3]); got larger ones"
-        )
-    Z0 = (
-        float(cm.coordination_target(phi0, params))
-        if Z0 is None
-        else float(_validate.as_finite("Z0", Z0))
-    )
-    if not 0 <= Z0 <= 100:
-        raise InputError(f"Z0 (initial coordination number) must lie in [0, 100]; got {Z0:g}")
-
-    calls = [0]
-
-    def rhs(t, y):  # the unchecked cores: the state is checked at the end, L_of_t checks L
-        calls[0] += 1
-        if calls[0] > MAX_EVALUATIONS:  # bounded work, whatever the inputs
-            raise _TooMuchWork
-        A = y[:9].reshape(3, 3)
-        L = L_of_t(t)
-        return np.concatenate(
-            [
-                cm._fabric_rate(A, L, params).ravel(),
-                [
-                    cm._coordination_rate(y[9], A, L, y[10], params, norm),
-                    cm._volume_fraction_rate(y[10], L),
-                ],
-            ]
-        )
-
-    from scipy.integrate import solve_ivp
-
+    A0, Z0, phi0 = _initial_state(params, A0, Z0, phi0)
     t_out = np.linspace(0.0, strain, n_out)
-    y0 = np.concatenate([A0.ravel(), [Z0, phi0]])
-    try:
-        with np.errstate(under="ignore", over="raise", invalid="raise"):
-            sol = solve_ivp(
-                rhs, (0.0, strain), y0, method="LSODA", t_eval=t_out, rtol=rtol, atol=1e-12
-            )
-    except _TooMuchWork:
-        raise SolverError(
-            f"material-point integration needed more than {MAX_EVALUATIONS:g} evaluations; "
-            "the initial state or the constants make the fabric law too stiff"
-        ) from None
-    except FloatingPointError:
-        raise SolverError(
-            "material-point integration overflowed: the initial state or the constants "
-            "drive the fabric or Z out of range"
-        ) from None
-    if not sol.success:
-        raise SolverError(f"material-point integration failed: {sol.message}")
-    y = sol.y.T
-    _validate.finite_result("material-point state", y)
+    y = _integrate(L_of_t, params, norm, np.concatenate([A0.ravel(), [Z0, phi0]]), t_out, rtol)
     A = y[:, :9].reshape(-1, 3, 3)
     A = (A + np.swapaxes(A, 1, 2)) / 2  # symmetric to rounding already; make it exact
     Z, phi = y[:, 9], y[:, 10]
@@ -291,6 +225,89 @@ def simulate(
         N2=sigma[:, 1, 1] - sigma[:, 2, 2],
         params=params,
     )
+
+
+def _check_run(strain, n_out) -> float:
+    """The run's strain (bounded: the work is) and its number of output points."""
+    strain = float(_validate.positive("strain", strain))
+    if not STRAIN_RANGE[0] <= strain <= STRAIN_RANGE[1]:
+        raise InputError(
+            f"strain must lie in [{STRAIN_RANGE[0]:g}, {STRAIN_RANGE[1]:g}]; got {strain:g}"
+        )
+    if isinstance(n_out, bool) or not isinstance(n_out, (int, np.integer)):
+        raise InputError(f"output points (n_out, --points) must be an integer; got {n_out!r}")
+    if not 2 <= n_out <= MAX_POINTS:
+        raise InputError(
+            f"output points (n_out, --points) must lie in [2, {MAX_POINTS}]; got {n_out}"
+        )
+    return strain
+
+
+def _initial_state(params, A0, Z0, phi0):
+    """``(A0, Z0, phi0)`` checked, with their defaults: no fabric, ``Z = f(phi0)`` and
+    ``phi0 = phi_c + 0.005`` (just jammed)."""
+    phi0 = params.phi_c + 0.005 if phi0 is None else phi0
+    phi0 = float(_validate.in_open_interval(Label("solids_fraction"), phi0, 0, 1))
+    A0 = np.zeros((3, 3)) if A0 is None else _as_gradient(A0)
+    if not np.allclose(A0, A0.T, atol=1e-12) or abs(np.trace(A0)) > 1e-12:
+        raise InputError("the initial fabric A0 must be symmetric and traceless")
+    if np.max(np.abs(A0)) > 1:
+        raise InputError(
+            "the initial fabric A0 must have entries in [-1, 1] (A = <n n> - I/3 lies in "
+            "[-1/3, 2/3]); got larger ones"
+        )
+    Z0 = (
+        float(cm.coordination_target(phi0, params))
+        if Z0 is None
+        else float(_validate.as_finite("Z0", Z0))
+    )
+    if not 0 <= Z0 <= 100:
+        raise InputError(f"Z0 (initial coordination number) must lie in [0, 100]; got {Z0:g}")
+    return A0, Z0, phi0
+
+
+def _integrate(L_of_t, params, norm, y0, t_out, rtol) -> np.ndarray:
+    """The state (A flattened, Z, phi) at ``t_out`` by LSODA, its work bounded."""
+    from scipy.integrate import solve_ivp
+
+    calls = [0]
+
+    def rhs(t, y):  # the unchecked cores: the state is checked at the end, L_of_t checks L
+        calls[0] += 1
+        if calls[0] > MAX_EVALUATIONS:  # bounded work, whatever the inputs
+            raise _TooMuchWork
+        A = y[:9].reshape(3, 3)
+        L = L_of_t(t)
+        return np.concatenate(
+            [
+                cm._fabric_rate(A, L, params).ravel(),
+                [
+                    cm._coordination_rate(y[9], A, L, y[10], params, norm),
+                    cm._volume_fraction_rate(y[10], L),
+                ],
+            ]
+        )
+
+    try:
+        with np.errstate(under="ignore", over="raise", invalid="raise"):
+            sol = solve_ivp(
+                rhs, (0.0, t_out[-1]), y0, method="LSODA", t_eval=t_out, rtol=rtol, atol=1e-12
+            )
+    except _TooMuchWork:
+        raise SolverError(
+            f"material-point integration needed more than {MAX_EVALUATIONS:g} evaluations; "
+            "the initial state or the constants make the fabric law too stiff"
+        ) from None
+    except FloatingPointError:
+        raise SolverError(
+            "material-point integration overflowed: the initial state or the constants "
+            "drive the fabric or Z out of range"
+        ) from None
+    if not sol.success:
+        raise SolverError(f"material-point integration failed: {sol.message}")
+    y = sol.y.T
+    _validate.finite_result("material-point state", y)
+    return y
 
 
 def conical_radius(strain, r1: float):

@@ -62,20 +62,45 @@ def _case(material) -> dict:
     return {"hopper": {}, "material": to_case(Hopper(), material)["material"]}
 
 
-def run(args) -> int:
+def _check_outputs(args) -> None:
+    """The output files' names and places, before any work."""
     from pathlib import Path
 
-    from .. import point
+    from .._io import check_writable
 
     if args.out is not None and not args.out.endswith(".csv"):
         raise InputError(f"--out must end in .csv; got {args.out!r}")
     if args.plot is not None and Path(args.plot).suffix.lstrip(".") not in ("png", "pdf", "svg"):
         raise InputError(f"--plot must end in .png, .pdf or .svg; got {args.plot!r}")
-    from .._io import check_writable
-
     for target in (args.out, args.plot):
         if target is not None:
             check_writable(target)
+
+
+def _write(args, res) -> None:
+    from pathlib import Path
+
+    if args.out is not None:
+        from .._io import write_text_atomic
+
+        cols = res.columns()
+        lines = [",".join(cols)]
+        lines += [
+            ",".join(map(repr, row))
+            for row in zip(*(c.tolist() for c in cols.values()), strict=True)
+        ]
+        write_text_atomic(args.out, "\n".join(lines) + "\n")
+    if args.plot is not None:
+        from ..plotting import plot_point, save_figure
+
+        path = Path(args.plot)
+        save_figure(plot_point(res), path.with_suffix(""), (path.suffix.lstrip("."),))
+
+
+def run(args) -> int:
+    from .. import point
+
+    _check_outputs(args)
     _, material, _ = _options.domain_of(
         args, defaults={"particle_diameter": 1.0}, required=("particle_friction",)
     )
@@ -92,21 +117,7 @@ def run(args) -> int:
         norm=args.norm,
         n_out=args.points,
     )
-    if args.out is not None:
-        from .._io import write_text_atomic
-
-        cols = res.columns()
-        lines = [",".join(cols)]
-        lines += [
-            ",".join(map(repr, row))
-            for row in zip(*(c.tolist() for c in cols.values()), strict=True)
-        ]
-        write_text_atomic(args.out, "\n".join(lines) + "\n")
-    if args.plot is not None:
-        from ..plotting import plot_point, save_figure
-
-        path = Path(args.plot)
-        save_figure(plot_point(res), path.with_suffix(""), (path.suffix.lstrip("."),))
+    _write(args, res)
     inputs = {
         "flow": args.flow,
         "mu": material.mu,
@@ -123,23 +134,20 @@ def run(args) -> int:
     if args.json:
         print_json({"inputs": inputs, "final": final})
         return 0
+    _print(args, material, final)
+    return 0
+
+
+FINAL = ("A_Shat", "Z", "phi", "eta", "mu_b", "p", "N1", "N2", "N1_over_p", "N2_over_p",
+         "stress_ratio")  # fmt: skip
+
+
+def _print(args, material, final) -> None:
     print(
         f"{args.flow}, mu = {material.mu:g}, strain = {args.strain:g}, "
         f"{'with' if not args.no_nsd else 'without'} NSD, norm {args.norm}"
     )
-    for key in (
-        "A_Shat",
-        "Z",
-        "phi",
-        "eta",
-        "mu_b",
-        "p",
-        "N1",
-        "N2",
-        "N1_over_p",
-        "N2_over_p",
-        "stress_ratio",
-    ):
+    for key in FINAL:
         print(f"  {key:<13}{final[key]: .6g}")
     print(
         "  A            "
@@ -147,4 +155,3 @@ def run(args) -> int:
             "\n", "\n" + " " * 15
         )
     )
-    return 0

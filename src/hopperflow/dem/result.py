@@ -46,7 +46,7 @@ PROFILES = (
 class DEMResult:
     """What a DEM hopper run measured.
 
-    ``W`` [kg/s] (per slot length ``slot_length`` for a wedge; ``W_per_length`` [kg/(s m)]
+    ``W`` [kg/s] (over the periodic depth ``inputs.slot`` for a wedge; ``W_per_length`` [kg/(s m)]
     too) with its block-average error over the steady window ``steady_window_s`` (seconds
     after the outlet opened); ``C`` Beverloo's coefficient with the documented ``k`` and
     ``rho_b = density * phi_bulk`` (``phi_bulk`` the mean measured solids fraction in the
@@ -125,14 +125,7 @@ class DEMResult:
 def analyse(raw, versions: dict) -> DEMResult:
     """Turn a :class:`~hopperflow.dem.simulation.RawRun` into a :class:`DEMResult`."""
     p: DEMInputs = raw.inputs
-    series = {
-        "t": np.array([0.0, *raw.t]),
-        "discharged": np.array([0, *raw.discharged], dtype=float),
-        "discharged_mass": np.array([0.0, *raw.discharged_mass]),
-        "in_hopper": np.array([p.particles, *raw.in_hopper], dtype=float),
-        "kinetic_energy": np.array([raw.opening_kinetic_energy, *raw.kinetic_energy]),
-        "total_mass": np.array([raw.opening_mass, *raw.total_mass]),
-    }
+    series = _series(raw, p)
     empty = DEMResult(
         p, None, None, None, None, None, None, None, None, None, None, None,
         {}, series, raw.timings, versions, raw.complete, raw.status,
@@ -159,43 +152,8 @@ def analyse(raw, versions: dict) -> DEMResult:
             )
         empty.notes.append("too few snapshots in the steady window for profiles")
         return empty
-    bins = measure.Bins(
-        raw.bin_edges,
-        p.sector_fraction * p.alpha,
-        p.geometry,
-        p.slot if p.geometry == "wedge" else 1.0,
-    )
-    prof = measure.block_profiles(samples, bins.volumes, n_blocks=min(5, len(samples)))
-    r_s = measure.free_surface_radius(bins.centres, prof["phi"])
-    centres = bins.centres
-    scale = p.density * p.g * p.r0
-    prof["sigma_rr_hat"] = prof["sigma_rr"] / scale
-    prof["sigma_rr_hat_err"] = prof["sigma_rr_err"] / scale
-    names = [n for name in PROFILES for n in (name, name + "_err")]
-    keep = centres <= r_s
-    for n in names:
-        keep &= np.isfinite(prof[n])
-    keep &= prof["sigma_rr"] > 0
-    # the measured profile runs from the outlet up to the first bin that fails
-    stop = int(np.argmin(keep)) if not keep.all() else keep.size
-    keep[stop:] = False
-    profiles = {"r_over_r0": centres[keep] / p.r0}
-    profiles.update({n: prof[n][keep] for n in names})
-    vols = bins.volumes[:stop]
-    phi_bulk = float(np.sum(prof["phi"][:stop] * vols) / np.sum(vols)) if stop else None
-    notes = []
-    if stop < 3:
-        notes.append(f"only {stop} radial bins below the free surface carry stress")
-    if raw.periodic_replaced:
-        notes.append(
-            f"{raw.periodic_replaced} re-entering particles would have overlapped others and "
-            "were put at free places in the band instead"
-        )
-    if not steady:
-        notes.append(
-            "no part of the record passes the steadiness test (a trend of the block rates "
-            f"beyond {measure.TREND_LIMIT:g} standard errors); run longer"
-        )
+    profiles, r_s, stop, phi_bulk = _profiles(p, raw, samples)
+    notes = _notes(raw, stop, steady)
     if phi_bulk is None:
         rho_b = C = C_err = C0 = None
     else:
@@ -223,6 +181,65 @@ def analyse(raw, versions: dict) -> DEMResult:
         status=raw.status,
         notes=notes,
     )
+
+
+def _series(raw, p: DEMInputs) -> dict:
+    """The time series per recycle interval, from the opening on."""
+    return {
+        "t": np.array([0.0, *raw.t]),
+        "discharged": np.array([0, *raw.discharged], dtype=float),
+        "discharged_mass": np.array([0.0, *raw.discharged_mass]),
+        "in_hopper": np.array([p.particles, *raw.in_hopper], dtype=float),
+        "kinetic_energy": np.array([raw.opening_kinetic_energy, *raw.kinetic_energy]),
+        "total_mass": np.array([raw.opening_mass, *raw.total_mass]),
+    }
+
+
+def _profiles(p: DEMInputs, raw, samples):
+    """``(profiles, free-surface radius [m], bins that carry stress, phi_bulk)`` of the
+    snapshots in the steady window."""
+    bins = measure.Bins(
+        raw.bin_edges,
+        p.sector_fraction * p.alpha,
+        p.geometry,
+        p.slot if p.geometry == "wedge" else 1.0,
+    )
+    prof = measure.block_profiles(samples, bins.volumes, n_blocks=min(5, len(samples)))
+    r_s = measure.free_surface_radius(bins.centres, prof["phi"])
+    centres = bins.centres
+    scale = p.density * p.g * p.r0
+    prof["sigma_rr_hat"] = prof["sigma_rr"] / scale
+    prof["sigma_rr_hat_err"] = prof["sigma_rr_err"] / scale
+    names = [n for name in PROFILES for n in (name, name + "_err")]
+    keep = centres <= r_s
+    for n in names:
+        keep &= np.isfinite(prof[n])
+    keep &= prof["sigma_rr"] > 0
+    # the measured profile runs from the outlet up to the first bin that fails
+    stop = int(np.argmin(keep)) if not keep.all() else keep.size
+    keep[stop:] = False
+    profiles = {"r_over_r0": centres[keep] / p.r0}
+    profiles.update({n: prof[n][keep] for n in names})
+    vols = bins.volumes[:stop]
+    phi_bulk = float(np.sum(prof["phi"][:stop] * vols) / np.sum(vols)) if stop else None
+    return profiles, r_s, stop, phi_bulk
+
+
+def _notes(raw, stop: int, steady) -> list:
+    notes = []
+    if stop < 3:
+        notes.append(f"only {stop} radial bins below the free surface carry stress")
+    if raw.periodic_replaced:
+        notes.append(
+            f"{raw.periodic_replaced} re-entering particles would have overlapped others and "
+            "were put at free places in the band instead"
+        )
+    if not steady:
+        notes.append(
+            "no part of the record passes the steadiness test (a trend of the block rates "
+            f"beyond {measure.TREND_LIMIT:g} standard errors); run longer"
+        )
+    return notes
 
 
 def _beverloo_C(p: DEMInputs, W: float, rho_b: float, k: float):

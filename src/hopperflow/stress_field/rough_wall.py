@@ -888,34 +888,7 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     if fld.tan_phi_w:  # the wall residual falls monotonically with lambda: safeguarded secant
         # started from the slice balance's homogeneous exponent, close to the root
         c = slice_closures(fld)
-        a = _J(g) * fld.tan_phi_w * c.omega * c.K_bar0 + m * (c.K_bar0 - 1)
-        fa = wall(a)
-        b = a + (0.2 if fa > 0 else -0.2)
-        fb = wall(b)
-        lo = hi = None
-        for _ in range(60):
-            if fa > 0:
-                lo = a if lo is None else max(lo, a)
-            else:
-                hi = a if hi is None else min(hi, a)
-            if fb > 0:
-                lo = b if lo is None else max(lo, b)
-            else:
-                hi = b if hi is None else min(hi, b)
-            c = b - fb * (b - a) / (fb - fa) if fb != fa else b + 0.5
-            if lo is not None and hi is not None and not min(lo, hi) < c < max(lo, hi):
-                c = 0.5 * (lo + hi)
-            a, fa, b = b, fb, c
-            fb = wall(b)
-            if abs(b - a) < 1e-9 * max(1.0, abs(b)):  # V_hat to ~1e-9 (r1^lam)
-                break
-        else:
-            raise SolverError(
-                "no homogeneous mode found for the perturbation estimate at alpha = "
-                f"{fld.alpha_deg:g} deg, tan(phi_w) = {fld.tan_phi_w:g} (its secant did not "
-                "converge in 60 steps)"
-            )
-        lam = b
+        lam = _secant(wall, _J(g) * fld.tan_phi_w * c.omega * c.K_bar0 + m * (c.K_bar0 - 1), fld)
     dYrt, dYtt = Y_p + y1 * Y_h
     _, k, _, dk, _ = T.closure(fld.Y_rth / fld.Y_thth)
     rho0 = fld.Y_rth / fld.Y_thth
@@ -926,6 +899,36 @@ def perturbation_rate(fld: RoughField, r1: float) -> tuple[float, float]:
     if V2 <= 0:
         raise SolverError("the perturbation gives no positive flow rate for these inputs")
     return math.sqrt(V2), float(lam)
+
+
+def _secant(wall, a: float, fld: RoughField) -> float:
+    """The root of the falling ``wall(lambda)`` from ``a``: a secant kept inside the
+    bracket it builds, to ~1e-9 (the rate goes as r1^lambda)."""
+    fa = wall(a)
+    b = a + (0.2 if fa > 0 else -0.2)
+    fb = wall(b)
+    lo = hi = None
+    for _ in range(60):
+        if fa > 0:
+            lo = a if lo is None else max(lo, a)
+        else:
+            hi = a if hi is None else min(hi, a)
+        if fb > 0:
+            lo = b if lo is None else max(lo, b)
+        else:
+            hi = b if hi is None else min(hi, b)
+        c = b - fb * (b - a) / (fb - fa) if fb != fa else b + 0.5
+        if lo is not None and hi is not None and not min(lo, hi) < c < max(lo, hi):
+            c = 0.5 * (lo + hi)
+        a, fa, b = b, fb, c
+        fb = wall(b)
+        if abs(b - a) < 1e-9 * max(1.0, abs(b)):  # V_hat to ~1e-9 (r1^lam)
+            return b
+    raise SolverError(
+        "no homogeneous mode found for the perturbation estimate at alpha = "
+        f"{fld.alpha_deg:g} deg, tan(phi_w) = {fld.tan_phi_w:g} (its secant did not "
+        "converge in 60 steps)"
+    )
 
 
 def rough(
