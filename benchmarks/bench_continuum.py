@@ -17,7 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-CASE = ["--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.1"]
+CASE = ["--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.1"]
 CASE += ["--particle-diameter", "0.001"]
 
 

@@ -48,7 +48,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _validate
-from ._names import name
+from ._names import name, source
 from .errors import InputError
 
 #: Half-angle [deg] of the default geometry (the paper's 30-degree cone).
@@ -295,7 +295,8 @@ class Wedge(_Geometry):
         if self.length is None:
             raise InputError(
                 "a wedge needs its slot length for a mass flow rate in kg/s; "
-                "give Wedge(alpha, length=L) (--length L) or use the rate per unit length"
+                f"give Wedge(alpha, length=L) ({source('slot_length')}) or use the rate per "
+                "unit length"
             )
         return self.length
 

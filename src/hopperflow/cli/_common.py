@@ -112,35 +112,15 @@ def params_of(args):
     return load_parameter_file(args.params)
 
 
-def geometry_of(args, alpha=None, length=None):
-    """The geometry object named by ``--geometry``, with the half-angle and slot length."""
-    from ..geometry import GEOMETRIES, Wedge
+def geometry_of(args, alpha=None):
+    """The geometry object named by ``--geometry``, with the half-angle (commands that
+    take a whole hopper build it with :func:`hopperflow.cli._options.domain_of`)."""
+    from ..geometry import GEOMETRIES
 
     name = args.geometry
     if name not in GEOMETRIES:
         raise InputError(f"unknown geometry {name!r}; allowed: cone, wedge")
-    cls = GEOMETRIES[name]
-    kwargs = {} if alpha is None else {"half_angle_deg": alpha}
-    if length is not None:
-        if cls is not Wedge:
-            raise InputError("--length is the slot length of a wedge; a cone has none")
-        kwargs["length"] = length
-    return cls(**kwargs)
-
-
-def outlet_of(args) -> tuple[str, float]:
-    """``(geometry, outlet size)`` from ``--outlet-diameter`` (a cone) or ``--outlet-width``
-    (a wedge's slot), checked against ``--geometry`` when that is given too."""
-    geometry = args.geometry
-    if args.outlet_diameter is not None:
-        geometry = geometry or "cone"
-        if geometry != "cone":
-            raise InputError("--outlet-diameter is a cone's; a wedge takes --outlet-width")
-        return geometry, args.outlet_diameter
-    geometry = geometry or "wedge"
-    if geometry != "wedge":
-        raise InputError("--outlet-width is a wedge's slot; a cone takes --outlet-diameter")
-    return geometry, args.outlet_width
+    return GEOMETRIES[name](**({} if alpha is None else {"half_angle_deg": alpha}))
 
 
 class NonFiniteOutput(Exception):

@@ -221,7 +221,7 @@ class HopperSimulation:
         if made < p.particles:
             raise InputError(
                 f"{p.particles} particles do not fit this hopper (placed {made}); allowed: "
-                "fewer particles, or a taller hopper (--height)"
+                "fewer particles, or a taller hopper (--wall-height)"
             )
         self._set_sizes()
         # sizes and masses never change afterwards: kept by atom id, not gathered again
@@ -324,7 +324,7 @@ class HopperSimulation:
         if self.band[1] > H - 0.5 * p.d_max:
             raise InputError(
                 "the settled pile reaches the top of the walls, leaving no room to recycle; "
-                "allowed: fewer particles or a taller hopper (--height)"
+                "allowed: fewer particles or a taller hopper (--wall-height)"
             )
         r_hi = (self.raw.settled_surface_z + 20 * p.d_max) + p.apex_depth
         edges = p.r0 + np.arange(0.0, r_hi - p.r0 + 1e-12, p.bin_width * p.particle_diameter)
