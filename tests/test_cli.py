@@ -133,7 +133,7 @@ def test_reproduce(capsys):
         (["solve", "--mu", "0.3", "--r1", "1"], "r1"),
         (["solve", "--mu", "0.3", "--solids-fraction", "1.5"], "--solids-fraction"),
         (["solve", "--mu", "0.3", "--model", "mohr"], "unknown model 'mohr'"),
-        (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "hgt K"),
+        (["solve", "--mu", "0.3", "--hgt-k", "0.5"], "--hgt-k"),
         (["solve", "--mu", "0.3", "--hgt-delta", "90"], "delta"),
         (["solve", "--mu", "0.3", "--hgt-k", "2", "--hgt-delta", "30"], "not allowed with"),
         (

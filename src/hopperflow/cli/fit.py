@@ -104,7 +104,9 @@ def run(args) -> int:
         mu = 0.3 if material.mu is None else material.mu
         res = fit.fit_r1(args.C, args.W, mu=mu, **common)
     if args.json:
-        print_json(asdict(res))
+        from ..case import to_case
+
+        print_json({**asdict(res), "inputs": {"case": to_case(hopper, material)}})
     else:
         other = f"r1 = {res.r1:g}" if res.parameter == "mu" else f"mu = {res.mu:g}"
         print(

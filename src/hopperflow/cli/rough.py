@@ -78,7 +78,8 @@ def run(args) -> int:
     hopper, material, alphas, tpws = _case(args)
     r1 = R1_DEFAULT if hopper.r1 is None else hopper.r1
     if len(alphas) * len(tpws) > 1 or args.out is not None:
-        return _sweep(args, material.mu, hopper.name, models, alphas, tpws, r1)
+        case = to_case(hopper, material)
+        return _sweep(args, material.mu, hopper.name, models, alphas, tpws, r1, case)
     alpha, tpw = float(alphas[0]), float(tpws[0])
     res = R.rough(material.mu, alpha, tpw, models, hopper.name, args.gravity, r1)
     inputs = {
@@ -124,7 +125,7 @@ SWEEP_COLUMNS = (
 )
 
 
-def _sweep(args, mu, geometry, models, alphas, tpws, r1) -> int:
+def _sweep(args, mu, geometry, models, alphas, tpws, r1, case) -> int:
     import json
 
     from .._io import check_writable, write_text_atomic
@@ -140,7 +141,10 @@ def _sweep(args, mu, geometry, models, alphas, tpws, r1) -> int:
         raise InputError("a rough-wall sweep may have at most 2000 cases; split it")
     rows = R.sweep(mu, alphas, tpws, models, geometry, args.gravity, r1)
     if args.out is not None and args.out.endswith(".json"):
-        text = json.dumps({"columns": list(SWEEP_COLUMNS), "rows": rows}, allow_nan=False)
+        inputs = {"mu": mu, "geometry": geometry, "gravity": args.gravity, "r1": r1,
+                  "case": case}  # fmt: skip
+        out = {"inputs": inputs, "columns": list(SWEEP_COLUMNS), "rows": rows}
+        text = json.dumps(out, allow_nan=False)
     else:
         lines = [",".join(SWEEP_COLUMNS)]
         for r in rows:
