@@ -116,3 +116,21 @@ def test_edges_are_read_from_module_level_imports(tmp_path, text, edge):
     modules = _modules()
     got = _edges("hopperflow.m", path, modules)
     assert got == {edge}
+
+
+def test_a_radial_command_with_a_case_file_does_not_import_scipy(tmp_path):
+    """``hopperflow solve`` starts in a fraction of a second: scipy and matplotlib are
+    imported only by the commands (and case-file tables) that need them."""
+    import subprocess
+    import sys
+
+    case = tmp_path / "case.toml"
+    case.write_text("[hopper]\nr1_over_r0 = 10.0\n[material]\nparticle_friction = 0.3\n")
+    code = (
+        "import sys; from hopperflow.cli import main; "
+        f"main(['solve', '--case', {str(case)!r}, '--json']); "
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'matplotlib'}))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout[-200:]

@@ -271,11 +271,12 @@ def build(fields: CaseFields, overrides: Mapping | None = None, labels: Mapping 
 
 def _material_kwargs(tables, path) -> dict:
     from .materials.mu_i import JOP_2006_GLASS_BEADS, MuIParameters
-    from .stress_field.jenike import FlowFunction
 
     kw = dict(tables.get("material", {}))
     ff = tables.get("material.flow_function")
     if ff is not None:
+        from .stress_field.jenike import FlowFunction  # scipy: only where it is needed
+
         if set(ff) == {"sigma1", "sigma_c"}:
             kw["flow_function"] = FlowFunction.table(ff["sigma1"], ff["sigma_c"])
         elif set(ff) == {"a", "b"}:
