@@ -84,7 +84,7 @@ def run(args) -> int:
 
         fmts = formats(args.format or "png,pdf")
     hopper, material = _domain(args)
-    if material.stagnant_zone_angle_deg is not None and not hopper.geometry.axisymmetric:
+    if args.beta_d is not None and not hopper.geometry.axisymmetric:
         raise InputError("--beta-d is Rose & Tanaka's cone factor; a wedge does not use it")
     dem_runs = None
     if args.dem:
