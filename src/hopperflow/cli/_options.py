@@ -186,23 +186,7 @@ def domain_of(args, defaults=None, required=(), given_out=None):
     path = getattr(args, "case", None)
     fields = read_case(path) if path else CaseFields("", {"hopper": {}, "material": {}}, {})
     given = _given(args)
-    tables = {t: dict(v) for t, v in fields.tables.items()}
-    from_file = dict(fields.labels)  # the labels of what the file still gives
-    for a, b in PAIRS:
-        fa, fb = OPTIONS[a].field, OPTIONS[b].field
-        table = OPTIONS[a].table
-        for mine, other in ((fa, fb), (fb, fa)):
-            if mine in given[table]:
-                tables.get(table, {}).pop(other, None)
-                from_file.pop(other, None)
-    for field in (f for t in given.values() for f in t):
-        from_file.pop(field, None)
-    for field, value in (defaults or {}).items():
-        table = "hopper" if field in _HOPPER_FIELDS else "material"
-        have = {**tables.get(table, {}), **given[table]}
-        partners = _DERIVED_FROM.get(field, ())
-        if have.get(field) is None and not (partners and all(have.get(p) for p in partners)):
-            given[table][field] = value
+    tables, from_file = _merge(fields, given, defaults or {})
     labels = {**spellings(args), **from_file}
     merged = {f: v for t in ("hopper", "material")
               for f, v in {**tables.get(t, {}), **given[t]}.items() if v is not None}  # fmt: skip
@@ -218,6 +202,30 @@ def domain_of(args, defaults=None, required=(), given_out=None):
     built = build(CaseFields(fields.path, tables, from_file), given, labels)
     _require(args, merged, required)  # after the values given are checked
     return built
+
+
+def _merge(fields, given: dict, defaults: dict):
+    """The file's tables less what the options override (one form of a pair replacing the
+    other), the defaults added to ``given`` where nothing gives a field, and the labels of
+    what the file still gives."""
+    tables = {t: dict(v) for t, v in fields.tables.items()}
+    from_file = dict(fields.labels)
+    for a, b in PAIRS:
+        fa, fb = OPTIONS[a].field, OPTIONS[b].field
+        table = OPTIONS[a].table
+        for mine, other in ((fa, fb), (fb, fa)):
+            if mine in given[table]:
+                tables.get(table, {}).pop(other, None)
+                from_file.pop(other, None)
+    for field in (f for t in given.values() for f in t):
+        from_file.pop(field, None)
+    for field, value in defaults.items():
+        table = "hopper" if field in _HOPPER_FIELDS else "material"
+        have = {**tables.get(table, {}), **given[table]}
+        partners = _DERIVED_FROM.get(field, ())
+        if have.get(field) is None and not (partners and all(have.get(p) for p in partners)):
+            given[table][field] = value
+    return tables, from_file
 
 
 _HOPPER_FIELDS = {o.field for o in OPTIONS.values() if o.table == "hopper"}
