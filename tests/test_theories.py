@@ -1,6 +1,6 @@
 """The theory table: every entry takes the same Hopper and Material, its prediction agrees
 with the library function it wraps, its C forms are the documented reductions, and the
-comparison, its report, its figure, --cite and the README's theory list all read it."""
+comparison, its report, its figure, --cite and the docs' theory list (docs/guide/compare.md) all read it."""
 
 import dataclasses
 import json
@@ -22,7 +22,7 @@ from hopperflow.theories import THEORIES, Basis, Prediction, Theory, markdown
 CONE = Hopper.cone(30.0, outlet_diameter=0.032, r1=10.0)
 WEDGE = Hopper.wedge(30.0, outlet_width=0.032, slot_length=0.5, r1=10.0)
 GRAINS = Material(particle_diameter=0.004, particle_density=2500.0, particle_friction=0.3)
-README = Path(__file__).resolve().parents[1] / "README.md"
+THEORY_LIST = Path(__file__).resolve().parents[1] / "docs" / "guide" / "compare.md"
 
 
 def test_every_entry_is_complete():
@@ -133,10 +133,10 @@ def test_cite_compare_is_what_the_evaluated_theories_cite(capsys):
     assert "lammps_2022" not in more and "dolfinx_2023" not in more  # not asked for
 
 
-def test_the_readme_lists_the_theories_of_the_table():
-    text = README.read_text()
-    block = text.split("<!-- theories: start -->\n", 1)[1].split("\n<!-- theories: end -->")[0]
-    assert block == markdown(), "README's theory list: paste hopperflow.theories.markdown()"
+def test_the_docs_list_the_theories_of_the_table():
+    text = THEORY_LIST.read_text(encoding="utf-8")
+    block = text.split("% theories: start\n", 1)[1].split("\n% theories: end")[0]
+    assert block == markdown(), "docs/guide/compare.md: paste hopperflow.theories.markdown()"
 
 
 def test_the_comparison_json_keeps_its_keys_and_adds_both_C_forms(capsys):
