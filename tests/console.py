@@ -7,7 +7,8 @@ earlier one wrote), and the shown output is checked:
 
 - an expected line matches an actual line word for word, numbers to the digits shown
   (a shown ``0.8499`` matches 0.84985 to 0.84995) or within the block's stated noise;
-- an expected line that ends in ``...`` matches any line that starts like it;
+- ``...`` within an expected line matches any run of words there (at its end: any rest
+  of the line);
 - an expected line ``...`` alone matches any number of lines;
 - a command with no output shown must only succeed (or exit with the stated status).
 
@@ -112,14 +113,25 @@ def _tolerance(shown: str, noise: float) -> float:
 
 
 def line_matches(expected: str, actual: str, noise: float = 0.0) -> bool:
-    prefix = expected.endswith("...")
-    exp = expected[:-3].rstrip() if prefix else expected
-    exp_tokens, act_tokens = _tokens(exp), _tokens(actual)
-    if prefix:
-        act_tokens = act_tokens[: len(exp_tokens)]
-    if len(exp_tokens) != len(act_tokens):
+    """``expected`` (with ``...`` for any run of words) against one printed line."""
+    segments = [_tokens(part) for part in expected.split("...")]
+    return _segments_match(segments, _tokens(actual), noise)
+
+
+def _segments_match(segments, tokens, noise) -> bool:
+    head, rest = segments[0], segments[1:]
+    if not rest:  # the last segment ends the line
+        return len(tokens) == len(head) and _same(head, tokens, noise)
+    if not _same(head, tokens[: len(head)], noise) or len(tokens) < len(head):
         return False
-    for e, a in zip(exp_tokens, act_tokens, strict=True):
+    tail = tokens[len(head) :]
+    return any(_segments_match(rest, tail[k:], noise) for k in range(len(tail) + 1))
+
+
+def _same(expected, actual, noise) -> bool:
+    if len(expected) != len(actual):
+        return False
+    for e, a in zip(expected, actual, strict=True):
         if isinstance(e, str) or isinstance(a, str):
             if e != a:
                 return False
@@ -128,8 +140,16 @@ def line_matches(expected: str, actual: str, noise: float = 0.0) -> bool:
     return True
 
 
+PUNCTUATION = re.compile(r"([;,:()\[\]{}=])")
+
+
+def _words(text: str) -> list[str]:
+    return PUNCTUATION.sub(r" \1 ", text).split()
+
+
 def _tokens(text: str) -> list:
-    """Words and numbers (numbers as 1-tuples of their text), spacing ignored."""
+    """Words, punctuation and numbers (numbers as 1-tuples of their text), spacing
+    ignored."""
     out: list = []
     pos = 0
     for m in NUMBER.finditer(text):
@@ -137,10 +157,10 @@ def _tokens(text: str) -> list:
         # a number glued to a word (x2, 1e6 in a name) stays part of the word
         if before and (before[-1].isalpha() or before[-1] == "_"):
             continue
-        out += before.split()
+        out += _words(before)
         out.append((m.group(),))
         pos = m.end()
-    out += text[pos:].split()
+    out += _words(text[pos:])
     return out
 
 

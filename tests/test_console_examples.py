@@ -106,6 +106,9 @@ def test_the_matcher():
     assert m("3.05e+06 particle-steps/s", "3.054e+06 particle-steps/s")
     assert m("model      V_hat   K_top", "model V_hat K_top")
     assert m("theory W ...", "theory W [kg/s] C")
+    assert m("mu-i 0.8473 ...; glass beads (x)", "mu-i 0.8473 smooth; r1 = 10; glass beads (x)")
+    assert not m("mu-i 0.8473 ...; glass beads (x)", "mu-i 0.8473 smooth; glass (x)")
+    assert m("... end", "anything at all end") and not m("... end", "end more")
     assert not m("nsd 1.8678", "nsd 1.8678 extra")
     assert m("mu = 0.3, r1 = 10, phi = 0.5949", "mu = 0.3, r1 = 10, phi = 0.59491")
     assert console.output_matches(["a", "...", "z"], ["a", "b", "c", "z"]) is None
