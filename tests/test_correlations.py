@@ -76,6 +76,15 @@ def test_hgt_delta_both_geometries_and_infinite_r1():
         correlations.hgt_delta(1500.0, 0.1, 5.0, hf.Cone(30.0))
 
 
+def test_hgt_delta_takes_a_geometry_name_as_the_other_functions_do():
+    # 'cone' is the default 30-degree cone, as everywhere else in hopperflow
+    by_name = correlations.hgt_delta(1500.0, 0.1, 35.0, "cone", r1=10)
+    assert by_name == correlations.hgt_delta(1500.0, 0.1, 35.0, hf.Cone(30.0), r1=10)
+    for bad in (3, "cylinder"):
+        with pytest.raises(InputError, match="'cone'"):
+            correlations.hgt_delta(1500.0, 0.1, 35.0, bad)
+
+
 @pytest.mark.parametrize(
     "call, needle",
     [

@@ -211,9 +211,13 @@ def hgt_delta(bulk_density, outlet_size, delta_deg, geometry, r1=math.inf, g=G_S
     ``inf`` (then ``V_hat^2 = (K + 1)/(m K - m - 1)``).
 
     ``outlet_size`` is the outlet diameter (cone) or width (wedge) [m]; a wedge's rate is
-    for its ``length``. Returns ``(W [kg/s], V_hat)``.
+    for its ``length``. ``geometry`` is a Cone or Wedge, or ``'cone'``/``'wedge'`` at
+    the default 30-degree half-angle. Returns ``(W [kg/s], V_hat)``.
     """
+    from .geometry import resolve
     from .radial.hourglass import K_from_friction_angle, hgt_flow_rate
+
+    geometry = resolve(geometry)
 
     rho = float(_validate.positive(Label("bulk_density"), bulk_density, " kg/m^3"))
     g = float(_validate.positive("g", g, " m/s^2"))
