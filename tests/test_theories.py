@@ -1,6 +1,7 @@
 """The theory table: every entry takes the same Hopper and Material, its prediction agrees
 with the library function it wraps, its C forms are the documented reductions, and the
-comparison, its report, its figure, --cite and the docs' theory list (docs/guide/compare.md) all read it."""
+comparison, its report, its figure, --cite and the docs' theory list (docs/guide/compare.md)
+all read it."""
 
 import dataclasses
 import json
