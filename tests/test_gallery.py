@@ -40,7 +40,7 @@ def cpu_of_children() -> float:
 
 
 def test_the_gallery_has_its_examples():
-    assert len(EXAMPLES) >= 6
+    assert len(EXAMPLES) >= 12  # issue #22: every subcommand has its Python counterpart
     for path in EXAMPLES:  # sphinx-gallery needs a docstring with a title first
         assert re.match(r'"""\n[^\n]+\n=+\n', path.read_text(encoding="utf-8")), path.name
 
