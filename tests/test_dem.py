@@ -337,9 +337,17 @@ def test_bad_inputs_are_refused_with_the_reason(change, needle):
         DEMInputs(**{**BASE, **change})
 
 
-def test_a_narrow_outlet_warns_that_it_will_jam():
-    with pytest.warns(UserWarning, match="jam"):
+def test_a_jamming_outlet_is_refused_before_the_engine_and_a_narrow_one_warns(capsys):
+    # 2.5 d: arches jam it; refused with the reason before LAMMPS (issue #23: it used to
+    # run for a minute and then exit 2 without saying why)
+    with pytest.raises(InputError, match=r"2\.5 particle diameters wide: arches jam it"):
         DEMInputs(**{**BASE, "outlet": 0.010})
+    code = main(["dem", "run", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.01",
+                 "--particle-diameter", "0.004", "--out", "/nonexistent-never/run"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "arches jam it" in err and len(err.splitlines()) == 1
+    with pytest.warns(UserWarning, match="may jam"):
+        DEMInputs(**{**BASE, "outlet": 0.014})
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         DEMInputs(**BASE)
@@ -409,6 +417,7 @@ def test_a_run_directory_reloads_to_the_same_result(tmp_path):
     back = load(tmp_path / "run")
     assert back == res
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [
+        "hopperflow.json",
         "profiles.csv",
         "result.json",
         "timeseries.csv",
@@ -435,14 +444,14 @@ def test_an_incomplete_run_is_kept_and_marked(tmp_path):
 
 
 def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
-    from hopperflow.dem import result as R
+    from hopperflow.dem import rundir as R
 
     res = analyse(synthetic_run(), {})
 
     def boom(columns):
         raise OSError("disk full")
 
-    monkeypatch.setattr(R, "_csv_text", boom)
+    monkeypatch.setattr(R, "csv_text", boom)
     with pytest.raises(OSError):
         save(res, tmp_path / "run")
     assert list(tmp_path.iterdir()) == []
@@ -458,8 +467,9 @@ def test_a_directory_with_other_inputs_is_refused_before_simulating(tmp_path):
         dem.run(other, tmp_path / "run")
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "x.txt").write_text("x")
-    with pytest.raises(InputError, match="not a run directory"):
+    with pytest.raises(InputError, match="not a hopperflow dem-run result"):
         dem.run(other, tmp_path / "junk")
+    assert (tmp_path / "junk" / "x.txt").read_text() == "x"
 
 
 def test_the_same_inputs_reuse_the_run(tmp_path):

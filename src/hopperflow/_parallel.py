@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 
 _RANK_VARIABLES = ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK")
+_SIZE_VARIABLES = ("PMI_SIZE", "PMIX_SIZE", "OMPI_COMM_WORLD_SIZE")
 
 
 def world_rank() -> int:
@@ -17,6 +18,14 @@ def world_rank() -> int:
         if os.environ.get(var, "").isdigit():
             return int(os.environ[var])
     return 0
+
+
+def world_size() -> int:
+    """How many ranks ``mpiexec`` started, from its environment (1 outside it)."""
+    for var in _SIZE_VARIABLES:
+        if os.environ.get(var, "").isdigit():
+            return int(os.environ[var])
+    return 1
 
 
 def is_root() -> bool:

@@ -15,8 +15,9 @@ def add_parser(sub) -> None:
     dsub = p.add_subparsers(
         dest="dem_command",
         parser_class=Parser,
-        metavar="{run,compare}",
-        help="run: simulate one hopper; compare: runs beside the models",
+        metavar="{run,compare,campaign,fields,reference}",
+        help="run: simulate one hopper; compare: runs beside the models; campaign: many "
+        "runs; fields: draw a run's field maps; reference: the reference runs",
     )
     r = dsub.add_parser(
         "run",
@@ -67,6 +68,7 @@ def add_parser(sub) -> None:
     r.add_argument("--out", metavar="DIR", required=True, help="run directory")
     r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_run_controls(r)
     r.set_defaults(run=run, references=references)
     c = dsub.add_parser(
         "compare",
@@ -79,7 +81,33 @@ def add_parser(sub) -> None:
     c.add_argument("--no-rough", action="store_true", help="leave out the rough-wall models")
     c.add_argument("--json", action="store_true", help="print the C table as JSON")
     c.set_defaults(run=compare, references=compare_references)
+    from . import dem_more
+
+    dem_more.add_parsers(dsub)
     p.set_defaults(run=_no_subcommand, references=lambda a: [], dem_parser=p)
+
+
+def _add_run_controls(r) -> None:
+    """The options of a long run: its fill, checkpoints and resuming."""
+    r.add_argument(
+        "--fill",
+        default="auto",
+        metavar="{auto,random,pack}",
+        help="how the hopper is filled (default auto: random up to 4000 particles, pack above)",
+    )
+    r.add_argument(
+        "--checkpoint-interval",
+        type=number,
+        default=None,
+        metavar="S",
+        help="simulated seconds between checkpoints (default a quarter of --time)",
+    )
+    r.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on with the interrupted run in DIR (the same command does it too); "
+        "refused if there is none",
+    )
 
 
 def _no_subcommand(args) -> int:
@@ -118,6 +146,8 @@ def inputs_of(args):
         timestep=args.timestep,
         height=args.height,
         slot_length=args.slot_length,
+        fill=getattr(args, "fill", "auto"),
+        checkpoint_interval=getattr(args, "checkpoint_interval", None),
     )
 
 
@@ -169,17 +199,37 @@ def run(args) -> int:
         * inputs.steps(inputs.recycle_interval)
         * inputs.dt
     )
+    if args.force and args.resume:
+        raise InputError("--force runs again from the start; --resume goes on: give one")
     try:
-        result = dem.run(inputs, args.out, reuse=not args.force, progress=bar)
+        result = dem.run(inputs, args.out, reuse=not args.force, progress=bar, resume=args.resume)
     finally:
         bar.close()
     if world_rank() != 0:
         return 0  # under mpiexec only rank 0 reports
+    if result.reused:
+        print(f"hopperflow: {reuse_line(result, args.out)}", file=sys.stderr)
     if args.json:
         print_json(result.to_json())
         return 0
     _print(result)
     return 0
+
+
+def reuse_line(result, out) -> str:
+    """What a reused run directory is, in one line (with the rank count asked for)."""
+    from .._parallel import world_size
+
+    then, now = result.timings.get("ranks"), world_size()
+    ranks = ""
+    if then is not None and then != now:
+        ranks = (
+            f"; it ran on {then} rank(s), here {now}: the rank count does not change the run"
+        )
+    return (
+        f"reused the finished run in {str(out)!r} (the same inputs; --force runs it again)"
+        + ranks
+    )
 
 
 def _print(res) -> None:
@@ -189,17 +239,22 @@ def _print(res) -> None:
     )
     print(f"DEM: {where}, mu = {p.mu:g}, wall {p.mu_wall:g}, {p.particles} particles, {p.protocol}")
     unit = "kg/s" + (f" over a {p.slot:g} m slot" if p.geometry == "wedge" else "")
-    a, b = res.steady_window_s
-    print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s "
-          f"({'steady' if res.steady else 'NOT steady'})")  # fmt: skip
+    if res.W is None:
+        print(f"no rate measured ({res.status})")
+    else:
+        a, b = res.steady_window_s
+        state = "steady" if res.steady else "NOT steady: see the note"
+        print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s ({state})")
     if res.C is not None:
         print(
             f"C = {res.C:.4f} +- {res.C_err:.2g} (Beverloo, k = {p.beverloo_k:g}); "
             f"{res.C_no_annulus:.4f} with k = 0; rho_b = {res.bulk_density:.1f} kg/m^3"
         )
-    print(
-        f"free surface r1/r0 = {res.r1_hat:.3f}; profiles in {len(res.profiles['r_over_r0'])} bins"
-    )
+    bins = len(res.profiles.get("r_over_r0", ()))
+    if res.r1_hat is None:
+        print(f"free surface: not measured (see the note); profiles in {bins} bins")
+    else:
+        print(f"free surface r1/r0 = {res.r1_hat:.3f}; profiles in {bins} bins")
     t = res.timings
     if t.get("steps_per_s"):
         print(
@@ -208,6 +263,8 @@ def _print(res) -> None:
         )
     for n in res.notes:
         print(f"note: {n}")
+    for h in res.history:
+        print(f"history: {h}")
 
 
 def compare(args) -> int:

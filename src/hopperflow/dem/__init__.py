@@ -28,7 +28,7 @@ from pathlib import Path
 from ..errors import InputError
 from ._engine import EXTRA, available
 from .inputs import PROTOCOLS, DEMInputs, hertz_contact_time
-from .result import DEMResult, is_run_directory, load, save
+from .result import DEMResult, load, save
 
 __all__ = [
     "EXTRA",
@@ -43,54 +43,105 @@ __all__ = [
 ]
 
 
-def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None) -> DEMResult:
+def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
+        resume: bool = False) -> DEMResult:  # fmt: skip
     """Simulate one hopper discharge and analyse it; write the run directory ``out``.
 
-    If ``out`` already holds a complete run with the same inputs and ``reuse`` is true,
-    that run is loaded instead of simulated; a run directory with different inputs is
-    refused (give another ``out``, or ``reuse=False`` to replace it). A run that loses
-    atoms or blows up raises :class:`~hopperflow.errors.SolverError` after writing what
-    it measured to ``out``, marked incomplete.
+    ``out`` is claimed before any work (a new path, parents created as needed; an empty
+    directory; or a run directory). There:
+
+    - a finished run with the same inputs is loaded instead of simulated (``reuse``;
+      ``result.reused`` says so; the number of MPI ranks is not an input: a run is the
+      same run on any number of ranks);
+    - an unfinished run with the same inputs (interrupted, killed) goes on from its last
+      valid checkpoint (``resume=True`` requires that there is one);
+    - a run with other inputs is refused, as is an unfinished one without a checkpoint
+      (``reuse=False``, the command line's ``--force``, replaces either).
+
+    While the run goes on it writes checkpoints and the results so far into ``out``
+    (:mod:`hopperflow.dem.checkpoint`). A run that loses atoms or blows up raises
+    :class:`~hopperflow.errors.SolverError` after writing what it measured, marked
+    incomplete; SIGINT and SIGTERM end it within a second or so with a checkpoint and
+    the signal's own exception (KeyboardInterrupt for SIGINT).
     """
-    from . import _engine
+    from . import _engine, rundir
+    from .checkpoint import CheckpointStore
     from .result import analyse
     from .simulation import HopperSimulation, RunFailed
 
     if not isinstance(inputs, DEMInputs):
         raise InputError("run() takes a DEMInputs; build one with DEMInputs(mu=..., ...)")
+    claimed = checkpoint = store = None
     if out is not None:
-        out = Path(out)
-        if out.exists() and not out.is_dir():
-            raise InputError(f"run directory {str(out)!r} is a file; give a directory")
-        if out.is_dir() and any(out.iterdir()):
-            if not is_run_directory(out):
-                raise InputError(
-                    f"{str(out)!r} exists and is not a run directory; give a new or empty one"
-                )
-            old = load(out)
-            if not old.inputs.same_run(inputs):
-                if reuse:
-                    a, b = old.inputs.to_dict(), inputs.to_dict()
-                    diff = ", ".join(k for k in a if a[k] != b.get(k))
-                    raise InputError(
-                        f"run directory {str(out)!r} holds a run with different inputs "
-                        f"({diff}); give another --out, or --force to replace it"
-                    )
-            elif reuse and old.complete:
-                return old
-        if not out.parent.is_dir():
-            raise InputError(
-                f"the parent of the run directory, {str(out.parent)!r}, does not exist"
-            )
-    sim = HopperSimulation(inputs, progress=progress)
-    rank = sim.rank
+        claimed = rundir.claim(out)
+        old, checkpoint = _prior(claimed, inputs, reuse, resume)
+        if old is not None:
+            return old
+    elif resume:
+        raise InputError("resume needs the run directory of the run to go on with (--out)")
+    _engine.lammps_module()  # the missing extra is named before the run directory is touched
+    sim_args = {"progress": progress}
+    if claimed is not None:
+        store = CheckpointStore(claimed.path, rank=_rank())
+        if checkpoint is None:
+            store.remove()  # a replaced run's (--force): ours, listed in its manifest
+        store.clear_scratch()
+
+        def partial(raw):
+            rundir.write_partial(claimed.path, analyse(raw, _engine.versions()))
+
+        sim_args.update(store=store, resume=checkpoint, on_checkpoint=partial)
+    sim = HopperSimulation(inputs, **sim_args)
     try:
         raw = sim.run()
     except RunFailed as exc:
-        if out is not None and rank == 0 and exc.partial is not None:
-            save(analyse(exc.partial, _engine.versions()), out)
+        if claimed is not None and sim.rank == 0 and exc.partial is not None:
+            rundir.install(claimed, analyse(exc.partial, _engine.versions()))
         raise
     result = analyse(raw, _engine.versions())
-    if out is not None and rank == 0:
-        save(result, out)
+    if claimed is not None and sim.rank == 0:
+        rundir.install(claimed, result)  # the checkpoints go with it
     return result
+
+
+def _rank() -> int:
+    from .._parallel import world_rank
+
+    return world_rank()
+
+
+def _prior(claimed, inputs, reuse: bool, resume: bool):
+    """``(finished result to reuse, checkpoint to resume)`` of what ``claimed`` holds,
+    or an InputError for what may not be touched."""
+    from .checkpoint import CheckpointStore
+
+    where = str(claimed.path)
+    if claimed.holds is None:
+        if resume:
+            raise InputError(f"nothing to resume: {where!r} holds no run yet")
+        return None, None
+    store = CheckpointStore(claimed.path)
+    old = load(claimed.path) if (claimed.path / "result.json").is_file() else None
+    if old is not None and not old.inputs.same_run(inputs):
+        if not reuse:
+            return None, None
+        raise InputError(
+            f"run directory {where!r} holds a run with different inputs "
+            f"({', '.join(old.inputs.differences(inputs))}); give another --out, or --force "
+            "to replace it"
+        )
+    if not reuse:
+        return None, None
+    if old is not None and old.complete:
+        if resume:
+            raise InputError(f"nothing to resume: the run in {where!r} is finished")
+        old.reused = True
+        return old, None
+    checkpoint = store.latest(inputs)  # refuses other inputs and an all-damaged store
+    if checkpoint is None:
+        status = old.status if old is not None else "no results"
+        raise InputError(
+            f"run directory {where!r} holds an unfinished run ({status}) without a "
+            "checkpoint to go on from; give --force to run it again from the start"
+        )
+    return None, checkpoint

@@ -25,6 +25,22 @@ PROTOCOLS = {
 MIN_STEPS_PER_CONTACT = 5.0
 #: The default time step resolves a contact in this many steps.
 DEFAULT_STEPS_PER_CONTACT = 15.0
+#: Outlets narrower than this many (largest) particle diameters are refused: they jam.
+MIN_OUTLET_GRAINS = 3.0
+#: Below this many diameters a warning: the outlet may jam intermittently.
+WARN_OUTLET_GRAINS = 4.0
+#: How the hopper is filled (:attr:`DEMInputs.fill`).
+FILLS = {
+    "random": "LAMMPS places the particles at random (create_atoms random) at a solids "
+    "fraction of 0.3 over the hopper, in rounds with 50 ms of falling between them "
+    "(the original fill; its cost grows as the square of the count)",
+    "pack": "hopperflow places all particles at once, at random and free of overlaps "
+    "(random sequential addition), at a solids fraction of 0.3 from the floor up to the "
+    "height that holds them",
+}
+#: ``fill='auto'`` is ``'random'`` up to this many particles (the runs it fills in a few
+#: seconds, which stay reproducible as before) and ``'pack'`` above.
+AUTO_RANDOM_FILL_MAX = 4000
 
 
 def tangential_damping_ratio(nu: float) -> float:
@@ -99,6 +115,8 @@ class DEMInputs(HopperShape):
     sector_fraction: float = 0.5
     beverloo_k: float = BEVERLOO_K
     g: float = G_STANDARD
+    fill: str = "auto"
+    checkpoint_interval: float | None = None
     _checked: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -155,12 +173,19 @@ class DEMInputs(HopperShape):
         if ratio < 2:
             raise InputError(
                 f"the outlet ({self.outlet:g} m) is {ratio:.2g} particle diameters wide; below "
-                "2 it cannot discharge at all (allowed: >= 2, >= 3 to avoid jamming)"
+                "2 it cannot discharge at all (allowed: >= 3)"
             )
-        if ratio < 3:
+        if ratio < MIN_OUTLET_GRAINS:
+            # refused before the engine starts: such a run jams within a few arches and
+            # ends without a rate, after minutes of simulation (Zuriguel et al. 2005)
+            raise InputError(
+                f"the outlet ({self.outlet:g} m) is {ratio:.2g} particle diameters wide: "
+                f"arches jam it (allowed: >= {MIN_OUTLET_GRAINS:g} diameters)"
+            )
+        if ratio < WARN_OUTLET_GRAINS:
             warnings.warn(
-                f"the outlet is only {ratio:.2g} particle diameters wide: it will jam "
-                "(arches form below about 3-5 diameters)",
+                f"the outlet is only {ratio:.2g} particle diameters wide: it may jam "
+                f"(arches form below about {WARN_OUTLET_GRAINS:g} diameters)",
                 stacklevel=3,
             )
         if self.slot_length is not None:
@@ -193,7 +218,51 @@ class DEMInputs(HopperShape):
             )
         if self.steps(self.time) > 50_000_000:
             raise InputError("the run needs over 5e7 time steps; shorten it or raise the time step")
+        self._check_fill_and_checkpoints()
         object.__setattr__(self, "_checked", True)
+
+    def _check_fill_and_checkpoints(self) -> None:
+        """The fill method, that a given height holds the packed fill, and the checkpoint
+        interval (a positive whole number of recycle intervals, within the run)."""
+        if self.fill not in ("auto", *FILLS):
+            raise InputError(f"unknown fill {self.fill!r}; allowed: auto, " + ", ".join(FILLS))
+        if self.height is not None and self.fill_method == "pack":
+            from .fill import pack_capacity
+
+            fits = pack_capacity(self, self.height)
+            if self.particles > fits:
+                raise InputError(
+                    f"{self.particles} particles do not fit a hopper {self.height:g} m high "
+                    f"(at most {fits} in the packed fill, at a solids fraction of 0.3); "
+                    "allowed: fewer particles or a taller hopper"
+                )
+        if self.checkpoint_interval is not None:
+            c = _Checks.positive("checkpoint interval", self.checkpoint_interval, " s")
+            if c > self.time:
+                raise InputError(
+                    f"the checkpoint interval {c:g} s is longer than the run ({self.time:g} s); "
+                    f"allowed: (0, {self.time:g}] s"
+                )
+            if c < self.recycle_interval:
+                raise InputError(
+                    f"the checkpoint interval {c:g} s is shorter than the recycle interval "
+                    f"({self.recycle_interval:g} s); allowed: [{self.recycle_interval:g}, "
+                    f"{self.time:g}] s"
+                )
+
+    @property
+    def fill_method(self) -> str:
+        """``'random'`` or ``'pack'`` (see :data:`FILLS`; ``'auto'`` resolved)."""
+        if self.fill != "auto":
+            return self.fill
+        return "random" if self.particles <= AUTO_RANDOM_FILL_MAX else "pack"
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Recycle intervals between checkpoints: the given interval, or a quarter of the
+        run (a few checkpoints a run)."""
+        every = self.checkpoint_interval if self.checkpoint_interval is not None else self.time / 4
+        return max(1, round(every / self.recycle_interval))
 
     # --- derived quantities --------------------------------------------------------------
     @property
@@ -234,6 +303,10 @@ class DEMInputs(HopperShape):
         """Height of the walls above the outlet [m]."""
         if self.height is not None:
             return float(self.height)
+        if self.fill_method == "pack":
+            from .fill import pack_wall_height
+
+            return pack_wall_height(self)
         need = self.particles * self.mean_particle_volume() / 0.3
         lo, hi = 0.0, self.outlet
         while self.volume_below(hi) < need:
@@ -269,6 +342,7 @@ class DEMInputs(HopperShape):
             timestep=self.dt,
             height=self.wall_height,
             slot_length=self.slot if self.geometry == "wedge" else None,
+            fill=self.fill_method,
         )
         return d
 
@@ -278,10 +352,26 @@ class DEMInputs(HopperShape):
         unknown = set(d) - names
         if unknown:
             raise InputError("unknown DEM inputs: " + ", ".join(sorted(unknown)))
-        return cls(**d)
+        # a run recorded before the fill was an input used LAMMPS' random fill
+        return cls(**{"fill": "random", **d})
 
     def same_run(self, other: DEMInputs) -> bool:
-        return self.to_dict() == other.to_dict()
+        """Whether ``other`` simulates the same run (how often it checkpoints does not
+        change what it simulates)."""
+        return _identity(self) == _identity(other)
+
+    def differences(self, other: DEMInputs) -> list[str]:
+        """The names of the inputs that make ``other`` another run."""
+        a, b = _identity(self), _identity(other)
+        return [k for k in a if a[k] != b.get(k)]
 
 
-__all__ = ["PROTOCOLS", "DEMInputs", "hertz_contact_time", "tangential_damping_ratio"]
+#: Inputs that do not change what a run simulates.
+NOT_THE_RUN = ("checkpoint_interval",)
+
+
+def _identity(p: DEMInputs) -> dict:
+    return {k: v for k, v in p.to_dict().items() if k not in NOT_THE_RUN}
+
+
+__all__ = ["FILLS", "PROTOCOLS", "DEMInputs", "hertz_contact_time", "tangential_damping_ratio"]

@@ -416,11 +416,31 @@ def _trend_sigma(values) -> float:
     return abs(slope) / se
 
 
-def steady_window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks: int = 5):
-    """The steady part of a discharge record: ``(t0, t1, steady)``.
+@dataclass(frozen=True)
+class Window:
+    """The steady part of a discharge record: ``[t0, t1]``, whether the steadiness test
+    passed (``steady``) and, where it did not, why (``reason``)."""
 
-    The record after ``t_start`` (the opening) is cut into ``n_blocks`` equal time blocks;
-    the window starts at the first block whose rate lies within :data:`TREND_LIMIT`
+    t0: float
+    t1: float
+    steady: bool
+    reason: str | None = None
+
+
+def steady_window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks: int = 5):
+    """The steady part of a discharge record: ``(t0, t1, steady)`` (see :func:`window`)."""
+    w = window(t, mass, t_start, n_blocks, min_blocks)
+    return w.t0, w.t1, w.steady
+
+
+def window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks: int = 5) -> Window:
+    """The steady part of a discharge record, with the reason where there is none.
+
+    The record from the later of ``t_start`` (the opening) and the start of the interval
+    in which the first mass left is cut into ``n_blocks`` equal time blocks, but no more
+    than it has record intervals (a block shorter than an interval would only
+    interpolate); fewer than ``min_blocks`` blocks is too short a record to call steady.
+    The window starts at the first block whose rate lies within :data:`TREND_LIMIT`
     standard deviations of the later blocks' mean and from which the block rates to the end
     show no trend beyond :data:`TREND_LIMIT` standard errors (:func:`discharge_rate`'s
     test), keeping at least ``min_blocks`` blocks; it ends at the end of the record. If no
@@ -432,6 +452,18 @@ def steady_window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks:
     t_start = max(float(t_start), float(t[0]))
     if not t_start < t1:
         raise InputError("the discharge record ends before the outlet opened")
+    moved = np.nonzero(m > m[0])[0]
+    if moved.size == 0:
+        return Window(t_start, t1, False, "nothing was discharged")
+    t_start = max(t_start, float(t[moved[0] - 1]))
+    intervals = int(np.sum((t > t_start + 1e-12 * max(1.0, t1)) & (t <= t1)))
+    n_blocks = min(int(n_blocks), intervals)
+    if n_blocks < min_blocks:
+        return Window(
+            t_start, t1, False,
+            f"only {intervals} recycle intervals after the first particles left at "
+            f"{t_start:.3g} s (the steadiness test needs {min_blocks})",
+        )  # fmt: skip
     edges = np.linspace(t_start, t1, n_blocks + 1)
     rates = np.diff(np.interp(edges, t, m)) / np.diff(edges)
     for j in range(0, n_blocks - min_blocks + 1):
@@ -443,8 +475,12 @@ def steady_window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks:
             else (rates[j] == rest.mean())
         )
         if first_ok and _trend_sigma(rates[j:]) < TREND_LIMIT:
-            return float(edges[j]), t1, True
-    return float(edges[n_blocks - min_blocks]), t1, False
+            return Window(float(edges[j]), t1, True)
+    return Window(
+        float(edges[n_blocks - min_blocks]), t1, False,
+        "no part of the record passes the steadiness test (a trend of the block rates "
+        f"beyond {TREND_LIMIT:g} standard errors); run longer",
+    )  # fmt: skip
 
 
 def free_surface_radius(centres, phi, fraction: float = 0.5):

@@ -1,30 +1,32 @@
 """A DEM run's analysis, its run directory, and reloading it.
 
-A run directory holds ``result.json`` (inputs, versions, protocol, timings, status and
-every scalar result), ``timeseries.csv`` (one row per recycle interval) and
-``profiles.csv`` (one row per radial bin, each quantity with its error). It is written
-whole into a temporary directory beside the target and renamed into place, so a reader
-never sees half of one; a run that failed keeps what it measured, marked incomplete.
+A run directory (:mod:`hopperflow.dem.rundir`) holds ``result.json`` (inputs, versions,
+protocol, timings, status and every scalar result), ``timeseries.csv`` (one row per
+recycle interval), ``profiles.csv`` (one row per radial bin, each quantity with its
+error) and ``fields.csv`` (the field maps, one row per grid cell). A finished run is
+installed whole; a run that failed keeps what it measured, marked incomplete; a run that
+was interrupted keeps its checkpoint and the results so far. :func:`load` checks what it
+reads (:mod:`hopperflow.dem.validate`) and refuses a damaged directory, naming the file
+and the field.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .._io import new_temporary_dir, replace_dir
 from ..errors import InputError
+from . import fields as F
 from . import measure
-from .inputs import PROTOCOLS, DEMInputs
+from .inputs import FILLS, PROTOCOLS, DEMInputs
 
 FILES = ("result.json", "timeseries.csv", "profiles.csv")
+#: A measured free surface needs this many radial bins below it that carry stress.
+MIN_PROFILE_BINS = 3
 TIMESERIES = ("t", "discharged", "discharged_mass", "in_hopper", "kinetic_energy", "total_mass")
 #: Profiles in the result (each with ``_err``), besides ``r_over_r0``.
 PROFILES = (
@@ -75,6 +77,9 @@ class DEMResult:
     complete: bool
     status: str
     notes: list = field(default_factory=list)
+    fields: dict = field(default_factory=dict)  # field-map columns, one row per grid cell
+    history: list = field(default_factory=list)  # resumes and damaged checkpoints passed over
+    reused: bool = field(default=False, compare=False)  # loaded, not simulated, by run()
 
     @property
     def protocol(self) -> str:
@@ -112,6 +117,10 @@ class DEMResult:
             "complete": self.complete,
             "status": self.status,
             "notes": list(self.notes),
+            "fill_description": FILLS[self.inputs.fill_method],
+            "bulk": bulk(self),
+            "field_grid": _grid_json(self),
+            "history": list(self.history),
         }
 
     def __eq__(self, other) -> bool:
@@ -137,6 +146,7 @@ def analyse(raw, versions: dict) -> DEMResult:
         p, None, None, None, None, None, None, None, None, None, None, None,
         {}, series, raw.timings, versions, raw.complete, raw.status,
     )  # fmt: skip
+    empty.history = list(getattr(raw, "history", []))
     if len(raw.t) < 4 or series["discharged"][-1] == 0:
         empty.notes.append("too short a record for a rate: nothing was analysed")
         if raw.complete:
@@ -146,7 +156,8 @@ def analyse(raw, versions: dict) -> DEMResult:
             )
         return empty
     t, mass = series["t"], series["discharged_mass"]
-    t0, t1, steady = measure.steady_window(t, mass)
+    win = measure.window(t, mass)
+    t0, t1, steady = win.t0, win.t1, win.steady
     rate = measure.discharge_rate(t, mass, (t0, t1))
     st = np.asarray(raw.sample_t)
     pick = st >= t0 - 1e-12
@@ -184,25 +195,25 @@ def analyse(raw, versions: dict) -> DEMResult:
     vols = bins.volumes[:stop]
     phi_bulk = float(np.sum(prof["phi"][:stop] * vols) / np.sum(vols)) if stop else None
     notes = []
-    if stop < 3:
-        notes.append(f"only {stop} radial bins below the free surface carry stress")
+    if stop < MIN_PROFILE_BINS:
+        notes.append(
+            f"no measured free surface: only {stop} radial bins below it carry stress "
+            f"(at least {MIN_PROFILE_BINS} needed); r1/r0 is not reported"
+        )
     if raw.periodic_replaced:
         notes.append(
             f"{raw.periodic_replaced} re-entering particles would have overlapped others and "
             "were put at free places in the band instead"
         )
     if not steady:
-        notes.append(
-            "no part of the record passes the steadiness test (a trend of the block rates "
-            f"beyond {measure.TREND_LIMIT:g} standard errors); run longer"
-        )
+        notes.append(f"not steady: {win.reason}")
     if phi_bulk is None:
         rho_b = C = C_err = C0 = None
     else:
         rho_b = p.density * phi_bulk
         C, C0 = (_beverloo_C(p, rate.W, rho_b, k) for k in (p.beverloo_k, 0.0))
         C_err = None if C is None else C * rate.W_err / rate.W
-    return DEMResult(
+    out = DEMResult(
         inputs=p,
         W=rate.W,
         W_err=rate.W_err,
@@ -214,7 +225,7 @@ def analyse(raw, versions: dict) -> DEMResult:
         trend_sigma=rate.trend_sigma,
         phi_bulk=phi_bulk,
         bulk_density=rho_b,
-        r1_hat=r_s / p.r0,
+        r1_hat=r_s / p.r0 if stop >= MIN_PROFILE_BINS else None,
         profiles=profiles,
         timeseries=series,
         timings=raw.timings,
@@ -223,6 +234,7 @@ def analyse(raw, versions: dict) -> DEMResult:
         status=raw.status,
         notes=notes,
     )
+    return _with_fields(out, raw, pick)
 
 
 def _beverloo_C(p: DEMInputs, W: float, rho_b: float, k: float):
@@ -236,73 +248,85 @@ def _beverloo_C(p: DEMInputs, W: float, rho_b: float, k: float):
     return W / (rho_b * math.sqrt(p.g) * eff**2.5)
 
 
+def _with_fields(result: DEMResult, raw, pick) -> DEMResult:
+    """The field maps over the steady window's snapshots, and the run's history."""
+    result.history = list(getattr(raw, "history", []))
+    grid = getattr(raw, "grid", None)
+    snaps = getattr(raw, "field_samples", [])
+    if grid is None or len(snaps) != len(pick):
+        return result
+    maps = F.block_fields(np.asarray(snaps)[pick], grid, n_blocks=min(5, int(pick.sum())))
+    result.fields = F.columns(grid, maps, result.inputs)
+    return result
+
+
+def _grid_json(result: DEMResult):
+    f = result.fields
+    if not f:
+        return None
+    p = result.inputs
+    return {
+        "frame": "polar about the virtual apex: r/r0, theta from the axis [deg]"
+        + (" (both halves of the wedge folded)" if p.geometry == "wedge" else ""),
+        "cells": len(f["r_over_r0"]),
+        "radial_cell_d": F.RADIAL_CELL,
+        "angular_cells": F.ANGULAR_CELLS,
+    }
+
+
+#: The bulk of the axis profiles: from this r/r0 up to BULK_TOP diameters below r1.
+BULK_FROM, BULK_TOP = 1.5, 3.0
+
+
+def bulk(result: DEMResult) -> dict | None:
+    """Means of the axis profiles over the bulk (``r/r0`` from :data:`BULK_FROM` to
+    :data:`BULK_TOP` diameters below the free surface: past the outlet region, below the
+    rained-on top), with the error of the mean of independent bins; None without one."""
+    prof, p = result.profiles, result.inputs
+    if result.r1_hat is None or not len(prof.get("r_over_r0", ())):
+        return None
+    r = np.asarray(prof["r_over_r0"])
+    top = result.r1_hat - BULK_TOP * p.particle_diameter / p.r0
+    sel = (r >= BULK_FROM) & (r <= top)
+    if not sel.any():
+        return None
+    out = {"r_over_r0": [float(r[sel][0]), float(r[sel][-1])], "bins": int(sel.sum())}
+    for q in ("K", "f", "A_rr", "Z", "phi", "K3"):
+        v, e = np.asarray(prof[q])[sel], np.asarray(prof[q + "_err"])[sel]
+        out[q] = float(v.mean())
+        out[q + "_err"] = float(np.sqrt(np.sum(e * e)) / sel.sum())
+    return out
+
+
 # --- the run directory -----------------------------------------------------------------
-def _csv_text(columns: dict) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    names = list(columns)
-    w.writerow(names)
-    n = len(next(iter(columns.values()))) if columns else 0
-    for i in range(n):
-        w.writerow([repr(float(columns[c][i])) for c in names])
-    return buf.getvalue()
-
-
-def _read_csv(path: Path) -> dict:
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
-    if not rows:
-        return {}
-    names, body = rows[0], rows[1:]
-    return {n: np.array([float(r[i]) for r in body]) for i, n in enumerate(names)}
-
-
 def save(result: DEMResult, directory) -> Path:
-    """Write ``result`` as the run directory ``directory``, atomically (a temporary
-    directory beside it, renamed into place; an older run there is replaced)."""
-    target = Path(directory)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"the parent of the run directory, {str(parent)!r}, does not exist")
-    data = result.to_json()
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    ts = {k: result.timeseries[k] for k in TIMESERIES}
-    tmp = new_temporary_dir(parent / target.name)
-    try:
-        (tmp / "result.json").write_text(text, encoding="utf-8")
-        (tmp / "timeseries.csv").write_text(_csv_text(ts), encoding="utf-8")
-        (tmp / "profiles.csv").write_text(_csv_text(result.profiles), encoding="utf-8")
-        replace_dir(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return target
+    """Write ``result`` as the run directory ``directory``, whole (built beside or inside
+    it and put in place; an older run there is replaced, a user's files are left alone)."""
+    from . import rundir
+
+    return rundir.install(rundir.claim(directory), result)
 
 
 def is_run_directory(directory) -> bool:
-    return (Path(directory) / "result.json").is_file()
+    from . import rundir
+    from .._resultdir import read_manifest
+
+    m = read_manifest(directory)
+    return (m is not None and m["kind"] == rundir.KIND) or rundir.legacy(directory) is not None
 
 
 def load(directory) -> DEMResult:
-    """Read a run directory back into the :class:`DEMResult` it was written from."""
-    d = Path(directory)
-    if not d.is_dir():
-        raise InputError(f"{str(d)!r} is not a directory; give a run directory of `dem run`")
-    missing = [f for f in FILES if not (d / f).is_file()]
-    if missing:
-        raise InputError(
-            f"{str(d)!r} is not a complete run directory (missing {', '.join(missing)})"
-        )
-    try:
-        data = json.loads((d / "result.json").read_text(encoding="utf-8"))
-        inputs = DEMInputs.from_dict(data["inputs"])
-        ts = _read_csv(d / "timeseries.csv")
-        prof = _read_csv(d / "profiles.csv")
-    except (ValueError, KeyError, TypeError, OSError) as exc:
-        raise InputError(f"cannot read the run directory {str(d)!r}: {exc}") from None
+    """Read a run directory back into the :class:`DEMResult` it was written from, every
+    file checked (a damaged one is refused naming the file and the field); a name
+    ``reference:NAME`` reads one of the reference runs shipped with hopperflow."""
+    from . import validate
+    from .reference import resolve
+
+    d = resolve(directory)
+    data, ts, prof, flds = validate.read_run_directory(d)
     window = data.get("steady_window_s")
     return DEMResult(
-        inputs=inputs,
+        inputs=DEMInputs.from_dict(data["inputs"]),
         W=data["W"],
         W_err=data["W_err"],
         C=data["C"],
@@ -321,4 +345,6 @@ def load(directory) -> DEMResult:
         complete=data["complete"],
         status=data["status"],
         notes=data.get("notes", []),
+        fields=flds,
+        history=data.get("history", []),
     )

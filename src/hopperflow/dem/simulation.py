@@ -8,34 +8,52 @@ slanted ``region prism`` slabs with the box periodic along ``y`` (wedge), each a
 Mindlin tangential stiffness with Coulomb friction, the Hertz-Mindlin model of LIGGGHTS
 (Thornton, Cummins & Cleary 2013 for the damping). Integration ``nve/sphere``.
 
-Protocol: fill (particles created at random, free of overlaps, in the hopper above a
-temporary floor over the outlet), settle (until the kinetic energy per particle is below
-``1e-4 m g d``), open (the floor removed), discharge for ``time`` with the recycling of
+Protocol: fill (:data:`~hopperflow.dem.inputs.FILLS`: particles placed at random, free
+of overlaps, in the hopper above a temporary floor over the outlet), settle (until the
+kinetic energy per particle is below ``1e-4 m g d``, however long a tall fill takes),
+open (the floor removed), discharge for ``time`` with the recycling of
 :data:`~hopperflow.dem.inputs.PROTOCOLS`. Every ``recycle_interval`` the run stops,
 counts the particles that have fallen ``3 d`` below the outlet (the discharged mass),
-recycles them, and every ``sample_interval`` it bins a snapshot
-(:mod:`hopperflow.dem.measure`).
+recycles them, and every ``sample_interval`` it bins a snapshot by radius
+(:mod:`hopperflow.dem.measure`) and on the 2-D grid of the field maps
+(:mod:`hopperflow.dem.fields`).
+
+LAMMPS' ``run`` blocks in C: the steps are run in pieces of about half a second of wall
+time, so that SIGINT and SIGTERM are honoured within a second or so in every phase; the
+run then writes a checkpoint (:mod:`hopperflow.dem.checkpoint`) and ends with the
+signal's own exception. Checkpoints are also written after settling and every
+``checkpoint_interval`` of discharge; a run built from one continues where it stopped.
 
 Under ``mpiexec -n N`` every rank runs this same code: LAMMPS decomposes the domain, the
 snapshots are gathered to every rank, and the recycling draws the same random numbers
-on each, so all ranks agree; only rank 0 writes.
+on each, so all ranks agree; the ranks agree to stop at the same point (a reduction in
+LAMMPS); only rank 0 writes.
 """
 
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError, SolverError
-from . import measure
+from . import fields, measure
 from ._engine import lammps_module
 from .inputs import DEMInputs, tangential_damping_ratio
 
 #: Particles this far below the outlet (in diameters) have left the hopper.
 EXIT_DEPTH = 3.0
+#: Wall time a piece of a LAMMPS run aims at [s] (how soon a signal is honoured).
+PIECE_WALL_TIME = 0.5
+#: Settling rounds [s of simulated time] and the kinetic energy (per particle, in m g d)
+#: below which the packing counts as settled.
+SETTLE_ROUND, SETTLE_KE = 0.02, 1e-4
+#: Settling gives up after this many free-fall times over the walls' height (at least 2 s).
+SETTLE_FALLS = 40.0
 
 
 class RunFailed(SolverError):
@@ -44,6 +62,14 @@ class RunFailed(SolverError):
     def __init__(self, message, partial=None):
         super().__init__(message)
         self.partial = partial
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived; raised at the next point where the run can stop."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
 
 
 @dataclass
@@ -59,7 +85,9 @@ class RawRun:
     total_mass: list = field(default_factory=list)  # kg of all particles, after recycling
     sample_t: list = field(default_factory=list)
     samples: list = field(default_factory=list)  # bin sums, one (fields, nbins) per sample
+    field_samples: list = field(default_factory=list)  # grid sums, (SUMS, nr, ntheta) each
     bin_edges: np.ndarray | None = None
+    grid: fields.Grid | None = None
     timings: dict = field(default_factory=dict)
     complete: bool = False
     status: str = "running"
@@ -69,6 +97,7 @@ class RawRun:
     opening_kinetic_energy: float = 0.0
     opening_mass: float = 0.0
     settled_surface_z: float | None = None
+    history: list = field(default_factory=list)  # resumes and checkpoints, in words
 
 
 @dataclass(frozen=True)
@@ -83,15 +112,62 @@ class _Hopper:
     below: float
 
 
+class _Signals:
+    """SIGINT and SIGTERM noted, not acted on, while LAMMPS runs; :meth:`deliver`
+    hands a noted signal to the handler that was there before."""
+
+    NAMES = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.pending: int | None = None
+        self.previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for s in self.NAMES:
+                self.previous[s] = signal.signal(s, self._note)
+        return self
+
+    def _note(self, signum, frame):
+        if self.pending is None:
+            self.pending = signum
+
+    def __exit__(self, *exc):
+        for s, h in self.previous.items():
+            signal.signal(s, h)
+        self.previous = {}
+        return False
+
+    def deliver(self, signum: int):
+        """Restore the handlers and raise what the previous handler raises for ``signum``
+        (KeyboardInterrupt for SIGINT; the command line's exit 143 for SIGTERM)."""
+        handler = self.previous.get(signum, signal.SIG_DFL)
+        self.__exit__()
+        if callable(handler):
+            handler(signum, None)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        signal.signal(signum, signal.SIG_DFL)
+        signal.raise_signal(signum)
+        raise SystemExit(128 + signum)  # pragma: no cover - the signal ends the process
+
+
 class HopperSimulation:
     """Build and run one hopper; :meth:`run` returns a :class:`RawRun`.
 
-    ``progress(t, t_end, discharged)`` is called after every recycle interval.
+    ``progress(t, t_end, discharged)`` is called after every recycle interval (and
+    ``progress.phase(text)``, where it exists, when a phase starts). ``store`` is the
+    run directory's :class:`~hopperflow.dem.checkpoint.CheckpointStore` (None: no
+    checkpoints); ``resume`` a :class:`~hopperflow.dem.checkpoint.Checkpoint` to go on
+    from; ``on_checkpoint(raw)`` is called after each one is written (to write the
+    partial results beside it).
     """
 
-    def __init__(self, inputs: DEMInputs, progress=None, cmdargs=None):
+    def __init__(self, inputs: DEMInputs, progress=None, cmdargs=None, store=None,
+                 resume=None, on_checkpoint=None):  # fmt: skip
         self.p = inputs
         self.progress = progress
+        self.store, self.resume, self.on_checkpoint = store, resume, on_checkpoint
         self.rng = np.random.default_rng(inputs.seed)
         lammps = lammps_module()
         args = ["-log", "none", "-screen", "none", "-nocite", *(cmdargs or [])]
@@ -101,6 +177,12 @@ class HopperSimulation:
         self.raw = RawRun(inputs, rank=self.rank, ranks=self.ranks)
         self._lammps_time = 0.0
         self._steps = 0
+        self._piece = None  # steps in one piece of a run (set from the measured speed)
+        self._signals = _Signals()
+        self.phase = "build"
+        self.k = 0  # recycle intervals done
+        self.settle_rounds = 0
+        self._acc = {}  # timings accumulated before a resume
 
     # --- LAMMPS set-up -----------------------------------------------------------------
     def cmd(self, text: str) -> None:
@@ -124,16 +206,50 @@ class HopperSimulation:
         below = EXIT_DEPTH * p.d_max + 2 * (v_fall * dt_rec + p.g * dt_rec**2) + 4 * p.d_max
         return _Hopper(H, t, half, half + H * t, below)
 
-    def build(self) -> None:
+    def build(self, restart=None) -> None:
+        """The box, the particles' contact model and the walls; from ``restart`` (a
+        checkpoint's restart file) the box and the particles come from the file."""
+        p, c = self.p, self.cmd
+        if restart is None:
+            self._new_box()
+        else:
+            c("atom_modify map array")
+            c(f"read_restart {restart}")
+            c("newton off")
+        c("comm_modify vel yes")
+        c("pair_style granular")
+        c(f"pair_coeff * * {self._model(p.mu)}")
+        self._walls()
+        if restart is None or self.phase == "settle":
+            c(f"fix floor all wall/gran granular {self._model(p.mu_wall)} zplane 0 NULL")
+        c(f"fix gravity all gravity {p.g:.17g} vector 0 0 -1")
+        c("fix integrate all nve/sphere")
+        c(f"timestep {p.dt:.17g}")
+        c(f"neighbor {0.5 * p.d_max:.17g} bin")
+        c("neigh_modify delay 0 every 1 check yes")
+        if self.ranks > 1:
+            # the particles fill only part of the box: balance the ranks by particle count
+            c("comm_style tiled")
+            c(f"fix balance all balance {max(1, self.p.steps(0.02))} 1.1 rcb")
+            # a signal seen on any rank stops every rank at the same point
+            c("variable hf_stop internal 0")
+            c("variable hf_stop_atom atom v_hf_stop")
+            c("compute hf_stop all reduce max v_hf_stop_atom")
+            c("run 0 post no")  # sets the reduction up before the first poll
+        c("compute ke all ke")
+        c("thermo_style custom step atoms c_ke")
+        c("thermo 100000")
+        c("thermo_modify lost error norm no")
+
+    def _new_box(self) -> None:
         p, c = self.p, self.cmd
         g = self._geometry()
-        H, t, half, top, below = g.height, g.tan, g.half, g.top, g.below
+        H, top, below = g.height, g.top, g.below
         wall = 2 * p.d_max
         c("units si")
         c("atom_style sphere")
         c("atom_modify map array")
         c("newton off")
-        c("comm_modify vel yes")
         if p.geometry == "cone":
             c("boundary f f f")
             c(
@@ -147,41 +263,33 @@ class HopperSimulation:
                 f"{-below:.17g} {H + 2 * p.d_max:.17g} units box"
             )
         c("create_box 1 box")
-        c("pair_style granular")
-        c(f"pair_coeff * * {self._model(p.mu)}")
+
+    def _walls(self) -> None:
+        """The walls: their regions (which a restart file does not hold) and fixes."""
+        p, c = self.p, self.cmd
+        g = self._geometry()
+        H, t, half, top = g.height, g.tan, g.half, g.top
+        wall = 2 * p.d_max
         wall_model = self._model(p.mu_wall)
         if p.geometry == "cone":
             c(
-                f"region hopper cone z 0 0 {half:.17g} {top:.17g} 0 {H:.17g} side in units box "
-                "open 1 open 2"
+                f"region hopper cone z 0 0 {half:.17g} {top:.17g} 0 {H:.17g} side in "
+                "units box open 1 open 2"
             )
             c(f"fix walls all wall/gran/region granular {wall_model} region hopper")
-        else:
-            # two slabs with their inner faces on the walls, bottom edges at the slot
-            for name, x0, x1, tilt in (
-                ("wall_left", -half - wall, -half, -H * t),
-                ("wall_right", half, half + wall, H * t),
-            ):
-                c(
-                    f"region {name} prism {x0:.17g} {x1:.17g} -1 {p.slot + 1:.17g} 0 {H:.17g} "
-                    f"0 {tilt:.17g} 0 side out units box"
-                )
-                c(f"fix {name} all wall/gran/region granular {wall_model} region {name}")
-        c(f"fix floor all wall/gran granular {wall_model} zplane 0 NULL")
-        c(f"fix gravity all gravity {p.g:.17g} vector 0 0 -1")
-        c("fix integrate all nve/sphere")
-        c(f"timestep {p.dt:.17g}")
-        c(f"neighbor {0.5 * p.d_max:.17g} bin")
-        c("neigh_modify delay 0 every 1 check yes")
-        if self.ranks > 1:
-            # the particles fill only part of the box: balance the ranks by particle count
-            c("comm_style tiled")
-            c(f"fix balance all balance {max(1, self.p.steps(0.02))} 1.1 rcb")
-        c("compute ke all ke")
-        c("thermo_style custom step atoms c_ke")
-        c("thermo 100000")
-        c("thermo_modify lost error norm no")
+            return
+        # two slabs with their inner faces on the walls, bottom edges at the slot
+        for name, x0, x1, tilt in (
+            ("wall_left", -half - wall, -half, -H * t),
+            ("wall_right", half, half + wall, H * t),
+        ):
+            c(
+                f"region {name} prism {x0:.17g} {x1:.17g} -1 {p.slot + 1:.17g} 0 {H:.17g} "
+                f"0 {tilt:.17g} 0 side out units box"
+            )
+            c(f"fix {name} all wall/gran/region granular {wall_model} region {name}")
 
+    # --- filling -------------------------------------------------------------------------
     def _fill_region(self, name: str, z_lo: float, z_hi: float) -> None:
         p = self.p
         g = self._geometry()
@@ -201,7 +309,17 @@ class HopperSimulation:
             )
 
     def fill(self) -> None:
-        """Create the particles above the closed outlet, in rounds until all fit."""
+        """Create the particles above the closed outlet (:data:`~.inputs.FILLS`)."""
+        p = self.p
+        if p.fill_method == "pack":
+            self._fill_packed()
+        else:
+            self._fill_random()
+        self._set_sizes()
+        self._tables()
+
+    def _fill_random(self) -> None:
+        """LAMMPS places them at random in rounds, with 50 ms of falling between."""
         p = self.p
         H = p.wall_height
         self._fill_region("fill", p.d_max, H - p.d_max)
@@ -216,20 +334,33 @@ class HopperSimulation:
             )
             self.cmd(f"set type 1 diameter {p.particle_diameter:.17g} density {p.density:.17g}")
             made = int(self.lmp.get_natoms())
+            self._poll()
             if made < p.particles:
-                self._run(p.steps(0.05))  # let them fall to make room
+                self._advance(p.steps(0.05))  # let them fall to make room
         if made < p.particles:
             raise InputError(
                 f"{p.particles} particles do not fit this hopper (placed {made}); allowed: "
                 "fewer particles, or a taller hopper (--height)"
             )
-        self._set_sizes()
-        # sizes and masses never change afterwards: kept by atom id, not gathered again
-        ids = self._gather_int("id")
-        self.radius_by_id = np.zeros(int(ids.max()) + 1)
-        self.mass_by_id = np.zeros(int(ids.max()) + 1)
-        self.radius_by_id[ids] = self._gather("radius", 1)
-        self.mass_by_id[ids] = self._gather("rmass", 1)
+
+    def _fill_packed(self) -> None:
+        """hopperflow places them all at once (:func:`~.fill.random_packing`), created in
+        batches so that a signal is seen between them."""
+        from .fill import random_packing
+
+        p = self.p
+        rng = np.random.default_rng([p.seed, 1])  # apart from the recycling's stream
+        x = random_packing(p, rng, should_stop=self._poll)
+        batch = 5000
+        for a in range(0, len(x), batch):
+            xs = x[a : a + batch]
+            ids = np.arange(a + 1, a + 1 + len(xs))
+            self.lmp.create_atoms(len(xs), ids.tolist(), [1] * len(xs), xs.ravel().tolist())
+            self._poll()
+        made = int(self.lmp.get_natoms())
+        if made != p.particles:  # pragma: no cover - every point lies inside the box
+            raise RunFailed(f"LAMMPS created {made} of the {p.particles} particles of the fill")
+        self.cmd(f"set type 1 diameter {p.particle_diameter:.17g} density {p.density:.17g}")
 
     def _set_sizes(self) -> None:
         p = self.p
@@ -241,6 +372,14 @@ class HopperSimulation:
         radius = p.particle_diameter / 2 * (1 + p.size_spread * self.rng.uniform(-1, 1, ids.size))
         self._scatter(ids, "radius", radius, 1)
         self._scatter(ids, "rmass", p.density * 4 / 3 * np.pi * radius**3, 1)
+
+    def _tables(self) -> None:
+        """Sizes and masses never change: kept by atom id, not gathered again."""
+        ids = self._gather_int("id")
+        self.radius_by_id = np.zeros(int(ids.max()) + 1)
+        self.mass_by_id = np.zeros(int(ids.max()) + 1)
+        self.radius_by_id[ids] = self._gather("radius", 1)
+        self.mass_by_id[ids] = self._gather("rmass", 1)
 
     # --- data exchange -------------------------------------------------------------------
     def _gather(self, name: str, count: int) -> np.ndarray:
@@ -276,7 +415,7 @@ class HopperSimulation:
         snap["mass"] = self.mass_by_id[snap["id"]]
         return snap
 
-    # --- running -------------------------------------------------------------------------
+    # --- running in pieces ---------------------------------------------------------------
     def _run(self, steps: int, pre: bool = True) -> None:
         t0 = _time.perf_counter()
         try:
@@ -292,27 +431,83 @@ class HopperSimulation:
             self._lammps_time += _time.perf_counter() - t0
         self._steps += int(steps)
 
+    def _advance(self, steps: int, pre: bool = True) -> None:
+        """Run ``steps`` in pieces of about :data:`PIECE_WALL_TIME` of wall time (the same
+        trajectory as one run: the later pieces skip the set-up), a signal seen between
+        pieces."""
+        left, first = int(steps), True
+        while left > 0:
+            k = left if self._piece is None else min(left, self._piece)
+            t0 = _time.perf_counter()
+            self._run(k, pre=pre and first)
+            wall = _time.perf_counter() - t0
+            if self._piece is None or k == self._piece:
+                self._piece = max(1, int(k * PIECE_WALL_TIME / max(wall, 1e-6)))
+            first, left = False, left - k
+            if left > 0:
+                self._poll()
+
+    def _poll(self) -> None:
+        """Raise :class:`Interrupted` where a signal arrived (on any rank)."""
+        signum = self._signals.pending or 0
+        if self.ranks > 1:
+            self.lmp.set_internal_variable("hf_stop", float(signum))
+            seen = self.lmp.extract_compute("hf_stop", 0, 0)
+            signum = int(seen) if seen is not None and seen > 0 else 0
+        if signum:
+            raise Interrupted(signum)
+
+    # --- phases --------------------------------------------------------------------------
     def settle(self) -> None:
+        """Rounds of :data:`SETTLE_ROUND` until the kinetic energy is below
+        :data:`SETTLE_KE` per particle; a tall fill simply takes more rounds."""
         p = self.p
+        self.phase = "settle"
         m = p.density * p.mean_particle_volume()
-        threshold = 1e-4 * m * p.g * p.particle_diameter * p.particles
-        for _ in range(100):  # at most 2 s
-            self._run(p.steps(0.02))
+        threshold = SETTLE_KE * m * p.g * p.particle_diameter * p.particles
+        fall = math.sqrt(2 * p.wall_height / p.g)
+        rounds = max(100, math.ceil(SETTLE_FALLS * fall / SETTLE_ROUND))
+        round_steps = p.steps(SETTLE_ROUND)
+        ke = math.inf
+        while self.settle_rounds < rounds:
+            done = self._step() - self._settle_start
+            self._advance(round_steps * (self.settle_rounds + 1) - done)
+            self.settle_rounds += 1
             v, m = self._gather("v", 3), self._gather("rmass", 1)
             ke = float(0.5 * np.sum(m * np.sum(v * v, axis=1)))
             if not math.isfinite(ke):
                 raise RunFailed("the settling blew up (non-finite kinetic energy)")
             if ke < threshold:
                 break
+            if self.settle_rounds % self._settle_checkpoint_every == 0:
+                self._checkpoint("settling")
+            self._poll()
+        else:
+            raise RunFailed(
+                f"the fill did not settle in {rounds * SETTLE_ROUND:g} s (kinetic energy "
+                f"{ke / threshold:.3g} times the settled level)"
+            )
         z = self._gather("x", 3)[:, 2]
         self.raw.settled_surface_z = float(np.quantile(z, 0.995))
         self.raw.opening_kinetic_energy = ke
         self.raw.opening_mass = float(np.sum(m))
+        self.raw.timings["settle_simulated_s"] = self.settle_rounds * round_steps * p.dt
 
-    def open(self) -> None:
+    @property
+    def _settle_checkpoint_every(self) -> int:
+        return max(1, round(self.p.checkpoint_every * self.p.recycle_interval / SETTLE_ROUND))
+
+    def _step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def open(self, fresh: bool = True) -> None:
+        """Remove the floor (``fresh``: not a resumed discharge) and set up the
+        measurement of the discharge."""
         p = self.p
-        self.cmd("unfix floor")
-        self.cmd("reset_timestep 0")
+        if fresh:
+            self.cmd("unfix floor")
+            self.cmd("reset_timestep 0")
+        self.phase = "discharge"
         steps = p.steps(p.recycle_interval)
         self._chunk = steps
         # contact stress x volume, valid at the end of every recycle interval
@@ -332,6 +527,7 @@ class HopperSimulation:
             edges, p.sector_fraction * p.alpha, p.geometry, p.slot if p.geometry == "wedge" else 1.0
         )
         self.raw.bin_edges = edges
+        self.raw.grid = fields.grid_for(p, r_hi)
 
     def _free_positions(self, n: int, occupied):
         """``n`` positions in the insertion band, clear of ``occupied`` (M, 3) and of one
@@ -406,21 +602,8 @@ class HopperSimulation:
         if p.protocol == "rain":
             new_x = self._free_positions(n, stay)
             new_v = np.zeros((n, 3))
-        else:  # periodic: same place across the outlet, same velocity, top of the band
-            new_x = snap["x"][out].copy()
-            new_v = snap["v"][out].copy()
-            new_x[:, 2] += self.band[1] - new_x[:, 2].max()
-            # a re-entering particle that would overlap one in the hopper, or land below the
-            # band, is put at a free place in the band instead (counted)
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(stay)
-            clash = (tree.query(new_x, k=1)[0] < p.d_max) | (new_x[:, 2] < self.band[0])
-            if clash.any():
-                new_x[clash] = self._free_positions(
-                    int(clash.sum()), np.vstack([stay, new_x[~clash]])
-                )
-                self.raw.periodic_replaced += int(clash.sum())
+        else:
+            new_x, new_v = self._periodic_entry(snap, out, stay)
         self._scatter(ids, "x", new_x, 3)
         self._scatter(ids, "v", new_v, 3)
         self._scatter(ids, "omega", np.zeros((n, 3)), 3)
@@ -428,89 +611,167 @@ class HopperSimulation:
         self.cmd("displace_atoms all move 0 0 0 units box")
         return n, mass
 
-    def run(self) -> RawRun:
+    def _periodic_entry(self, snap, out, stay):
+        """Same place across the outlet, same velocity, top of the band; a re-entering
+        particle that would overlap one in the hopper, or land below the band, is put at
+        a free place in the band instead (counted)."""
+        from scipy.spatial import cKDTree
+
+        p = self.p
+        new_x = snap["x"][out].copy()
+        new_v = snap["v"][out].copy()
+        new_x[:, 2] += self.band[1] - new_x[:, 2].max()
+        tree = cKDTree(stay)
+        clash = (tree.query(new_x, k=1)[0] < p.d_max) | (new_x[:, 2] < self.band[0])
+        if clash.any():
+            new_x[clash] = self._free_positions(int(clash.sum()), np.vstack([stay, new_x[~clash]]))
+            self.raw.periodic_replaced += int(clash.sum())
+        return new_x, new_v
+
+    # --- the discharge -------------------------------------------------------------------
+    def discharge(self) -> None:
         p, raw = self.p, self.raw
-        marks = {"start": _time.perf_counter()}
-        python_time = 0.0
-        try:
+        n_chunks = max(1, round(p.time / p.recycle_interval))
+        every = max(1, round(p.sample_interval / p.recycle_interval))
+        t_end = n_chunks * self._chunk * p.dt
+        moved = True
+        while self.k < n_chunks:
+            target = (self.k + 1) * self._chunk
+            self._advance(target - self._step(), pre=moved)
+            t0 = _time.perf_counter()
+            self.k += 1
+            moved = self._interval(self.k * self._chunk * p.dt, self.k % every == 0)
+            self._python_time += _time.perf_counter() - t0
+            if self.progress is not None:
+                self.progress(self.k * self._chunk * p.dt, t_end, self.count)
+            if p.protocol == "drain" and raw.in_hopper[-1] == 0:
+                break
+            if self.k % p.checkpoint_every == 0 and self.k < n_chunks:
+                self._checkpoint("discharging")
+            self._poll()
+
+    def _interval(self, tk: float, sample: bool) -> bool:
+        """The end of one recycle interval: snapshot, sample, recycle, record."""
+        p, raw = self.p, self.raw
+        snap = self.snapshot(with_stress=sample)
+        self._check(snap)
+        if sample:
+            periodic = (0.0, p.slot) if p.geometry == "wedge" else None
+            pairs = measure.contact_pairs(snap["x"], snap["radius"], periodic)
+            pts = snap["x"] + [0.0, 0.0, p.apex_depth]
+            raw.samples.append(
+                measure.bin_snapshot(
+                    self.bins, pts, snap["v"], snap["radius"], snap["mass"],
+                    snap["stress_volume"], pairs,
+                )
+            )  # fmt: skip
+            raw.field_samples.append(fields.snapshot_sums(raw.grid, snap, p.apex_depth, None, pairs))
+            raw.sample_t.append(tk)
+        n, m = self.recycle(snap)
+        self.count += n
+        self.mass_out += m
+        raw.t.append(tk)
+        raw.discharged.append(self.count)
+        raw.discharged_mass.append(self.mass_out)
+        raw.in_hopper.append(int((snap["x"][:, 2] > 0).sum()))
+        ke = 0.5 * np.sum(snap["mass"] * np.sum(snap["v"] ** 2, axis=1))
+        raw.kinetic_energy.append(float(ke))
+        raw.total_mass.append(float(np.sum(snap["mass"])) - (m if p.protocol == "drain" else 0.0))
+        return n > 0
+
+    # --- the whole run -------------------------------------------------------------------
+    def run(self) -> RawRun:
+        """Fill, settle, open and discharge (or go on from ``resume``); the signal's own
+        exception after a checkpoint where SIGINT or SIGTERM arrived."""
+        from .checkpoint_state import restore, resumed_phase
+
+        raw = self.raw
+        self._marks = {"start": _time.perf_counter()}
+        self._python_time = 0.0
+        self.count, self.mass_out = 0, 0.0
+        with self._signals:
+            try:
+                if self.resume is not None:
+                    restore(self, self.resume)
+                self._phases(resumed_phase(self.resume))
+                raw.complete, raw.status = True, "complete"
+            except Interrupted as exc:
+                self._stopped(exc)
+            except RunFailed as exc:
+                raw.status = f"incomplete: {exc}"
+                exc.partial = raw
+                raise
+            finally:
+                self._timings()
+                self.close()
+        return raw
+
+    def _phases(self, start: str) -> None:
+        """From ``start``: ``'build'`` (a new run), ``'settle'`` (a resumed settling),
+        ``'open'`` (a resumed settled fill) or ``'discharge'`` (a resumed discharge)."""
+        if start == "build":
             self.build()
             self.fill()
-            marks["filled"] = _time.perf_counter()
+            self._marks["filled"] = _time.perf_counter()
+            self._settle_start = self._step()
+            self.settle_rounds = 0
+        if start in ("build", "settle"):
             self.settle()
-            marks["settled"] = _time.perf_counter()
-            self.open()
-            self._lammps_time, self._steps = 0.0, 0
-            marks["opened"] = _time.perf_counter()
-            n_chunks = max(1, round(p.time / p.recycle_interval))
-            every = max(1, round(p.sample_interval / p.recycle_interval))
-            count, mass_out, moved = 0, 0.0, True
-            t_end = n_chunks * self._chunk * p.dt
-            periodic = (0.0, p.slot) if p.geometry == "wedge" else None
-            for k in range(1, n_chunks + 1):
-                self._run(self._chunk, pre=moved)
-                t0 = _time.perf_counter()
-                tk = k * self._chunk * p.dt
-                sample = k % every == 0
-                snap = self.snapshot(with_stress=sample)
-                self._check(snap)
-                if sample:
-                    pairs = measure.contact_pairs(snap["x"], snap["radius"], periodic)
-                    pts = snap["x"] + [0.0, 0.0, p.apex_depth]
-                    raw.samples.append(
-                        measure.bin_snapshot(
-                            self.bins,
-                            pts,
-                            snap["v"],
-                            snap["radius"],
-                            snap["mass"],
-                            snap["stress_volume"],
-                            pairs,
-                        )
-                    )
-                    raw.sample_t.append(tk)
-                n, m = self.recycle(snap)
-                moved = n > 0
-                count += n
-                mass_out += m
-                raw.t.append(tk)
-                raw.discharged.append(count)
-                raw.discharged_mass.append(mass_out)
-                raw.in_hopper.append(int((snap["x"][:, 2] > 0).sum()))
-                ke = 0.5 * np.sum(snap["mass"] * np.sum(snap["v"] ** 2, axis=1))
-                raw.kinetic_energy.append(float(ke))
-                raw.total_mass.append(
-                    float(np.sum(snap["mass"])) - (m if p.protocol == "drain" else 0.0)
-                )
-                python_time += _time.perf_counter() - t0
-                if self.progress is not None:
-                    self.progress(tk, t_end, count)
-                if p.protocol == "drain" and raw.in_hopper[-1] == 0:
-                    break
-            raw.complete, raw.status = True, "complete"
-        except RunFailed as exc:
-            raw.status = f"incomplete: {exc}"
-            exc.partial = raw
-            raise
-        finally:
-            now = _time.perf_counter()
-            opened = marks.get("opened", now)
-            lam = self._lammps_time if "opened" in marks else 0.0
-            steps = self._steps if "opened" in marks else 0
-            raw.timings = {
-                "wall_s": now - marks["start"],
-                "fill_s": marks.get("filled", now) - marks["start"],
-                "settle_s": marks.get("settled", now) - marks.get("filled", now),
-                "discharge_wall_s": now - opened,
-                "discharge_lammps_s": lam,
-                "discharge_python_s": python_time,
-                "python_overhead": python_time / lam if lam > 0 else None,
-                "discharge_steps": steps,
-                "steps_per_s": steps / lam if lam > 0 else None,
-                "particle_steps_per_s": steps * p.particles / lam if lam > 0 else None,
+            self._marks["settled"] = _time.perf_counter()
+            self._checkpoint("settled")
+        self.open(fresh=start != "discharge")
+        self._lammps_time, self._steps = 0.0, 0
+        self._marks["opened"] = _time.perf_counter()
+        self.discharge()
+
+    def _stopped(self, exc: Interrupted) -> None:
+        """A signal: a checkpoint where there is something to keep, then the signal's
+        exception (the run directory keeps the checkpoint, marked interrupted)."""
+        name = "SIGINT" if exc.signum == signal.SIGINT else "SIGTERM"
+        self.raw.status = f"interrupted ({name}) in the {self.phase} phase"
+        if self.phase in ("settle", "discharge"):
+            self._timings()
+            self._checkpoint("interrupted")
+        self.close()
+        self._signals.deliver(exc.signum)
+
+    def _checkpoint(self, why: str) -> None:
+        if self.store is None:
+            return
+        from .checkpoint_state import write
+
+        write(self, why)
+        if self.on_checkpoint is not None and self.rank == 0:
+            self.on_checkpoint(self.raw)
+
+    def _timings(self) -> None:
+        p, raw, marks = self.p, self.raw, self._marks
+        now = _time.perf_counter()
+        opened = marks.get("opened", now)
+        lam = self._lammps_time if "opened" in marks else 0.0
+        steps = self._steps if "opened" in marks else 0
+        acc = self._acc
+        lam_all, steps_all = lam + acc.get("discharge_lammps_s", 0.0), steps + acc.get(
+            "discharge_steps", 0
+        )
+        py_all = self._python_time + acc.get("discharge_python_s", 0.0)
+        raw.timings.update(
+            {
+                "wall_s": now - marks["start"] + acc.get("wall_s", 0.0),
+                "fill_s": marks.get("filled", marks["start"]) - marks["start"]
+                + acc.get("fill_s", 0.0),
+                "settle_s": marks.get("settled", marks.get("filled", marks["start"]))
+                - marks.get("filled", marks["start"]) + acc.get("settle_s", 0.0),
+                "discharge_wall_s": now - opened + acc.get("discharge_wall_s", 0.0),
+                "discharge_lammps_s": lam_all,
+                "discharge_python_s": py_all,
+                "python_overhead": py_all / lam_all if lam_all > 0 else None,
+                "discharge_steps": steps_all,
+                "steps_per_s": steps_all / lam_all if lam_all > 0 else None,
+                "particle_steps_per_s": steps_all * p.particles / lam_all if lam_all > 0 else None,
                 "ranks": self.ranks,
             }
-            self.close()
-        return raw
+        )  # fmt: skip
 
     def _check(self, snap) -> None:
         p = self.p

@@ -1,0 +1,95 @@
+"""The reference set: DEM runs shipped with hopperflow, usable without LAMMPS.
+
+``hopperflow.validation.dem`` (package data) holds one run directory per reference run
+and ``index.json``: the campaigns (command, machine, wall time) that made them. Every
+command that takes a run directory takes ``reference:NAME`` too (``dem compare``,
+``compare --dem``, ``rough-chart --dem``); ``hopperflow dem reference`` lists them.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import InputError
+
+PREFIX = "reference:"
+
+
+def root() -> Path:
+    from ..validation import dem as package
+
+    return Path(package.__file__).parent
+
+
+def index() -> dict:
+    """``index.json``: ``{"campaigns": [...], "runs": {name: {...}}}`` (empty without it)."""
+    path = root() / "index.json"
+    if not path.is_file():
+        return {"campaigns": [], "runs": {}}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise InputError(f"{str(path)!r}: not readable JSON ({exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("runs"), dict):
+        raise InputError(f"{str(path)!r}: no 'runs' table; the reference index is damaged")
+    return data
+
+
+def names() -> list[str]:
+    return sorted(p.name for p in root().iterdir() if (p / "result.json").is_file())
+
+
+def resolve(name_or_path) -> Path:
+    """The directory of ``reference:NAME``, or ``name_or_path`` itself as a path."""
+    text = str(name_or_path)
+    if not text.startswith(PREFIX):
+        return Path(name_or_path)
+    name = text[len(PREFIX) :]
+    known = names()
+    if name not in known:
+        raise InputError(
+            f"no reference run {name!r}; allowed: "
+            + (", ".join(PREFIX + n for n in known) if known else "none are installed")
+            + " (hopperflow dem reference lists them)"
+        )
+    return root() / name
+
+
+def summary(name: str) -> dict:
+    """One row of ``dem reference``: the inputs that name the case and what it measured."""
+    from .result import load
+
+    res = load(PREFIX + name)
+    p = res.inputs
+    b = res.to_json()["bulk"] or {}
+    row = {
+        "name": name,
+        "geometry": p.geometry,
+        "particles": p.particles,
+        "mu": p.mu,
+        "wall_friction": p.mu_wall,
+        "seed": p.seed,
+        "alpha_deg": p.alpha_deg,
+        "outlet": p.outlet,
+        "particle_diameter": p.particle_diameter,
+        "time": p.time,
+        "fill": p.fill_method,
+        "protocol": p.protocol,
+        "W": res.W,
+        "W_err": res.W_err,
+        "C": res.C,
+        "C_err": res.C_err,
+        "C_no_annulus": res.C_no_annulus,
+        "r1_hat": res.r1_hat,
+        "phi_bulk": res.phi_bulk,
+        "steady": res.steady,
+        "K_bulk": b.get("K"),
+        "A_rr_bulk": b.get("A_rr"),
+        "Kz_bulk": b.get("K3") if p.geometry == "wedge" else None,
+        "command": index()["runs"].get(name, {}).get("command"),
+    }
+    return row
+
+
+__all__ = ["PREFIX", "index", "names", "resolve", "root", "summary"]

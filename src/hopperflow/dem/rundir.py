@@ -1,0 +1,134 @@
+"""A DEM run directory on disk: claimed before the work, written while the run goes on,
+read back checked.
+
+The directory is a hopperflow result of kind ``dem-run`` (:mod:`hopperflow._resultdir`:
+a manifest ``hopperflow.json`` lists what belongs to it; a user's files are never
+touched). It holds
+
+- ``result.json``: inputs, versions, protocol, timings, status and every scalar result;
+- ``timeseries.csv``: one row per recycle interval;
+- ``profiles.csv``: one row per radial bin on the axis sector, each quantity with its error;
+- ``fields.csv``: the field maps, one row per grid cell (:mod:`hopperflow.dem.fields`);
+- ``checkpoints/`` while the run is unfinished (:mod:`hopperflow.dem.checkpoint`).
+
+While a run goes on, each checkpoint is followed by the results so far (each file
+replaced atomically, the manifest last, ``complete: false``); the finished result is
+installed whole and the checkpoints removed. Directories written before manifests
+existed (``result.json`` + ``timeseries.csv`` + ``profiles.csv``) are recognised.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .. import _resultdir as rd
+from .._io import write_text_atomic
+from ..errors import InputError
+from .checkpoint import DIRECTORY as CHECKPOINTS
+
+KIND = "dem-run"
+LEGACY_FILES = ("result.json", "timeseries.csv", "profiles.csv")
+
+
+def legacy(directory) -> dict | None:
+    """The manifest a run directory written before manifests would have had."""
+    d = Path(directory)
+    if all((d / f).is_file() for f in LEGACY_FILES):
+        return {"kind": KIND, "complete": None, "entries": list(LEGACY_FILES)}
+    return None
+
+
+def claim(out) -> rd.Claim:
+    """Check ``out`` before any work (a new path, an empty directory or a dem-run)."""
+    return rd.claim(out, KIND, what="run directory", legacy=legacy)
+
+
+def csv_text(columns: dict) -> str:
+    """Columns of equal length as CSV; NaN written as an empty field."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = list(columns)
+    w.writerow(names)
+    n = len(next(iter(columns.values()))) if columns else 0
+    for i in range(n):
+        w.writerow(["" if not np.isfinite(v := float(columns[c][i])) else repr(v) for c in names])
+    return buf.getvalue()
+
+
+def result_files(result) -> dict[str, str]:
+    """The text of each file of a run directory for ``result``."""
+    from .result import TIMESERIES
+
+    data = result.to_json()
+    out = {
+        "result.json": json.dumps(data, indent=2, allow_nan=False) + "\n",
+        "timeseries.csv": csv_text({k: result.timeseries[k] for k in TIMESERIES}),
+        "profiles.csv": csv_text(result.profiles),
+    }
+    if result.fields:
+        out["fields.csv"] = csv_text(result.fields)
+    return out
+
+
+def install(claimed: rd.Claim, result) -> Path:
+    """Put a finished (or failed) result in place whole; checkpoints go with the old
+    entries."""
+    tmp = rd.scratch(claimed)
+    try:
+        for name, text in result_files(result).items():
+            (tmp / name).write_text(text, encoding="utf-8")
+    except BaseException:
+        rd.discard(tmp)
+        raise
+    return rd.install(claimed, tmp, complete=bool(result.complete))
+
+
+def write_partial(target: Path, result) -> None:
+    """The results so far of a running (or interrupted) run beside its checkpoints: the
+    manifest removed first, each file replaced atomically, the manifest written last."""
+    target.mkdir(parents=True, exist_ok=True)
+    old = rd.read_manifest(target)
+    (target / rd.MANIFEST).unlink(missing_ok=True)
+    files = result_files(result)
+    for name, text in files.items():
+        write_text_atomic(target / name, text)
+    entries = sorted({*files, *([CHECKPOINTS] if (target / CHECKPOINTS).is_dir() else [])})
+    for name in set(old["entries"]) - set(entries) if old else ():
+        p = target / name
+        if p.is_file():
+            p.unlink()
+    manifest = {"kind": KIND, "complete": False, "entries": entries}
+    rd._write_manifest(target, manifest)
+
+
+def read_csv(path: Path) -> dict:
+    """Columns of a CSV file as float arrays (an empty field is NaN); InputError naming
+    the file and the row where it is not a table of numbers."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {str(path)!r}: {exc}") from None
+    if not rows:
+        raise InputError(f"{str(path)!r} is empty; a run directory's tables have a header row")
+    names, body = rows[0], rows[1:]
+    cols = {n: np.empty(len(body)) for n in names}
+    for i, row in enumerate(body, start=2):
+        if len(row) != len(names):
+            raise InputError(
+                f"{str(path)!r} line {i}: {len(row)} fields, the header names {len(names)}"
+            )
+        for n, v in zip(names, row, strict=True):
+            try:
+                cols[n][i - 2] = float(v) if v != "" else np.nan
+            except ValueError:
+                raise InputError(f"{str(path)!r} line {i}: {n} = {v!r} is not a number") from None
+    return cols
+
+
+__all__ = ["KIND", "claim", "install", "legacy", "read_csv", "write_partial"]

@@ -1,0 +1,176 @@
+"""Checks of a stored DEM result before anything is drawn or compared from it.
+
+Every file of a run directory (or of a reference run) is read whole and checked: the
+keys ``result.json`` must have, their types, finite and physical values (a rate and a
+Beverloo coefficient above zero, a solids fraction in (0, 1), a free surface above the
+outlet, errors not negative, a steady window inside the record), the columns of the
+tables, finite numbers in them and consistent sizes. A damaged or edited result is
+refused with one line naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .inputs import DEMInputs
+
+_NUMBER = (int, float)
+
+
+def _bad(path: Path, what: str):
+    return InputError(f"{str(path)!r}: {what}; the run directory is damaged or was edited")
+
+
+def read_run_directory(d: Path):
+    """``(result.json data, timeseries, profiles, fields)`` of the run directory ``d``."""
+    from .result import FILES
+
+    d = Path(d)
+    if not d.is_dir():
+        raise InputError(f"{str(d)!r} is not a directory; give a run directory of `dem run`")
+    missing = [f for f in FILES if not (d / f).is_file()]
+    if missing:
+        raise InputError(
+            f"{str(d)!r} is not a complete run directory (missing {', '.join(missing)})"
+        )
+    data = check_result_json(d / "result.json")
+    ts = check_timeseries(d / "timeseries.csv")
+    prof = check_profiles(d / "profiles.csv", data)
+    flds = check_fields(d / "fields.csv") if (d / "fields.csv").is_file() else {}
+    return data, ts, prof, flds
+
+
+def _number(path, data, key, *, low=None, high=None, strict=True, optional=True):
+    v = data.get(key)
+    if v is None:
+        if optional:
+            return None
+        raise _bad(path, f"{key} is missing or null")
+    if isinstance(v, bool) or not isinstance(v, _NUMBER) or not math.isfinite(v):
+        raise _bad(path, f"{key} = {v!r} is not a finite number")
+    if low is not None and (v <= low if strict else v < low):
+        raise _bad(path, f"{key} = {v!r} is not {'above' if strict else 'at least'} {low:g}")
+    if high is not None and not v < high:
+        raise _bad(path, f"{key} = {v!r} is not below {high:g}")
+    return v
+
+
+def check_result_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise _bad(path, f"not readable JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise _bad(path, "not a JSON object")
+    for key, kind in (("inputs", dict), ("complete", bool), ("status", str),
+                      ("timings", dict), ("versions", dict)):  # fmt: skip
+        if not isinstance(data.get(key), kind):
+            raise _bad(path, f"{key} is missing or not a {kind.__name__}")
+    try:
+        DEMInputs.from_dict(data["inputs"])
+    except (InputError, TypeError) as exc:
+        raise _bad(path, f"inputs: {' '.join(str(exc).split())}") from None
+    need = data["complete"]
+    W = _number(path, data, "W", low=0, optional=not need)
+    _number(path, data, "W_err", low=0, strict=False, optional=W is None)
+    for key in ("C", "C_no_annulus", "bulk_density"):
+        _number(path, data, key, low=0)
+    _number(path, data, "C_err", low=0, strict=False)
+    _number(path, data, "phi_bulk", low=0, high=1)
+    _number(path, data, "r1_hat", low=1)
+    _number(path, data, "trend_sigma", low=0, strict=False)
+    for key in ("steady",):
+        if data.get(key) is not None and not isinstance(data[key], bool):
+            raise _bad(path, f"{key} = {data[key]!r} is not true, false or null")
+    win = data.get("steady_window_s")
+    if win is not None:
+        ok = isinstance(win, list) and len(win) == 2 and all(
+            isinstance(x, _NUMBER) and not isinstance(x, bool) and math.isfinite(x) for x in win
+        )
+        if not ok or not 0 <= win[0] < win[1]:
+            raise _bad(path, f"steady_window_s = {win!r} is not a window [t0, t1], 0 <= t0 < t1")
+    for key in ("notes", "history"):
+        if not all(isinstance(n, str) for n in data.get(key, [])):
+            raise _bad(path, f"{key} is not a list of strings")
+    return data
+
+
+def _table(path: Path, required) -> dict:
+    from .rundir import read_csv
+
+    cols = read_csv(path)
+    missing = [c for c in required if c not in cols]
+    if missing:
+        raise _bad(path, f"column {missing[0]!r} is missing")
+    return cols
+
+
+def _finite(path, cols, names):
+    for n in names:
+        bad = ~np.isfinite(cols[n])
+        if bad.any():
+            raise _bad(path, f"{n} holds a blank or non-finite value (row {int(np.argmax(bad)) + 2})")
+
+
+def check_timeseries(path: Path) -> dict:
+    from .result import TIMESERIES
+
+    cols = _table(path, TIMESERIES)
+    _finite(path, cols, TIMESERIES)
+    if len(cols["t"]) < 1:
+        raise _bad(path, "the table has no rows")
+    if np.any(np.diff(cols["t"]) <= 0):
+        raise _bad(path, "t does not increase")
+    if np.any(np.diff(cols["discharged_mass"]) < 0) or np.any(cols["discharged_mass"] < 0):
+        raise _bad(path, "discharged_mass falls or is negative")
+    return {k: cols[k] for k in TIMESERIES}
+
+
+def check_profiles(path: Path, data: dict) -> dict:
+    from .result import PROFILES
+
+    cols = _table(path, ())
+    if not cols:  # an incomplete run measured no profile
+        return {}
+    names = ["r_over_r0", *(n for q in PROFILES for n in (q, q + "_err"))]
+    cols = _table(path, names)
+    _finite(path, cols, names)
+    r = cols["r_over_r0"]
+    if len(r) and (np.any(np.diff(r) <= 0) or r[0] <= 0):
+        raise _bad(path, "r_over_r0 is not positive and increasing")
+    for q in PROFILES:
+        if np.any(cols[q + "_err"] < 0):
+            raise _bad(path, f"{q}_err is negative")
+    if np.any((cols["phi"] <= 0) | (cols["phi"] >= 1)):
+        raise _bad(path, "phi lies outside (0, 1)")
+    if data["complete"] and data.get("r1_hat") is not None and not len(r):
+        raise _bad(path, "the table has no rows, though result.json reports a free surface")
+    return cols
+
+
+def check_fields(path: Path) -> dict:
+    from .fields import CELL_COLUMNS, QUANTITIES
+
+    names = [*CELL_COLUMNS, *(n for q in QUANTITIES for n in (q, q + "_err"))]
+    cols = _table(path, names)
+    _finite(path, cols, CELL_COLUMNS)
+    for q in QUANTITIES:  # blank where undefined (no contacts, no stress), else finite
+        for n in (q, q + "_err"):
+            if np.isinf(cols[n]).any():
+                raise _bad(path, f"{n} holds an infinite value")
+    phi = cols["phi"]
+    if np.any(np.isfinite(phi) & ((phi <= 0) | (phi >= 1))):
+        raise _bad(path, "phi lies outside (0, 1)")
+    if np.any(cols["r_hi_over_r0"] <= cols["r_lo_over_r0"]) or np.any(
+        cols["theta_hi_deg"] <= cols["theta_lo_deg"]
+    ):
+        raise _bad(path, "a cell's upper edge is not above its lower edge")
+    return cols
+
+
+__all__ = ["read_run_directory"]
