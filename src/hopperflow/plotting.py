@@ -306,11 +306,15 @@ def rough_wall_figure(
     measured_C: float | None = BEVERLOO_C,
     dem=None,
     title: str | None = None,
+    *,
+    ylabel: str | None = None,
+    measured_label: str | None = None,
 ) -> Figure:
     """Beverloo's C against the wall friction coefficient: ``curves`` maps
     ``'<model> <method>'`` (model 'nsd' or 'no-nsd'; method 'perturbation' or 'slice') to C
     over ``tan_phi_w``; ``smooth`` maps the model to its smooth-wall C; Beverloo's measured
-    C and DEM points ``(tan_phi_w, C, C_err)`` are marked when given."""
+    C and DEM points ``(tan_phi_w, C, C_err)`` are marked when given. ``ylabel`` and
+    ``measured_label`` name the Beverloo form when every C is given in one form."""
     x = np.asarray(tan_phi_w, dtype=float)
     with rc_context(STYLE):
         fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
@@ -337,17 +341,19 @@ def rough_wall_figure(
                 color="0.3",
                 linewidth=0.8,
                 linestyle="-.",
-                label=rf"Beverloo $C \approx {measured_C:g}$",
+                label=measured_label or rf"Beverloo $C \approx {measured_C:g}$",
             )
         if dem:
             t, C, err = (np.asarray(v, dtype=float) for v in zip(*dem, strict=True))
             ax.errorbar(t, C, yerr=err, fmt="s", color="k", markersize=3, label="DEM")
         ax.set_xlabel(r"wall friction $\tan\phi_w$ [-]")
-        ax.set_ylabel(r"Beverloo coefficient $C$ (exact form) [-]")
+        ax.set_ylabel(ylabel or r"Beverloo coefficient $C$ (exact form) [-]")
         ax.set_ylim(0, None)
         ax.legend(loc="upper right")
         if title:
-            ax.set_title(title, loc="left")
+            import textwrap
+
+            ax.set_title("\n".join(textwrap.wrap(title, 95)), loc="left", fontsize=6)
     return fig
 
 

@@ -80,6 +80,13 @@ def add_parser(sub) -> None:
     c.add_argument("--out", metavar="FIG", default=None, help="figure file (.png/.pdf/.svg)")
     c.add_argument("--no-rough", action="store_true", help="leave out the rough-wall models")
     c.add_argument("--json", action="store_true", help="print the C table as JSON")
+    c.add_argument(
+        "--continuum",
+        metavar="CDIR",
+        default=None,
+        help="a continuum solve of the same hopper: draw it beside the DEM run's field maps "
+        "(one DIR; with --out)",
+    )
     c.set_defaults(run=compare, references=compare_references)
     from . import dem_more
 
@@ -156,6 +163,7 @@ class _Bar:
     rank 0 only under mpiexec)."""
 
     def __init__(self, total: float):
+        import os
         import shutil
 
         from tqdm import tqdm
@@ -163,7 +171,9 @@ class _Bar:
         from .._parallel import world_rank
 
         size = shutil.get_terminal_size()
+        position = os.environ.get("HOPPERFLOW_BAR_POSITION", "")  # under a campaign's bar
         self.bar = tqdm(
+            position=int(position) if position.isdigit() else None,
             total=round(total, 6),
             unit="s",
             unit_scale=False,
@@ -178,7 +188,12 @@ class _Bar:
         )
         self.done = 0.0
 
+    def phase(self, text: str) -> None:
+        self.bar.set_description_str(f"dem: {text}")
+
     def __call__(self, t, t_end, discharged):
+        if self.done == 0.0:
+            self.phase("discharging")
         self.bar.update(round(t - self.done, 9))
         self.done = t
         self.bar.set_postfix_str(f"{discharged} discharged", refresh=False)
@@ -188,11 +203,15 @@ class _Bar:
 
 
 def run(args) -> int:
+    return execute(args, inputs_of(args))
+
+
+def execute(args, inputs) -> int:
+    """Run (or reuse, or resume) ``inputs`` into ``args.out`` and report it."""
     from .. import dem
     from .._parallel import world_rank
     from ..dem._engine import lammps_module
 
-    inputs = inputs_of(args)
     lammps_module()  # the missing extra is named before any work
     bar = _Bar(
         max(1, round(inputs.time / inputs.recycle_interval))
@@ -270,28 +289,16 @@ def _print(res) -> None:
 def compare(args) -> int:
     from .. import dem
     from ..dem import compare as C
+    from .dem_more import figure_target, save_figure_to
 
-    if args.out is not None:
-        from .._io import check_writable
-        from ..plotting import FORMATS
-
-        suffix = args.out.rsplit(".", 1)[-1].lower() if "." in args.out else ""
-        if suffix not in FORMATS:
-            raise InputError(
-                f"--out {args.out!r}: give a file ending in " + ", ".join("." + f for f in FORMATS)
-            )
-        check_writable(args.out)
+    target = figure_target(args.out) if args.out is not None else None
     results = [dem.load(d) for d in args.dirs]
+    if args.continuum is not None:
+        return _compare_continuum(args, results, target)
     rough = not args.no_rough
     rows = C.table(results, rough=rough)
-    if args.out is not None:
-        from pathlib import Path
-
-        from ..plotting import save_figure
-
-        fig = C.figure(results, rough=rough)
-        target = Path(args.out)
-        save_figure(fig, target.with_suffix(""), (target.suffix[1:].lower(),))
+    if target is not None:
+        save_figure_to(C.figure(results, rough=rough), target)
     if args.json:
         print_json({"runs": rows})
         return 0
@@ -309,4 +316,18 @@ def compare(args) -> int:
             print(f"  note: {n}")
     if args.out is not None:
         print(f"wrote {args.out}")
+    return 0
+
+
+def _compare_continuum(args, results, target) -> int:
+    """One DEM run beside a continuum solve of the same hopper (a figure)."""
+    from ..continuum.result import load as load_continuum
+    from ..dem.plots import continuum_figure
+    from .dem_more import save_figure_to
+
+    if len(results) != 1 or target is None:
+        raise InputError("--continuum draws one DEM run beside it: give one DIR and --out FIG")
+    fig = continuum_figure(results[0], load_continuum(args.continuum))
+    save_figure_to(fig, target)
+    print(f"wrote {args.out}")
     return 0

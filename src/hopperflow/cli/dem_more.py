@@ -1,7 +1,298 @@
-"""``hopperflow dem campaign|fields|reference``: many runs, field maps, the reference set."""
+"""``hopperflow dem campaign|rerun|fields|reference``: many runs, one run again, field maps,
+and the reference runs shipped with hopperflow."""
 
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+from ._common import number, print_json
+
 
 def add_parsers(dsub) -> None:
-    return None
+    _add_campaign(dsub)
+    r = dsub.add_parser(
+        "rerun",
+        help="run the inputs of a run directory, a reference run or a JSON file again",
+        description="Simulate again the inputs of SOURCE: a run directory, reference:NAME "
+        "(hopperflow dem reference lists them) or a JSON file with an 'inputs' object (a "
+        "campaign's cases/NAME.json). Reuses, resumes and refuses like `dem run`.",
+    )
+    r.add_argument("source", metavar="SOURCE", help="run directory, reference:NAME or JSON file")
+    r.add_argument("--out", metavar="DIR", required=True, help="run directory")
+    r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
+    r.add_argument("--resume", action="store_true", help="go on with the interrupted run in DIR")
+    r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    r.set_defaults(run=rerun, references=_references)
+    f = dsub.add_parser(
+        "fields",
+        help="draw a run's field maps (velocity, solids fraction, stress, K, fabric, Z)",
+        description="Draw the field maps of a run directory (or reference:NAME): time "
+        "averages over the steady window on the polar grid about the virtual apex.",
+    )
+    f.add_argument("dir", metavar="DIR", help="run directory of `dem run`, or reference:NAME")
+    f.add_argument("--out", metavar="FIG", required=True, help="figure file (.png/.pdf/.svg)")
+    f.add_argument(
+        "--quantities",
+        default="speed,phi,p,K,A_rr,Z",
+        help="comma list of field-map quantities (default speed,phi,p,K,A_rr,Z)",
+    )
+    f.set_defaults(run=fields, references=_references)
+    g = dsub.add_parser(
+        "reference",
+        help="list the reference DEM runs shipped with hopperflow (no LAMMPS needed)",
+        description="List the reference runs: name, inputs, W with its error, C, r1/r0, "
+        "the bulk solids fraction and, for a wedge, Kz. Use them as reference:NAME.",
+    )
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    g.set_defaults(run=reference, references=_references)
+
+
+def _references(args) -> list[str]:
+    return ["lammps_2022", "beverloo_1961"]
+
+
+def _add_campaign(dsub) -> None:
+    c = dsub.add_parser(
+        "campaign",
+        help="run the product of friction, wall friction, seeds, geometries and sizes",
+        description="Run every combination as its own run directory under DIR/cases, "
+        "skipping finished cases and resuming interrupted ones; write DIR/campaign.csv "
+        "and campaign.json (one row per case, and the seeds' mean and spread per "
+        "parameter set). --dry-run prints the plan and its estimated cost.",
+    )
+    c.add_argument("--mu", required=True, help="comma list of particle friction coefficients")
+    c.add_argument(
+        "--wall-friction", default="same", help="comma list: 'same' (= mu) or numbers (same)"
+    )
+    c.add_argument("--seeds", type=int, default=1, help="seeds 1..N of each case (default 1)")
+    c.add_argument("--geometry", default="cone", help="comma list of cone, wedge (default cone)")
+    c.add_argument("--particles", default="3000", help="comma list of counts (default 3000)")
+    c.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
+    c.add_argument(
+        "--outlet", type=number, default=0.032, help="cone diameter / wedge slot [m] (0.032)"
+    )
+    c.add_argument("--particle-diameter", type=number, default=0.004, help="d [m] (0.004)")
+    c.add_argument("--time", type=number, default=0.5, help="discharge time [s] (default 0.5)")
+    c.add_argument("--fill", default="auto", metavar="{auto,random,pack}", help="(default auto)")
+    c.add_argument("--checkpoint-interval", type=number, default=None, metavar="S")
+    c.add_argument("--out", metavar="DIR", required=True, help="campaign directory")
+    c.add_argument("--ranks", type=int, default=1, help="MPI ranks per case (default 1)")
+    c.add_argument("--dry-run", action="store_true", help="print the plan and its cost only")
+    c.add_argument("--json", action="store_true", help="print the summary (or plan) as JSON")
+    c.set_defaults(run=campaign, references=_references)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def campaign_cases(args):
+    from ..dem import campaign as K
+
+    return K.cases(
+        K.parse_list(args.mu, "--mu"),
+        K.parse_list(args.wall_friction, "--wall-friction", K.wall_value),
+        args.seeds,
+        K.parse_list(args.geometry, "--geometry", str),
+        K.parse_list(args.particles, "--particles", int),
+        alpha_deg=args.alpha,
+        outlet=args.outlet,
+        particle_diameter=args.particle_diameter,
+        time=args.time,
+        fill=args.fill,
+        checkpoint_interval=args.checkpoint_interval,
+    )
+
+
+def campaign(args) -> int:
+    from ..dem import campaign as K
+
+    if isinstance(args.ranks, bool) or not 1 <= args.ranks <= _cores():
+        raise InputError(f"--ranks must lie in [1, {_cores()}] (the cores here); got {args.ranks}")
+    cases = campaign_cases(args)
+    claimed = K.claim(args.out, cases)
+    if args.dry_run:
+        return _dry_run(args, cases, claimed)
+    from ..dem._engine import lammps_module
+
+    lammps_module()  # the missing extra is named before the campaign directory is made
+    d = K.prepare(claimed, cases, ["hopperflow", *sys.argv[1:]])
+    bar = _cases_bar(len(cases))
+    try:
+        for c in cases:
+            bar.set_postfix_str(c.name, refresh=True)
+            run_dir = d / "cases" / c.name
+            if K.case_state(run_dir) != "done":
+                cmd = K.command_for(d / "cases" / f"{c.name}.json", run_dir, args.ranks)
+                code = K.run_case(cmd, d / "cases" / f"{c.name}.log")
+                if code not in (0, 2, 3):
+                    raise InputError(f"case {c.name} ended with exit status {code}")
+            K.write_summary(d, cases)
+            bar.update(1)
+    finally:
+        bar.close()
+        if d.is_dir():
+            K.write_summary(d, cases)
+    return _report(args, K.write_summary(d, cases), d)
+
+
+def _cases_bar(n: int):
+    from tqdm import tqdm
+
+    return tqdm(total=n, unit="case", file=sys.stderr, disable=not sys.stderr.isatty(),
+                desc="campaign", leave=False, position=0)  # fmt: skip
+
+
+def _known(claimed):
+    """Measured runs to estimate costs from: the campaign's finished cases, the reference."""
+    from ..dem import cost, reference
+    from ..dem.result import load
+
+    known = []
+    if claimed.holds is not None:
+        done = [p for p in (claimed.path / "cases").glob("*/") if (p / "result.json").is_file()]
+        runs = [load(p) for p in done]
+        known += cost.measured(runs, "this campaign's finished cases")
+    refs = [load(reference.PREFIX + n) for n in reference.names()]
+    known += cost.measured(refs, "the reference set")
+    return known
+
+
+def _dry_run(args, cases, claimed) -> int:
+    from ..dem import campaign as K
+    from ..dem import cost
+
+    known = _known(claimed)
+    rows = []
+    for c in cases:
+        state = K.case_state(claimed.path / "cases" / c.name) if claimed.holds else "pending"
+        est = cost.estimate(c.inputs, args.ranks, known)
+        rows.append({"case": c.name, "state": state, **est})
+    todo = [r for r in rows if r["state"] != "done"]
+    total_ps = sum(r["particle_steps"] for r in todo)
+    walls = [r["wall_s"] for r in todo]
+    total_wall = sum(walls) if all(w is not None for w in walls) else None
+    if args.json:
+        print_json({"cases": rows, "particle_steps": total_ps, "wall_s": total_wall,
+                    "ranks": args.ranks})  # fmt: skip
+        return 0
+    print(f"campaign: {len(cases)} cases in {args.out}, {args.ranks} rank(s) each")
+    for r in rows:
+        wall = "?" if r["wall_s"] is None else f"{r['wall_s'] / 60:.1f} min"
+        print(f"  {r['case']:<32} {r['state']:<8} {r['particle_steps']:.3g} particle-steps  {wall}")
+    done = len(rows) - len(todo)
+    wall = "unknown" if total_wall is None else f"{total_wall / 3600:.2f} h"
+    print(f"to run: {len(todo)} cases ({done} finished), {total_ps:.3g} particle-steps, {wall}")
+    bases = sorted({r["basis"] for r in todo})
+    for b in bases:
+        print(f"  estimate: {b}")
+    return 0
+
+
+def _report(args, summary, d: Path) -> int:
+    if args.json:
+        print_json(summary)
+        return 0
+    for r in summary["cases"]:
+        W = "-" if r["W"] is None else f"{r['W']:.4g} +- {r['W_err']:.2g} kg/s"
+        print(f"{r['case']:<32} {r['status']:<8} W = {W}")
+    for g in summary["groups"]:
+        if g["W"] is None:
+            continue
+        spread = "" if g["W_spread"] is None else f" (spread {g['W_spread']:.2g})"
+        print(
+            f"{g['geometry']} N={g['particles']} mu={g['mu']:g} wall={g['wall']}: "
+            f"{g['finished']}/{g['seeds']} seeds, W = {g['W']:.4g}{spread}"
+        )
+    print(f"wrote {d / 'campaign.csv'} and {d / 'campaign.json'}")
+    return 0
+
+
+def rerun(args) -> int:
+    from .dem import execute
+
+    return execute(args, _inputs_of_source(args.source))
+
+
+def _inputs_of_source(source: str):
+    import json
+
+    from ..dem import DEMInputs, load
+
+    path = Path(source)
+    if path.is_file():
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            return DEMInputs.from_dict(data["inputs"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"{source!r} holds no DEM inputs ({exc})") from None
+    return load(source).inputs
+
+
+def fields(args) -> int:
+    from ..dem import load
+    from ..dem.plots import fields_figure
+
+    target = figure_target(args.out)
+    names = [q.strip() for q in args.quantities.split(",")]
+    res = load(args.dir)
+    fig = fields_figure(res, names)
+    save_figure_to(fig, target)
+    print(f"wrote {target}")
+    return 0
+
+
+def figure_target(out: str) -> Path:
+    """A figure file to write: its format checked and its directory writable (created,
+    with its parents, only when the figure is written)."""
+    from .. import _resultdir as rd
+    from ..plotting import FORMATS
+
+    suffix = out.rsplit(".", 1)[-1].lower() if "." in Path(out).name else ""
+    if suffix not in FORMATS:
+        raise InputError(f"--out {out!r}: give a file ending in " + ", ".join("." + f for f in FORMATS))
+    target = Path(out)
+    if target.is_dir():
+        raise InputError(f"--out {out!r} is a directory; give a file name")
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"cannot create {out!r}: {str(ancestor)!r} is a file, not a directory")
+    rd._check_writable_dir(ancestor, "figure", target=target)
+    return target
+
+
+def save_figure_to(fig, target: Path) -> None:
+    from ..plotting import save_figure
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    save_figure(fig, target.with_suffix(""), (target.suffix[1:].lower(),))
+
+
+def reference(args) -> int:
+    from ..dem import reference as R
+
+    rows = [R.summary(n) for n in R.names()]
+    if args.json:
+        print_json({"runs": rows, "campaigns": R.index().get("campaigns", [])})
+        return 0
+    if not rows:
+        print("no reference runs are installed")
+        return 0
+    for r in rows:
+        kz = "" if r["Kz_bulk"] is None else f", Kz = {r['Kz_bulk']:.3f}"
+        r1 = "-" if r["r1_hat"] is None else f"{r['r1_hat']:.2f}"
+        print(
+            f"reference:{r['name']}: {r['geometry']} N = {r['particles']}, mu = {r['mu']:g}, "
+            f"wall {r['wall_friction']:g}, seed {r['seed']}: W = {r['W']:.4g} +- "
+            f"{r['W_err']:.2g} kg/s, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
+            f"(k = 0), r1/r0 = {r1}, phi = {r['phi_bulk']:.3f}{kz}"
+        )
+    return 0

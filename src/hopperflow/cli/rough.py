@@ -178,6 +178,19 @@ def add_chart_parser(sub) -> None:
         default=None,
         help="top radius / arch radius (10; with --dem the runs' mean measured r1/r0)",
     )
+    p.add_argument(
+        "--beverloo-k",
+        type=number,
+        default=0.0,
+        help="the Beverloo form of every C on the chart, W/(rho_b sqrt(g) (D_o - k d)^(5/2)) "
+        "(default 0, the theories' own form; 1.5 is the form of Beverloo's C = 0.58)",
+    )
+    p.add_argument(
+        "--outlet-grains",
+        type=number,
+        default=None,
+        help="outlet size over the particle diameter, for a k > 0 form without --dem runs",
+    )
     p.set_defaults(run=run_chart, references=references)
 
 
@@ -196,7 +209,8 @@ def run_chart(args) -> int:
     from ..geometry import resolve
 
     geo = resolve(args.geometry, args.alpha)
-    dem_points, r1 = _dem_points(args, geo)
+    dem_points, r1, ratio, left_out = _dem_points(args, geo)
+    form = _form(args, geo, ratio)
     out = output_dir(args.out)
     cap = min(R.wall_friction_cap(args.mu, m, geo) for m in ("nsd", "no-nsd"))
     tw = np.linspace(0.0, 0.9 * cap, args.points)
@@ -212,8 +226,20 @@ def run_chart(args) -> int:
             b.append(geo.beverloo_coefficient(R.slice_rate(fld, r1), "exact"))
         curves[f"{model} perturbation"] = np.array(a)
         curves[f"{model} slice"] = np.array(b)
-    title = f"models at r1/r0 = {r1:.3g}, the DEM runs' free surface" if dem_points else None
-    fig = rough_wall_figure(tw, curves, smooth, geo.measured_beverloo_C, dem_points, title)
+    curves = {k: form.scale * v for k, v in curves.items()}
+    smooth = {k: form.scale * v for k, v in smooth.items()}
+    if dem_points:
+        dem_points = [(t, form.scale * C, form.scale * e) for t, C, e in dem_points]
+    where = "the DEM runs' mean free surface" if dem_points and args.r1 is None else "given"
+    title = (
+        f"μ = {args.mu:g}, {geo.half_angle_deg:g}° {geo.name}: NSD and no-NSD models "
+        f"(perturbation, slice) at r1/r0 = {r1:.3g} ({where}); {form.caption}"
+        + "".join(f"; {n}" for n in left_out)
+    )
+    fig = rough_wall_figure(
+        tw, curves, smooth, form.measured, dem_points, title,
+        ylabel=form.ylabel, measured_label=form.measured_label,
+    )  # fmt: skip
     paths = save_figure(fig, out / "rough_C", fmts)
     fields = [R.field(args.mu, a, 0.5 * cap, "nsd", geo.name) for a in (15.0, 30.0, 45.0)]
     paths += save_figure(rough_field_figure(fields), out / "rough_field", fmts)
@@ -223,15 +249,16 @@ def run_chart(args) -> int:
 
 
 def _dem_points(args, geo):
-    """``[(tan_phi_w, C, C_err)]`` of the DEM runs (C without the empty annulus, the
-    models' form) and the r1 to draw the models at."""
+    """``([(tan_phi_w, C, C_err)], r1, D_o/d, notes)``: the DEM runs' C without the empty
+    annulus (the models' form), the r1 to draw the models at, the runs' outlet in particle
+    diameters, and the runs left out because the curves are not at their r1."""
     from ..radial import R1_DEFAULT
 
     if not args.dem:
-        return None, R1_DEFAULT if args.r1 is None else args.r1
+        return None, R1_DEFAULT if args.r1 is None else args.r1, None, []
     from ..dem import load
 
-    points, r1s = [], []
+    runs = []
     for d in args.dem:
         run = load(d)
         p = run.inputs
@@ -244,9 +271,67 @@ def _dem_points(args, geo):
                 f"--dem {d!r} is a {p.alpha_deg:g}-degree {p.geometry} with mu = {p.mu:g}; the "
                 f"chart is for a {geo.half_angle_deg:g}-degree {geo.name} with mu = {args.mu:g}"
             )
-        if run.C_no_annulus is None:
-            raise InputError(f"--dem {d!r} has no measured rate ({run.status})")
+        if run.C_no_annulus is None or run.r1_hat is None:
+            raise InputError(f"--dem {d!r} has no measured rate or free surface ({run.status})")
+        runs.append((d, run))
+    ratios = {round(r.inputs.outlet / r.inputs.particle_diameter, 9) for _, r in runs}
+    ratio = ratios.pop() if len(ratios) == 1 else None
+    r1 = sum(r.r1_hat for _, r in runs) / len(runs) if args.r1 is None else args.r1
+    points, left_out = [], []
+    for d, run in runs:
+        if abs(run.r1_hat - r1) > R1_MATCH * r1:
+            left_out.append(f"DEM {d} not drawn: its r1/r0 = {run.r1_hat:.3g}, not the curves'")
+            continue
+        p = run.inputs
         points.append((p.mu_wall, run.C_no_annulus, run.C_no_annulus * run.W_err / run.W))
-        r1s.append(run.r1_hat)
-    r1 = sum(r1s) / len(r1s) if args.r1 is None else args.r1
-    return points, r1
+    return points, r1, ratio, left_out
+
+
+#: A DEM run is drawn on model curves within this relative distance of its own r1/r0.
+R1_MATCH = 0.05
+
+
+class _Form:
+    """One Beverloo form for the whole chart: the factor from the k = 0 form, the axis
+    label, the measured C in this form (or None) and the caption's words."""
+
+    def __init__(self, scale, ylabel, measured, measured_label, caption):
+        self.scale, self.ylabel, self.measured = scale, ylabel, measured
+        self.measured_label, self.caption = measured_label, caption
+
+
+def _form(args, geo, ratio) -> _Form:
+    k = float(args.beverloo_k)
+    if not (math.isfinite(k) and 0 <= k < 5):
+        raise InputError(f"--beverloo-k must lie in [0, 5); got {args.beverloo_k:g}")
+    if args.outlet_grains is not None:
+        if not (math.isfinite(args.outlet_grains) and args.outlet_grains > 5):
+            raise InputError(f"--outlet-grains must be above 5; got {args.outlet_grains:g}")
+        if ratio is not None and abs(ratio - args.outlet_grains) > 1e-9 * ratio:
+            raise InputError(f"--outlet-grains {args.outlet_grains:g}: the DEM runs have {ratio:g}")
+        ratio = args.outlet_grains
+    e = 1.5 if geo.per_length else 2.5
+    size = r"L B^{3/2}" if geo.per_length else r"D_o^{5/2}"
+    if k > 0:
+        if ratio is None:
+            raise InputError(
+                f"--beverloo-k {k:g} needs the outlet in particle diameters: give --dem runs "
+                "of one outlet size or --outlet-grains"
+            )
+        scale = (ratio / (ratio - k)) ** e
+        size = (r"L (B - k d)^{3/2}" if geo.per_length else r"(D_o - k d)^{5/2}")
+    else:
+        scale = 1.0
+    ylabel = rf"$C = W/(\rho_b\sqrt{{g}}\,{size})$, $k = {k:g}$ (every C) [-]"
+    measured, label, note = geo.measured_beverloo_C, None, ""
+    if measured is not None:  # Beverloo's 0.58 is a k = 1.5 number
+        if ratio is not None:
+            measured = measured * ((ratio - 1.5) / (ratio - k)) ** e
+            label = (rf"Beverloo $C = {geo.measured_beverloo_C:g}$ ($k = 1.5$) in this form "
+                     rf"at $D_o = {ratio:g}\,d$")  # fmt: skip
+        elif k == 1.5:
+            label = rf"Beverloo $C \approx {measured:g}$ ($k = 1.5$)"
+        else:
+            measured = None
+            note = "; Beverloo's C = 0.58 (a k = 1.5 number) not drawn: no D_o/d to convert it"
+    return _Form(scale, ylabel, measured, label, f"Beverloo form k = {k:g}" + note)

@@ -1,10 +1,15 @@
 """DEM runs beside the theories: the models evaluated for each run's own hopper.
 
-Every model is solved for the run's friction coefficient, hopper and **measured**
-free-surface radius ``r1_hat`` (a few thousand particles fill a hopper to ``r1/r0`` of
-2-4, not the paper's 10), with the run's measured bulk solids fraction; the rough-wall
-estimates use the run's wall friction. Flow rates are compared as ``C`` without the
-empty annulus (``k = 0``), the form in which the radial theories give it.
+Every radial model (:data:`hopperflow.radial.MODELS`) is solved for the run's friction
+coefficient, hopper and **measured** free-surface radius ``r1_hat`` (a few thousand
+particles fill a hopper to ``r1/r0`` of 2-4, tall runs to 5-10), with the run's measured
+bulk solids fraction; the rough-wall estimates use the run's wall friction. Flow rates
+are compared as ``C`` in one Beverloo form, named wherever it is shown: ``k = 0`` (the
+form in which the radial theories give it) by default. A wedge's measured
+``Kz = sigma_yy/sigma_rr`` (``y`` along the slot) is drawn beside the model's ``Kz``.
+
+:func:`check_matches` is the check that a run is of a given hopper and material (for
+``compare --dem``, which puts one run in a table of theories for one hopper).
 """
 
 from __future__ import annotations
@@ -18,7 +23,17 @@ from .result import DEMResult
 
 PROFILE_PANELS = ("K", "f", "sigma_rr_hat", "A_rr")
 #: Models' attribute for each DEM profile.
-MODEL_ATTR = {"K": "K", "f": "f", "sigma_rr_hat": "sigma_rr", "A_rr": "A_rr"}
+MODEL_ATTR = {"K": "K", "f": "f", "sigma_rr_hat": "sigma_rr", "A_rr": "A_rr", "K3": "Kz"}
+#: Colours of the runs when several are drawn (Okabe-Ito), each with its own models.
+RUN_COLOURS = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#CC79A7", "#0072B2", "#D55E00")
+#: Line styles of the models when the colour says the run.
+RUN_MODEL_LINES = {"nsd": "-", "no-nsd": "--", "hgt": ":"}
+
+
+def all_models() -> tuple[str, ...]:
+    from ..radial import MODELS
+
+    return tuple(MODELS)
 
 
 def geometry_of(result: DEMResult):
@@ -28,22 +43,48 @@ def geometry_of(result: DEMResult):
     return Cone(p.alpha_deg) if p.geometry == "cone" else Wedge(p.alpha_deg)
 
 
-def predictions(result: DEMResult, models=("nsd", "no-nsd", "hgt"), rough: bool = True) -> dict:
+def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: float,
+                  particle_diameter: float, mu: float, particle_density=None,
+                  rtol: float = 1e-9) -> None:  # fmt: skip
+    """Refuse (InputError naming the input) a run that is not of this hopper and material:
+    geometry, half-angle, outlet, particle diameter, friction and, when given, the
+    particle density; and a run without a measured rate."""
+    p = run.inputs
+    mine = {"geometry": geometry, "half-angle": alpha_deg, "outlet": outlet,
+            "particle diameter": particle_diameter, "mu": mu}  # fmt: skip
+    theirs = {"geometry": p.geometry, "half-angle": p.alpha_deg, "outlet": p.outlet,
+              "particle diameter": p.particle_diameter, "mu": p.mu}  # fmt: skip
+    if particle_density is not None:
+        mine["particle density"], theirs["particle density"] = particle_density, p.density
+    for key, a in mine.items():
+        b = theirs[key]
+        same = a == b if isinstance(a, str) else math.isclose(float(a), float(b), rel_tol=rtol)
+        if not same:
+            raise InputError(
+                f"the DEM run is of another hopper or material ({key} {b:g} against {a:g} "
+                "here); give runs of the compared hopper"
+                if not isinstance(a, str)
+                else f"the DEM run is a {b}, not a {a}; give runs of the compared hopper"
+            )
+    if run.W is None or run.bulk_density is None:
+        raise InputError(f"the DEM run has no measured rate ({run.status}); run it again")
+
+
+def predictions(result: DEMResult, models=None, rough: bool = True) -> dict:
     """The theories for one run: ``{"radial": {model: RadialSolution}, "C": {label: C},
     "notes": [...]}`` with every C in the ``k = 0`` form of the run's own C."""
     from .. import radial
 
+    models = all_models() if models is None else tuple(models)
     if result.r1_hat is None or result.phi_bulk is None:
-        raise InputError(
-            f"the run ({result.status}) has no measured free surface or solids fraction to "
-            "evaluate the models at"
-        )
+        reason = next((n for n in result.notes if "free surface" in n), result.status)
+        raise InputError(f"the run has no measured free surface to evaluate the models at: {reason}")
     p = result.inputs
     geo = geometry_of(result)
     r1 = float(result.r1_hat)
-    notes = [f"models at the run's measured r1/r0 = {r1:.2f} and phi = {result.phi_bulk:.3f}"]
     if r1 <= 1.05:
         raise InputError(f"the run's free surface r1/r0 = {r1:.3g} is at the outlet: no profile")
+    notes = [f"models at the run's measured r1/r0 = {r1:.2f} and phi = {result.phi_bulk:.3f}"]
     sols, C = {}, {}
     for m in models:
         sol = radial.solve(p.mu, m, r1=r1, phi=result.phi_bulk, geometry=geo)
@@ -66,65 +107,91 @@ def predictions(result: DEMResult, models=("nsd", "no-nsd", "hgt"), rough: bool 
     return {"radial": sols, "C": C, "notes": notes}
 
 
-def figure(results, models=("nsd", "no-nsd", "hgt"), rough: bool = True):
-    """Profiles (K, f, sigma_rr, A_rr against r/r0) and C of the runs beside the models."""
+def _panels(results) -> tuple[str, ...]:
+    wedge = all(r.inputs.geometry == "wedge" for r in results)
+    return (*PROFILE_PANELS, "K3") if wedge else PROFILE_PANELS
+
+
+def figure(results, models=None, rough: bool = True):
+    """Profiles (K, f, sigma_rr, A_rr and a wedge's Kz against r/r0) and C of the runs,
+    each beside the models at its own r1/r0. One run: the models in their colours; several:
+    each run and its own models in the run's colour (the models by line style)."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
 
-    from ..plotting import FIGURE_WIDTH, MODEL_STYLE, QUANTITY_LABEL, R_LABEL, STYLE
+    from ..plotting import FIGURE_WIDTH, STYLE
 
     results = list(results)
     if not results:
         raise InputError("give at least one run directory")
     preds = [predictions(r, models, rough) for r in results]
-    markers = "osD^v<>"
-    labels = {"sigma_rr_hat": QUANTITY_LABEL["sigma_rr"], **QUANTITY_LABEL}
-    labels["sigma_rr_hat"] = r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho_p g r_0)$ [-]"
+    panels = _panels(results)
+    rows = math.ceil(len(panels) / 2)
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 5.8), layout="constrained")
-        mosaic = fig.subplot_mosaic([["a", "b"], ["c", "d"], ["e", "e"]], height_ratios=[1, 1, 0.9])
-        axes = [mosaic[k] for k in "abcde"]
-        for i, q in enumerate(PROFILE_PANELS):
-            ax = axes[i]
-            for j, (res, pr) in enumerate(zip(results, preds, strict=True)):
-                for m, sol in pr["radial"].items():
-                    vals = getattr(sol, MODEL_ATTR[q])
-                    if vals is None:
-                        continue
-                    st = dict(MODEL_STYLE.get(m, {}))
-                    if j:
-                        st.pop("label", None)
-                    ax.plot(vals, sol.r, **st)
-                prof = res.profiles
-                ax.errorbar(
-                    prof[q],
-                    prof["r_over_r0"],
-                    xerr=prof[q + "_err"],
-                    fmt=markers[j % len(markers)],
-                    ms=2.5,
-                    color="black",
-                    mfc="white" if j else "black",
-                    elinewidth=0.6,
-                    capsize=1.0,
-                    label=_run_label(res),
-                )
-            ax.set_xlabel(labels[q])
-            ax.set_ylabel(R_LABEL if i % 2 == 0 else "")
-            ax.set_title(f"({'abcd'[i]})", loc="left")
-        _C_panel(axes[4], results, preds)
-        r1s = ", ".join(f"{r.r1_hat:.2f}" for r in results)
-        axes[4].set_title(
-            f"(e) every model at the run's measured r1/r0 ({r1s};\nthe paper's is 10)",
-            loc="left",
-        )
-        handles, labs = {}, []
-        for a in axes[:4]:
-            for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
-                if lab not in handles:
-                    handles[lab] = h
-                    labs.append(lab)
-        fig.legend([handles[k] for k in labs], labs, loc="outside upper center", ncol=2)
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.1 * rows + 2.4), layout="constrained")
+        layout = [[f"p{2 * i}", f"p{2 * i + 1}"] for i in range(rows)] + [["c", "c"]]
+        mosaic = fig.subplot_mosaic(layout, height_ratios=[1] * rows + [0.9])
+        for i, q in enumerate(panels):
+            _profile_panel(mosaic[f"p{i}"], q, i, results, preds)
+        if len(panels) % 2:
+            mosaic[f"p{len(panels)}"].set_visible(False)
+        _C_panel(mosaic["c"], results, preds)
+        _legend(fig, mosaic, len(panels))
+        fig.suptitle(_title(results), fontsize=6)
     return fig
+
+
+def _title(results) -> str:
+    lines = []
+    for j, r in enumerate(results):
+        p = r.inputs
+        lines.append(
+            f"{'run ' + str(j + 1) + ': ' if len(results) > 1 else ''}μ = {p.mu:g}, "
+            f"tan φw = {p.mu_wall:g}, {p.alpha_deg:g}° {p.geometry}, N = {p.particles}, "
+            f"models at the run's r1/r0 = {r.r1_hat:.2f} (the paper's is 10)"
+        )
+    return "\n".join(lines)
+
+
+def _style(j: int, m: str, several: bool) -> dict:
+    from ..plotting import MODEL_STYLE
+
+    st = dict(MODEL_STYLE.get(m, {}))
+    if several:
+        st.update(color=RUN_COLOURS[j % len(RUN_COLOURS)], linestyle=RUN_MODEL_LINES.get(m, "-."))
+        st["label"] = f"{st.get('label', m)} (line style)"
+    return st
+
+
+def _profile_panel(ax, q, i, results, preds) -> None:
+    from ..plotting import QUANTITY_LABEL, R_LABEL
+
+    labels = {**QUANTITY_LABEL, "sigma_rr_hat": r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho_p g r_0)$ [-]",
+              "K3": r"$K_z = \sigma_{yy}/\sigma_{rr}$ [-]"}  # fmt: skip
+    several = len(results) > 1
+    for j, (res, pr) in enumerate(zip(results, preds, strict=True)):
+        for m, sol in pr["radial"].items():
+            vals = getattr(sol, MODEL_ATTR[q], None)
+            if vals is not None:
+                ax.plot(vals, sol.r, **_style(j, m, several))
+        prof = res.profiles
+        colour = RUN_COLOURS[j % len(RUN_COLOURS)]
+        ax.errorbar(prof[q], prof["r_over_r0"], xerr=prof[q + "_err"], fmt="os^Dv<>"[j % 7],
+                    ms=2.5, color=colour, mfc=colour if j == 0 else "white", elinewidth=0.6,
+                    capsize=1.0, label=f"DEM run {j + 1}" if several else _run_label(res))  # fmt: skip
+    ax.set_xlabel(labels[q])
+    ax.set_ylabel(R_LABEL if i % 2 == 0 else "")
+    ax.set_title(f"({'abcdef'[i]})", loc="left")
+
+
+def _legend(fig, mosaic, n) -> None:
+    handles, labs = {}, []
+    for i in range(n):
+        for h, lab in zip(*mosaic[f"p{i}"].get_legend_handles_labels(), strict=True):
+            if lab not in handles:
+                handles[lab] = h
+                labs.append(lab)
+    fig.legend([handles[k] for k in labs], labs, loc="outside upper center", ncol=2)
 
 
 def _C_panel(ax, results, preds) -> None:
@@ -134,30 +201,23 @@ def _C_panel(ax, results, preds) -> None:
             if k not in names:
                 names.append(k)
     y = np.arange(len(names) + 1)
-    markers = "osD^v<>"
     for j, (res, pr) in enumerate(zip(results, preds, strict=True)):
         off = 0.15 * j
+        colour = RUN_COLOURS[j % len(RUN_COLOURS)]
+        mk = "os^Dv<>"[j % 7]
         xs = [pr["C"].get(k, math.nan) for k in names]
-        mk = markers[j % len(markers)]
-        ax.plot(xs, y[1:] + off, mk, color="0.45", mfc="white" if j else "0.45", ms=2.5, ls="none")
+        ax.plot(xs, y[1:] + off, mk, color=colour, mfc="white", ms=2.5, ls="none")
         if res.C_no_annulus is not None:
             err = res.C_no_annulus * res.W_err / res.W
-            ax.errorbar(
-                [res.C_no_annulus],
-                [y[0] + off],
-                xerr=[err],
-                fmt=mk,
-                ms=2.5,
-                color="black",
-                mfc="white" if j else "black",
-                capsize=1.0,
-                elinewidth=0.6,
-            )
+            ax.errorbar([res.C_no_annulus], [y[0] + off], xerr=[err], fmt=mk, ms=2.5,
+                        color=colour, capsize=1.0, elinewidth=0.6)  # fmt: skip
     ax.set_yticks(y, ["DEM", *names])
-    if results[0].inputs.geometry == "wedge":
-        ax.set_xlabel(r"$C = W/(\rho_b\sqrt{g}\,L B^{3/2})$, $k = 0$ [-]")
-    else:
-        ax.set_xlabel(r"$C = W/(\rho_b\sqrt{g}\,D_o^{5/2})$, $k = 0$ [-]")
+    shape = r"L B^{3/2}" if results[0].inputs.geometry == "wedge" else r"D_o^{5/2}"
+    ax.set_xlabel(
+        rf"$C = W/(\rho_b\sqrt{{g}}\,{shape})$: Beverloo's form with $k = 0$, DEM and "
+        "theories alike [-]"
+    )
+    ax.set_title("(C) every model at each run's own r1/r0; filled: DEM, open: models", loc="left")
     ax.invert_yaxis()
 
 
@@ -166,22 +226,37 @@ def _run_label(res: DEMResult) -> str:
     return f"DEM μ={p.mu:g}, μw={p.mu_wall:g}, N={p.particles}, {p.protocol}"
 
 
-def table(results, models=("nsd", "no-nsd", "hgt"), rough: bool = True) -> list[dict]:
+def table(results, models=None, rough: bool = True) -> list[dict]:
     """One row a run: the run's C (k = 0) with its error and each theory's C."""
     rows = []
     for res in results:
         pr = predictions(res, models, rough)
         err = None if res.W in (None, 0) else res.C_no_annulus * res.W_err / res.W
-        rows.append(
-            {
-                "run": _run_label(res),
-                "r1_hat": res.r1_hat,
-                "C_dem": res.C_no_annulus,
-                "C_dem_err": err,
-                "C_dem_beverloo": res.C,
-                "beverloo_k": res.inputs.beverloo_k,
-                "C_models": pr["C"],
-                "notes": pr["notes"],
-            }
-        )
+        row = {
+            "run": _run_label(res),
+            "r1_hat": res.r1_hat,
+            "C_dem": res.C_no_annulus,
+            "C_dem_err": err,
+            "C_dem_beverloo": res.C,
+            "beverloo_k": res.inputs.beverloo_k,
+            "C_models": pr["C"],
+            "notes": pr["notes"],
+        }
+        if res.inputs.geometry == "wedge":
+            row["Kz"] = _kz_row(res, pr)
+        rows.append(row)
     return rows
+
+
+def _kz_row(res: DEMResult, pr) -> dict:
+    """The wedge's bulk Kz measured beside each model's mean Kz over the same bins."""
+    b = res.to_json()["bulk"]
+    if b is None:
+        return {"dem": None}
+    lo, hi = b["r_over_r0"]
+    out = {"dem": b["K3"], "dem_err": b["K3_err"], "r_over_r0": [lo, hi]}
+    for m, sol in pr["radial"].items():
+        if sol.Kz is not None:
+            sel = (sol.r >= lo) & (sol.r <= hi)
+            out[m] = float(np.mean(sol.Kz[sel])) if sel.any() else None
+    return out

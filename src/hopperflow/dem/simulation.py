@@ -710,12 +710,14 @@ class HopperSimulation:
         """From ``start``: ``'build'`` (a new run), ``'settle'`` (a resumed settling),
         ``'open'`` (a resumed settled fill) or ``'discharge'`` (a resumed discharge)."""
         if start == "build":
+            self._say("filling")
             self.build()
             self.fill()
             self._marks["filled"] = _time.perf_counter()
             self._settle_start = self._step()
             self.settle_rounds = 0
         if start in ("build", "settle"):
+            self._say("settling")
             self.settle()
             self._marks["settled"] = _time.perf_counter()
             self._checkpoint("settled")
@@ -723,6 +725,11 @@ class HopperSimulation:
         self._lammps_time, self._steps = 0.0, 0
         self._marks["opened"] = _time.perf_counter()
         self.discharge()
+
+    def _say(self, text: str) -> None:
+        phase = getattr(self.progress, "phase", None)
+        if phase is not None:
+            phase(text)
 
     def _stopped(self, exc: Interrupted) -> None:
         """A signal: a checkpoint where there is something to keep, then the signal's

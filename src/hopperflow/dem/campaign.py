@@ -1,0 +1,271 @@
+"""DEM campaigns: the product of friction, wall friction, seeds, geometries and sizes, each
+case its own run directory, skipped when finished and resumed when interrupted.
+
+A campaign directory (a hopperflow result of kind ``dem-campaign``) holds ``plan.json``
+(the cases and their inputs), ``cases/NAME.json`` (one case's inputs) and
+``cases/NAME/`` (its run directory), and the summary ``campaign.csv`` /
+``campaign.json``: one row per case (inputs, W with its error, C with k = 0 and 1.5,
+r1/r0, the bulk solids fraction, K and A_rr, and for a wedge Kz) and, per parameter set,
+the mean over the seeds with their spread. Each case runs as ``[mpiexec -n R] python -m
+hopperflow dem rerun cases/NAME.json --out cases/NAME``, so a crash or a kill ends only
+that case, and a signal to the campaign is passed on to it (which checkpoints and stops).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import _resultdir as rd
+from .._io import write_text_atomic
+from ..errors import InputError
+from .inputs import DEMInputs
+
+KIND = "dem-campaign"
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    inputs: DEMInputs
+    wall: str  # "same" (the wall friction is mu) or the number given
+
+
+def parse_list(text: str, option: str, convert=float) -> list:
+    """A comma list of an option; an empty or repeated value is refused."""
+    items = [s.strip() for s in str(text).split(",")]
+    if any(s == "" for s in items):
+        raise InputError(f"{option} {text!r} has an empty value; give a comma list like 0.1,0.3")
+    values = []
+    for s in items:
+        try:
+            v = convert(s)
+        except ValueError:
+            raise InputError(f"{option}: {s!r} is not a valid value") from None
+        if v in values:
+            raise InputError(f"{option} {text!r} repeats {s}; give each value once")
+        values.append(v)
+    return values
+
+
+def wall_value(s: str):
+    """``'same'`` (the wall friction is mu) or a number >= 0."""
+    if s == "same":
+        return s
+    v = float(s)
+    if not (math.isfinite(v) and v >= 0):
+        raise ValueError(s)
+    return v
+
+
+def cases(mu, walls, seeds: int, geometries, particles, **common) -> list[Case]:
+    """The product, in the order geometry, particles, mu, wall friction, seed; ``common``
+    are the other DEMInputs fields (``outlet`` is a cone's diameter and a wedge's slot)."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 100:
+        raise InputError(f"--seeds must be a whole number in [1, 100]; got {seeds!r}")
+    out = []
+    for geo, n, m, w, s in itertools.product(geometries, particles, mu, walls, range(1, seeds + 1)):
+        if geo not in ("cone", "wedge"):
+            raise InputError(f"unknown geometry {geo!r}; allowed: cone, wedge")
+        wall = None if w == "same" else float(w)
+        p = DEMInputs(mu=m, geometry=geo, particles=n, seed=s, wall_friction=wall, **common)
+        tag = "same" if w == "same" else f"{w:g}"
+        out.append(Case(f"{geo}-n{n}-mu{m:g}-w{tag}-s{s}", p, "same" if w == "same" else tag))
+    return out
+
+
+# --- the directory ---------------------------------------------------------------------
+def plan_of(case_list) -> dict:
+    return {"cases": [{"name": c.name, "wall": c.wall, "inputs": c.inputs.to_dict()}
+                      for c in case_list]}  # fmt: skip
+
+
+def claim(out, case_list) -> rd.Claim:
+    """Check the campaign directory before any work: new, empty, or this same campaign."""
+    claimed = rd.claim(out, KIND, what="campaign directory")
+    if claimed.holds is not None:
+        try:
+            old = json.loads((claimed.path / "plan.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise InputError(f"{str(claimed.path)!r}: plan.json is missing or damaged") from None
+        mine = plan_of(case_list)
+        a = {c["name"]: c["inputs"] for c in old.get("cases", [])}
+        b = {c["name"]: c["inputs"] for c in mine["cases"]}
+        if a != b:
+            diff = sorted(set(a) ^ set(b)) or sorted(k for k in a if a[k] != b[k])
+            raise InputError(
+                f"{str(claimed.path)!r} holds another campaign (differs in {diff[0]}"
+                f"{' and more' if len(diff) > 1 else ''}); give another --out"
+            )
+    return claimed
+
+
+def prepare(claimed: rd.Claim, case_list, command: list[str]) -> Path:
+    d = claimed.path
+    (d / "cases").mkdir(parents=True, exist_ok=True)
+    plan = {**plan_of(case_list), "command": command}
+    if not (d / "plan.json").is_file():
+        write_text_atomic(d / "plan.json", json.dumps(plan, indent=1) + "\n")
+    for c in case_list:
+        f = d / "cases" / f"{c.name}.json"
+        if not f.is_file():
+            write_text_atomic(f, json.dumps({"inputs": c.inputs.to_dict()}, indent=1) + "\n")
+    _manifest(d, complete=False)
+    return d
+
+
+def _manifest(d: Path, complete: bool) -> None:
+    entries = sorted(n for n in ("plan.json", "cases", "campaign.csv", "campaign.json")
+                     if (d / n).exists())  # fmt: skip
+    rd._write_manifest(d, {"kind": KIND, "complete": complete, "entries": entries})
+
+
+def case_state(run_dir: Path) -> str:
+    """``'done'``, ``'partial'`` (something to resume), ``'failed'`` or ``'pending'``."""
+    m = rd.read_manifest(run_dir)
+    if m is None:
+        return "pending"
+    if m.get("complete"):
+        return "done"
+    if (run_dir / "checkpoints").is_dir():
+        return "partial"
+    return "failed"
+
+
+# --- running ---------------------------------------------------------------------------
+def command_for(case_file: Path, run_dir: Path, ranks: int) -> list[str]:
+    cmd = [sys.executable, "-m", "hopperflow", "dem", "rerun", str(case_file), "--out",
+           str(run_dir), "--json"]  # fmt: skip
+    if ranks > 1:
+        from shutil import which
+
+        mpiexec = which("mpiexec", path=str(Path(sys.executable).parent)) or "mpiexec"
+        cmd = [mpiexec, "-n", str(ranks), *cmd]
+    return cmd
+
+
+def run_case(cmd: list[str], log: Path) -> int:
+    """Run one case in its own session; SIGINT and SIGTERM sent to the campaign are
+    passed on to it once, and the campaign waits for it to checkpoint and stop."""
+    env = {**os.environ, "HOPPERFLOW_BAR_POSITION": "1"}
+    with open(log, "w", encoding="utf-8") as out:
+        child = subprocess.Popen(cmd, stdout=out, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True, env=env)  # fmt: skip
+        got = []
+
+        def forward(signum, frame):
+            if not got:
+                got.append(signum)
+                child.send_signal(signum)
+
+        old = {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            _, err = child.communicate()
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+    if err:
+        sys.stderr.write(err)
+    if got:
+        raise KeyboardInterrupt if got[0] == signal.SIGINT else _terminated()
+    return child.returncode
+
+
+def _terminated():
+    try:
+        from ..cli import Terminated
+    except ImportError:  # pragma: no cover
+        return SystemExit(143)
+    return Terminated()
+
+
+# --- the summary -----------------------------------------------------------------------
+ROW = ("case", "geometry", "particles", "mu", "wall", "wall_friction", "seed", "status",
+       "W", "W_err", "C", "C_err", "C_no_annulus", "r1_hat", "phi_bulk", "K_bulk",
+       "K_bulk_err", "A_rr_bulk", "A_rr_bulk_err", "Kz_bulk", "Kz_bulk_err", "steady",
+       "wall_s", "ranks")  # fmt: skip
+GROUPED = ("W", "C", "C_no_annulus", "r1_hat", "phi_bulk", "K_bulk", "A_rr_bulk", "Kz_bulk")
+
+
+def row(case: Case, run_dir: Path) -> dict:
+    from .result import load
+
+    p = case.inputs
+    out = dict.fromkeys(ROW)
+    out.update(case=case.name, geometry=p.geometry, particles=p.particles, mu=p.mu,
+               wall=case.wall, wall_friction=p.mu_wall, seed=p.seed,
+               status=case_state(run_dir))  # fmt: skip
+    if out["status"] != "done":
+        return out
+    res = load(run_dir)
+    b = res.to_json()["bulk"] or {}
+    out.update(W=res.W, W_err=res.W_err, C=res.C, C_err=res.C_err, C_no_annulus=res.C_no_annulus,
+               r1_hat=res.r1_hat, phi_bulk=res.phi_bulk, K_bulk=b.get("K"),
+               K_bulk_err=b.get("K_err"), A_rr_bulk=b.get("A_rr"),
+               A_rr_bulk_err=b.get("A_rr_err"), steady=res.steady,
+               wall_s=res.timings.get("wall_s"), ranks=res.timings.get("ranks"))  # fmt: skip
+    if p.geometry == "wedge":
+        out.update(Kz_bulk=b.get("K3"), Kz_bulk_err=b.get("K3_err"))
+    return out
+
+
+def groups(rows: list[dict]) -> list[dict]:
+    """Per parameter set (geometry, particles, mu, wall): the seeds' mean and spread
+    (standard deviation) of each quantity, over the finished cases."""
+    out = {}
+    for r in rows:
+        key = (r["geometry"], r["particles"], r["mu"], r["wall"])
+        out.setdefault(key, []).append(r)
+    result = []
+    for (geo, n, mu, wall), rs in out.items():
+        done = [r for r in rs if r["status"] == "done"]
+        g = {"geometry": geo, "particles": n, "mu": mu, "wall": wall, "seeds": len(rs),
+             "finished": len(done)}  # fmt: skip
+        for q in GROUPED:
+            v = np.array([r[q] for r in done if r[q] is not None], dtype=float)
+            g[q] = float(v.mean()) if v.size else None
+            g[q + "_spread"] = float(v.std(ddof=1)) if v.size > 1 else None
+        result.append(g)
+    return result
+
+
+def write_summary(d: Path, case_list) -> dict:
+    rows = [row(c, d / "cases" / c.name) for c in case_list]
+    data = {"cases": rows, "groups": groups(rows)}
+    write_text_atomic(d / "campaign.json", json.dumps(data, indent=1, allow_nan=False) + "\n")
+    cols = {k: [_cell(r[k]) for r in rows] for k in ROW}
+    write_text_atomic(d / "campaign.csv", _table(cols))
+    _manifest(d, complete=all(r["status"] == "done" for r in rows))
+    return data
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _table(cols: dict) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(list(cols))
+    for i in range(len(next(iter(cols.values())))):
+        w.writerow([cols[k][i] for k in cols])
+    return buf.getvalue()
+
+
+__all__ = ["KIND", "Case", "cases", "claim", "groups", "parse_list", "prepare", "write_summary"]

@@ -1,0 +1,181 @@
+"""Figures of DEM runs: field maps over the hopper, and a run beside a continuum solve."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from . import fields as F
+from .result import DEMResult
+
+#: Labels of the field-map quantities.
+LABELS = {
+    "speed": "speed |v| [m/s]",
+    "v_r": r"$v_r$ [m/s]",
+    "v_theta": r"$v_\theta$ [m/s]",
+    "phi": r"solids fraction $\phi$ [-]",
+    "p": "pressure p [Pa]",
+    "sigma_rr": r"$\sigma_{rr}$ [Pa]",
+    "sigma_thth": r"$\sigma_{\theta\theta}$ [Pa]",
+    "sigma_33": r"$\sigma_{33}$ [Pa]",
+    "sigma_rth": r"$\sigma_{r\theta}$ [Pa]",
+    "K": r"$K = \sigma_{\theta\theta}/\sigma_{rr}$ [-]",
+    "K3": r"$\sigma_{33}/\sigma_{rr}$ [-]",
+    "f": r"$f$ [-]",
+    "kinetic_rr": r"streaming $\sigma^k_{rr}$ [Pa]",
+    "kinetic_thth": r"streaming $\sigma^k_{\theta\theta}$ [Pa]",
+    "kinetic_33": r"streaming $\sigma^k_{33}$ [Pa]",
+    "kinetic_rth": r"streaming $\sigma^k_{r\theta}$ [Pa]",
+    "A_rr": r"fabric $A_{rr}$ [-]",
+    "A_thth": r"fabric $A_{\theta\theta}$ [-]",
+    "A_33": r"fabric $A_{33}$ [-]",
+    "A_rth": r"fabric $A_{r\theta}$ [-]",
+    "Z": "coordination number Z [-]",
+}
+_DIVERGING = ("A_rr", "A_thth", "A_33", "A_rth", "v_theta", "sigma_rth", "kinetic_rth")
+
+
+def describe(res: DEMResult) -> str:
+    """One line naming a run: material, walls, hopper, size, r1 and the protocol."""
+    p = res.inputs
+    r1 = "r1/r0 not measured" if res.r1_hat is None else f"r1/r0 = {res.r1_hat:.2f}"
+    return (
+        f"DEM, {p.alpha_deg:g}° {p.geometry}, μ = {p.mu:g}, tan φw = {p.mu_wall:g}, "
+        f"N = {p.particles}, {r1}, {p.protocol}"
+    )
+
+
+def _check_quantities(names) -> list[str]:
+    bad = [q for q in names if q not in F.QUANTITIES]
+    if not names or bad:
+        raise InputError(
+            f"unknown field-map quantity {bad[0] if bad else ''!r}; allowed: "
+            + ", ".join(F.QUANTITIES)
+        )
+    return list(names)
+
+
+def _map(ax, fig, res: DEMResult, q: str):
+    """One quantity on the hopper's cross-section, both halves (mirrored), in mm."""
+    from matplotlib import colors
+
+    p = res.inputs
+    r_e, t_e, vals = F.to_grid(res.fields, q)
+    t_full = np.radians(np.concatenate([-t_e[::-1], t_e[1:]]))
+    # theta components are taken away from the axis on both halves: mirrored as they are
+    v_full = np.concatenate([vals[:, ::-1], vals], axis=1)
+    R, T = np.meshgrid(r_e * p.r0, t_full, indexing="ij")
+    X, Z = 1e3 * R * np.sin(T), 1e3 * (R * np.cos(T) - p.apex_depth)
+    kw = {}
+    finite = v_full[np.isfinite(v_full)]
+    if q in _DIVERGING and finite.size:
+        lim = float(np.max(np.abs(finite))) or 1.0
+        kw = {"cmap": "RdBu_r", "norm": colors.Normalize(-lim, lim)}
+    im = ax.pcolormesh(X, Z, np.ma.masked_invalid(v_full), shading="flat", **kw)
+    ax.set_aspect("equal")
+    cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.03, shrink=0.9)
+    cb.set_label(LABELS.get(q, q))
+    ax.set_xlabel("x [mm]")
+    return im
+
+
+def fields_figure(res: DEMResult, quantities=("speed", "phi", "p", "K", "A_rr", "Z")):
+    """The field maps of a run, one panel per quantity (both halves of the hopper)."""
+    from matplotlib import rc_context
+    from matplotlib.figure import Figure
+
+    from ..plotting import FIGURE_WIDTH, STYLE
+
+    names = _check_quantities(quantities)
+    if not res.fields:
+        raise InputError(
+            f"the run has no field maps ({res.status}); runs made before field maps existed "
+            "have none: run it again"
+        )
+    cols = min(3, len(names))
+    rows = math.ceil(len(names) / cols)
+    with rc_context(STYLE):
+        fig = Figure(figsize=(2 * FIGURE_WIDTH, 2.9 * rows), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True)).ravel()
+        for ax, q in zip(axes, names, strict=False):
+            _map(ax, fig, res, q)
+        for ax in axes[len(names) :]:
+            ax.set_visible(False)
+        for ax in axes[::cols]:
+            ax.set_ylabel("z above the outlet [mm]")
+        a, b = res.steady_window_s or (0.0, 0.0)
+        fig.suptitle(
+            f"{describe(res)}; time averages over [{a:.2f}, {b:.2f}] s (blank: no data)",
+            fontsize=7,
+        )
+    return fig
+
+
+def _same_hopper(res: DEMResult, cres) -> None:
+    p, c = res.inputs, cres.inputs
+    pairs = (("geometry", p.geometry, c.geometry), ("half-angle", p.alpha_deg, c.alpha_deg),
+             ("outlet", p.outlet, c.outlet),
+             ("particle diameter", p.particle_diameter, c.particle_diameter))  # fmt: skip
+    for name, a, b in pairs:
+        same = a == b if isinstance(a, str) else math.isclose(a, b, rel_tol=1e-6)
+        if not same:
+            raise InputError(
+                f"the continuum result is of another hopper ({name} {b} against the DEM "
+                f"run's {a}); give a continuum solve of the same hopper"
+            )
+
+
+def _axis_cells(res: DEMResult, q: str):
+    """The DEM field map's cells next to the axis: ``(r/r0, value, error)``."""
+    f = res.fields
+    first = np.isclose(f["theta_lo_deg"], 0.0)
+    r, v, e = f["r_over_r0"][first], f[q][first], f[q + "_err"][first]
+    ok = np.isfinite(v)
+    return r[ok], v[ok], np.nan_to_num(e[ok])
+
+
+def continuum_figure(res: DEMResult, cres):
+    """A DEM run beside a continuum solve of the same hopper: the DEM's maps of speed,
+    pressure and fabric, and the axis profiles of both (the continuum result stores its
+    fields along the axis only)."""
+    from matplotlib import rc_context
+    from matplotlib.figure import Figure
+
+    from ..plotting import FIGURE_WIDTH, R_LABEL, STYLE
+
+    _same_hopper(res, cres)
+    if not res.fields:
+        raise InputError(f"the DEM run has no field maps ({res.status}): run it again")
+    prof = cres.axis_profiles
+    if not prof or not len(prof.get("r_hat", ())):
+        raise InputError(f"the continuum result has no axis profiles ({cres.status})")
+    with rc_context(STYLE):
+        fig = Figure(figsize=(2 * FIGURE_WIDTH, 5.6), layout="constrained")
+        axes = fig.subplots(2, 3)
+        for ax, q in zip(axes[0], ("speed", "p", "A_rr"), strict=True):
+            _map(ax, fig, res, q)
+        axes[0][0].set_ylabel("z above the outlet [mm]")
+        cont = {"speed": np.abs(prof.get("u_z", np.full(len(prof["r_hat"]), np.nan))),
+                "p": prof.get("p"), "A_rr": prof.get("A_rr")}  # fmt: skip
+        for ax, q in zip(axes[1], ("speed", "p", "A_rr"), strict=True):
+            r, v, e = _axis_cells(res, q)
+            ax.errorbar(v, r, xerr=e, fmt="o", ms=2.5, color="black", label="DEM, axis cells")
+            if cont[q] is not None:
+                ax.plot(cont[q], prof["r_hat"], color="#CC79A7", label="continuum, on the axis")
+            else:
+                ax.text(0.5, 0.5, "the continuum model\nhas no fabric", ha="center",
+                        va="center", transform=ax.transAxes)  # fmt: skip
+            ax.set_xlabel(LABELS[q])
+            ax.set_ylabel(R_LABEL)
+        axes[1][0].legend(loc="best")
+        fig.suptitle(
+            f"(top) {describe(res)}: maps; (bottom) along the axis, beside the continuum "
+            f"solve ({cres.status}; it stores no 2-D fields)",
+            fontsize=7,
+        )
+    return fig
+
+
+__all__ = ["continuum_figure", "describe", "fields_figure"]
