@@ -158,10 +158,10 @@ def _guarded(argv) -> tuple[int, str | None]:
     """The exit status and the one line to print for it (None for none)."""
     try:
         return _run(argv), None
-    except KeyboardInterrupt:
-        return 130, "hopperflow: interrupted"
-    except Terminated:
-        return 143, "hopperflow: terminated"
+    except KeyboardInterrupt as exc:
+        return 130, "hopperflow: interrupted" + (f"; {exc}" if str(exc) else "")
+    except Terminated as exc:
+        return 143, "hopperflow: terminated" + (f"; {exc}" if str(exc) else "")
     except BrokenPipeError:
         # the reader went away (| head): quiet, like the usual Unix tools; stdout is
         # pointed at devnull so that the interpreter's final flush does not complain

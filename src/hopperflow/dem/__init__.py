@@ -98,6 +98,13 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
         if claimed is not None and sim.rank == 0 and exc.partial is not None:
             rundir.install(claimed, analyse(exc.partial, _engine.versions()))
         raise
+    except BaseException as exc:  # a signal, after the simulation's checkpoint
+        if claimed is None or store is None or not store.exists() or str(exc):
+            raise
+        raise type(exc)(
+            f"the run directory {str(claimed.path)!r} keeps a checkpoint: the same command "
+            "goes on from it"
+        ) from None
     result = analyse(raw, _engine.versions())
     if claimed is not None and sim.rank == 0:
         rundir.install(claimed, result)  # the checkpoints go with it

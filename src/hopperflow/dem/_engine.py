@@ -58,6 +58,42 @@ def lammps_module():
     return lammps
 
 
+#: MPICH's handles (its ABI, fixed since MPICH 3.x): MPI_COMM_WORLD, MPI_DOUBLE, MPI_MAX.
+_MPICH_WORLD, _MPICH_DOUBLE, _MPICH_MAX = 0x44000000, 0x4C00080B, 0x58000001
+
+
+@cache
+def _allreduce():
+    """MPI_Allreduce of the MPI library LAMMPS runs on, where that is MPICH (None else)."""
+    lib = ctypes.CDLL(None)  # the process's symbols: libmpi was loaded RTLD_GLOBAL
+    try:
+        version = lib.MPI_Get_library_version
+        fn = lib.MPI_Allreduce
+    except AttributeError:
+        return None
+    buf, n = ctypes.create_string_buffer(8192), ctypes.c_int()
+    version(buf, ctypes.byref(n))
+    if not buf.value.startswith(b"MPICH"):
+        return None
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * 4
+    return fn
+
+
+def allreduce_max(values) -> list[float]:
+    """The elementwise maximum of ``values`` over the MPI ranks (called on every rank, as
+    any collective; needs MPICH, the dem extra's MPI)."""
+    fn = _allreduce()
+    if fn is None:
+        raise InputError(
+            "runs on more than one rank need MPICH (the dem extra's MPI); this MPI is not it"
+        )
+    n = len(values)
+    send, recv = (ctypes.c_double * n)(*values), (ctypes.c_double * n)()
+    if fn(send, recv, n, _MPICH_DOUBLE, _MPICH_MAX, _MPICH_WORLD) != 0:  # pragma: no cover
+        raise InputError("MPI_Allreduce failed")
+    return list(recv)
+
+
 def versions() -> dict:
     """Versions of what a run used (recorded in every run directory)."""
     out = {"python": sys.version.split()[0]}

@@ -26,8 +26,8 @@ signal's own exception. Checkpoints are also written after settling and every
 
 Under ``mpiexec -n N`` every rank runs this same code: LAMMPS decomposes the domain, the
 snapshots are gathered to every rank, and the recycling draws the same random numbers
-on each, so all ranks agree; the ranks agree to stop at the same point (a reduction in
-LAMMPS); only rank 0 writes.
+on each, so all ranks agree; they agree on where to stop and on the pieces to run (an
+MPI reduction); only rank 0 writes.
 """
 
 from __future__ import annotations
@@ -231,11 +231,6 @@ class HopperSimulation:
             # the particles fill only part of the box: balance the ranks by particle count
             c("comm_style tiled")
             c(f"fix balance all balance {max(1, self.p.steps(0.02))} 1.1 rcb")
-            # a signal seen on any rank stops every rank at the same point
-            c("variable hf_stop internal 0")
-            c("variable hf_stop_atom atom v_hf_stop")
-            c("compute hf_stop all reduce max v_hf_stop_atom")
-            c("run 0 post no")  # sets the reduction up before the first poll
         c("compute ke all ke")
         c("thermo_style custom step atoms c_ke")
         c("thermo 100000")
@@ -440,20 +435,28 @@ class HopperSimulation:
             k = left if self._piece is None else min(left, self._piece)
             t0 = _time.perf_counter()
             self._run(k, pre=pre and first)
-            wall = _time.perf_counter() - t0
+            signum, wall = self._agree(_time.perf_counter() - t0)
             if self._piece is None or k == self._piece:
                 self._piece = max(1, int(k * PIECE_WALL_TIME / max(wall, 1e-6)))
             first, left = False, left - k
-            if left > 0:
-                self._poll()
+            if signum and left > 0:
+                raise Interrupted(signum)
+
+    def _agree(self, wall: float) -> tuple[int, float]:
+        """The signal noted on any rank (0: none) and the longest ``wall`` of the ranks:
+        the same on every rank, so that all stop at the same point and run the same pieces
+        (an MPI reduction under mpiexec)."""
+        signum = self._signals.pending or 0
+        if self.ranks == 1:
+            return signum, wall
+        from ._engine import allreduce_max
+
+        seen, longest = allreduce_max([float(signum), float(wall)])
+        return int(seen), longest
 
     def _poll(self) -> None:
         """Raise :class:`Interrupted` where a signal arrived (on any rank)."""
-        signum = self._signals.pending or 0
-        if self.ranks > 1:
-            self.lmp.set_internal_variable("hf_stop", float(signum))
-            seen = self.lmp.extract_compute("hf_stop", 0, 0)
-            signum = int(seen) if seen is not None and seen > 0 else 0
+        signum, _ = self._agree(0.0)
         if signum:
             raise Interrupted(signum)
 
