@@ -210,9 +210,7 @@ def execute(args, inputs) -> int:
     """Run (or reuse, or resume) ``inputs`` into ``args.out`` and report it."""
     from .. import dem
     from .._parallel import world_rank
-    from ..dem._engine import lammps_module
 
-    lammps_module()  # the missing extra is named before any work
     bar = _Bar(
         max(1, round(inputs.time / inputs.recycle_interval))
         * inputs.steps(inputs.recycle_interval)

@@ -21,6 +21,25 @@ EXTRA = 'pip install "hopperflow[dem]"'
 MPI_LIBRARY = "libmpi.so.12"
 
 
+def install_hint() -> str:
+    """The command that installs the dem extra for this hopperflow: from the package index,
+    or, for a hopperflow installed from a source checkout, from that checkout."""
+    import json
+    from urllib.parse import unquote, urlparse
+
+    try:
+        text = metadata.distribution("hopperflow").read_text("direct_url.json")
+        info = json.loads(text) if text else {}
+    except (metadata.PackageNotFoundError, ValueError):
+        info = {}
+    url = info.get("url", "")
+    if "dir_info" in info and url.startswith("file://"):
+        where = unquote(urlparse(url).path)
+        editable = "-e " if info["dir_info"].get("editable") else ""
+        return f'pip install {editable}"{where}[dem]" (hopperflow is installed from that checkout)'
+    return EXTRA
+
+
 def _candidate_dirs():
     yield Path(sys.prefix) / "lib"
     try:
@@ -47,13 +66,13 @@ def lammps_module():
     try:
         metadata.version("lammps")
     except metadata.PackageNotFoundError:
-        raise InputError(f"DEM needs LAMMPS, an optional extra: {EXTRA}") from None
+        raise InputError(f"DEM needs LAMMPS, an optional extra: {install_hint()}") from None
     _preload_mpi()
     try:
         import lammps
     except (ImportError, OSError) as exc:
         raise InputError(
-            f"LAMMPS is installed but does not load ({exc}); reinstall with {EXTRA}"
+            f"LAMMPS is installed but does not load ({exc}); reinstall with {install_hint()}"
         ) from None
     return lammps
 

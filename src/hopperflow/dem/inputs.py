@@ -200,7 +200,7 @@ class DEMInputs(HopperShape):
         if self.height is not None:
             v.positive("hopper height", self.height, " m")
             fits = self.capacity(self.height)
-            if self.particles > fits:
+            if self.fill_method != "pack" and self.particles > fits:  # pack: its own check
                 raise InputError(
                     f"{self.particles} particles do not fit a hopper {self.height:g} m high "
                     f"(at most {fits} at the filling solids fraction 0.3); allowed: fewer "

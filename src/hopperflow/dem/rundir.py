@@ -108,26 +108,28 @@ def write_partial(target: Path, result) -> None:
 
 def read_csv(path: Path) -> dict:
     """Columns of a CSV file as float arrays (an empty field is NaN); InputError naming
-    the file and the row where it is not a table of numbers."""
+    the file and the line where it is not a table of numbers."""
+
+    def bad(what):
+        return InputError(f"{str(path)!r}{what}; the run directory is damaged or was edited")
+
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {str(path)!r}: {exc}") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise bad(f": not readable ({exc})") from None
     if not rows:
-        raise InputError(f"{str(path)!r} is empty; a run directory's tables have a header row")
+        raise bad(" is empty (a run directory's tables have a header row)")
     names, body = rows[0], rows[1:]
     cols = {n: np.empty(len(body)) for n in names}
     for i, row in enumerate(body, start=2):
         if len(row) != len(names):
-            raise InputError(
-                f"{str(path)!r} line {i}: {len(row)} fields, the header names {len(names)}"
-            )
+            raise bad(f" line {i}: {len(row)} fields, the header names {len(names)}")
         for n, v in zip(names, row, strict=True):
             try:
                 cols[n][i - 2] = float(v) if v != "" else np.nan
             except ValueError:
-                raise InputError(f"{str(path)!r} line {i}: {n} = {v!r} is not a number") from None
+                raise bad(f" line {i}: {n} = {v!r} is not a number") from None
     return cols
 
 

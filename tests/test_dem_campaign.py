@@ -1,0 +1,122 @@
+"""Campaigns (hopperflow.dem.campaign, .cost) without LAMMPS: the product and its names,
+lists refused before any work, a directory of another campaign refused, the summary's
+rows and the seeds' mean and spread, and the cost estimate from measured runs."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from test_dem import synthetic_run
+
+from hopperflow import InputError
+from hopperflow.cli import main
+from hopperflow.dem import campaign as K
+from hopperflow.dem import cost, save
+from hopperflow.dem.result import analyse
+
+COMMON = dict(alpha_deg=30.0, outlet=0.032, particle_diameter=0.004, time=0.4)
+
+
+def test_the_product_in_order_with_names():
+    cs = K.cases([0.1, 0.3], ["same", 0.0], 2, ["wedge", "cone"], [3000], **COMMON)
+    assert len(cs) == 16
+    assert cs[0].name == "wedge-n3000-mu0.1-wsame-s1" and cs[-1].name == "cone-n3000-mu0.3-w0-s2"
+    same = [c for c in cs if c.wall == "same"]
+    assert all(c.inputs.mu_wall == c.inputs.mu for c in same)
+    assert all(c.inputs.mu_wall == 0.0 for c in cs if c.wall == "0")
+    assert len({c.name for c in cs}) == 16
+
+
+@pytest.mark.parametrize(
+    "text, convert, said",
+    [("0.1,,0.3", float, "empty value"), ("0.3,0.3", float, "repeats 0.3"),
+     ("", float, "empty value"), ("x", float, "'x' is not a valid value"),
+     ("same,-1", K.wall_value, "'-1' is not a valid value")],
+)  # fmt: skip
+def test_a_bad_list_is_refused(text, convert, said):
+    with pytest.raises(InputError, match=said):
+        K.parse_list(text, "--mu", convert)
+
+
+def test_bad_campaign_inputs_are_refused_before_any_work(tmp_path, capsys):
+    base = ["dem", "campaign", "--out", str(tmp_path / "c"), "--dry-run"]
+    for extra, said in (
+        (["--mu", "0.3", "--ranks", "99"], "--ranks must lie in [1, "),
+        (["--mu", "0.3,0.3"], "repeats"),
+        (["--mu", "0.3", "--seeds", "0"], "--seeds must be"),
+        (["--mu", "0.3", "--geometry", "cone,sphere"], "unknown geometry"),
+        (["--mu", "0.3", "--particles", "3000,,20000"], "empty value"),
+        (["--mu", "0.3", "--checkpoint-interval", "0"], "checkpoint interval"),
+        (["--mu", "0.3", "--checkpoint-interval", "9", "--time", "0.5"], "longer than the run"),
+    ):
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err
+        assert said in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "c").exists()
+
+
+def fake_campaign(tmp_path, W=(0.40, 0.42, 0.38)):
+    cs = K.cases([0.3], ["same"], len(W), ["cone"], [800], **COMMON)
+    d = K.prepare(K.claim(tmp_path / "camp", cs), cs, ["hopperflow", "dem", "campaign"])
+    for c, w in zip(cs, W, strict=True):
+        raw = synthetic_run(W=w, seed=c.inputs.seed)
+        raw.inputs = c.inputs
+        save(analyse(raw, {}), d / "cases" / c.name)
+    return cs, d
+
+
+def test_the_summary_has_a_row_a_case_and_the_seeds_mean_and_spread(tmp_path):
+    cs, d = fake_campaign(tmp_path)
+    data = K.write_summary(d, cs)
+    rows = data["cases"]
+    assert [r["case"] for r in rows] == [c.name for c in cs]
+    assert all(r["status"] == "done" and r["W"] > 0 and r["K_bulk"] is not None for r in rows)
+    (g,) = data["groups"]
+    Ws = np.array([r["W"] for r in rows])
+    assert g["finished"] == g["seeds"] == 3
+    assert g["W"] == pytest.approx(Ws.mean()) and g["W_spread"] == pytest.approx(Ws.std(ddof=1))
+    with open(d / "campaign.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert len(table) == 3 and float(table[1]["W"]) == pytest.approx(rows[1]["W"])
+    assert set(K.ROW) <= set(table[0])
+    assert json.loads((d / "campaign.json").read_text()) == data
+    from hopperflow._resultdir import read_manifest
+
+    assert read_manifest(d)["complete"] is True
+
+
+def test_another_campaign_in_the_directory_is_refused(tmp_path):
+    cs, d = fake_campaign(tmp_path)
+    other = K.cases([0.5], ["same"], 3, ["cone"], [800], **COMMON)
+    with pytest.raises(InputError, match="holds another campaign"):
+        K.claim(d, other)
+    assert K.claim(d, cs).holds is not None  # the same one: resumed
+
+
+def test_a_dry_run_prints_the_plan_and_its_cost_from_the_measured_runs(tmp_path, capsys):
+    cs, d = fake_campaign(tmp_path)
+    for c in cs[1:]:  # two cases not done yet
+        (d / "cases" / c.name / "hopperflow.json").unlink()
+        (d / "cases" / c.name / "result.json").unlink()
+    argv = ["dem", "campaign", "--mu", "0.3", "--seeds", "3", "--particles", "800",
+            "--time", "0.4", "--out", str(d), "--dry-run"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "cone-n800-mu0.3-wsame-s1" in out and "done" in out and "pending" in out
+    assert "to run: 2 cases (1 finished)" in out and "particle-steps" in out
+
+
+def test_the_cost_estimate_scales_from_the_nearest_measured_run():
+    from hopperflow.dem import DEMInputs
+
+    p = DEMInputs(mu=0.3, geometry="wedge", particles=30000, fill="pack", **COMMON)
+    known = [cost.Measured("wedge", "pack", 10000, 1, 1.5e6, 0.3, 0.25, 1.05, "ref"),
+             cost.Measured("wedge", "pack", 2000, 2, 3.0e6, 0.2, 0.1, 1.1, "ref")]  # fmt: skip
+    est = cost.estimate(p, 1, known)
+    steps = round(0.4 / 0.01) * p.steps(0.01) + round(0.3 * math.sqrt(p.wall_height / 0.25) / p.dt)
+    assert est["particle_steps"] == 30000 * steps
+    assert est["wall_s"] == pytest.approx(est["particle_steps"] / 1.5e6 * 1.05)
+    assert "1.5e+06 particle-steps/s measured on 1 rank(s)" in est["basis"]
+    assert cost.estimate(p, 1, [])["wall_s"] is None
