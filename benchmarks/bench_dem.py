@@ -106,8 +106,10 @@ def discharge_table(particles: int, time: float, ranks: list[int]) -> None:
             f"{100 * share:>11.1f}%  {t['steps_per_s']:>7.0f}  {t['particle_steps_per_s']:>16.3g}  "
             f"{base / t['discharge_wall_s']:>8.2f}  {res['W']:.4f} +- {res['W_err']:.4f}"
         )
-    print("Python share: the Python side's time over the discharge's wall time; speed-up: one "
-          "rank's discharge wall time over this one's")
+    print(
+        "Python share: the Python side's time over the discharge's wall time; speed-up: one "
+        "rank's discharge wall time over this one's"
+    )
 
 
 def main() -> None:

@@ -55,7 +55,7 @@ def test_when_every_checkpoint_is_damaged_nothing_is_resumed(tmp_path):
     store = CheckpointStore(tmp_path)
     for n in (1, 2):
         (write(store, n) / "restart.lammps").write_bytes(b"")
-    with pytest.raises(InputError, match="every checkpoint .* is damaged.*--force"):
+    with pytest.raises(InputError, match=r"every checkpoint .* is damaged.*--force"):
         store.latest(P)
 
 

@@ -112,7 +112,7 @@ def test_the_wedges_halves_fold_with_theta_taken_away_from_the_axis():
     a = math.radians(30)
     right = _uniform_in_wedge(rng, 20_000, 2.0, a, 0.5)
     right[:, 0] = np.abs(right[:, 0])
-    r, th, er, et, e3 = M.spherical_frame(right, "wedge")
+    _, _, er, et, _ = M.spherical_frame(right, "wedge")
     v = 0.2 * et - 0.5 * er  # outward and inward components on the right half
     left = right * [-1, 1, 1]
     vl = v * [-1, 1, 1]  # the mirror image of the flow

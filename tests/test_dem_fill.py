@@ -22,7 +22,7 @@ def hopper(geometry="cone", particles=5000, **kw):
 
 def _min_gap(x, p):
     if p.geometry == "wedge":
-        q = x + [1.0, 0.0, 1.0]
+        q = x + np.array([1.0, 0.0, 1.0])
         q[:, 1] %= p.slot
         tree = cKDTree(q, boxsize=[10.0, p.slot, 10.0])
     else:
@@ -88,7 +88,7 @@ def test_region_volume_against_monte_carlo_and_the_fill_height_inverts_it(geomet
 
 
 def test_a_given_height_too_low_for_the_packed_fill_is_refused_before_the_engine():
-    with pytest.raises(InputError, match="do not fit .* packed fill"):
+    with pytest.raises(InputError, match=r"do not fit .* packed fill"):
         hopper("wedge", 30000, height=0.2)
     h = 0.3
     fits = F.pack_capacity(hopper("wedge", 1000, height=h), h)

@@ -94,7 +94,7 @@ def test_a_new_nested_run_directory_is_created_whole(tmp_path):
 
 def test_an_unwritable_or_foreign_target_is_refused_before_any_work(tmp_path, capsys):
     res = analyse(synthetic_run(), {})
-    with pytest.raises(InputError, match="cannot write|cannot create"):
+    with pytest.raises(InputError, match=r"cannot write|cannot create"):
         dem.run(res.inputs, "/proc/hopperflow/run")
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("keep")
@@ -128,7 +128,7 @@ def test_an_unfinished_run_without_a_checkpoint_is_kept_not_overwritten(tmp_path
     raw = synthetic_run(complete=False)
     save(analyse(raw, {}), tmp_path / "run")
     before = (tmp_path / "run" / "result.json").read_text()
-    with pytest.raises(InputError, match="unfinished run .* without a checkpoint.*--force"):
+    with pytest.raises(InputError, match=r"unfinished run .* without a checkpoint.*--force"):
         dem.run(raw.inputs, tmp_path / "run")
     with pytest.raises(InputError, match="nothing to resume"):
         dem.run(raw.inputs, tmp_path / "new", resume=True)
@@ -186,7 +186,7 @@ def test_check_matches_refuses_another_material_or_hopper():
     check_matches(res, **same, particle_density=2500.0)
     with pytest.raises(InputError, match="particle density 2500 against 1500"):
         check_matches(res, **same, particle_density=1500.0)
-    with pytest.raises(InputError, match="mu 0.3 against 0.5"):
+    with pytest.raises(InputError, match=r"mu 0\.3 against 0\.5"):
         check_matches(res, **{**same, "mu": 0.5})
     with pytest.raises(InputError, match="is a cone, not a wedge"):
         check_matches(res, **{**same, "geometry": "wedge"})

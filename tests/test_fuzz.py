@@ -162,7 +162,7 @@ def _cases():
     dem_options = ["--mu", "--alpha", "--outlet-diameter", "--particle-diameter", "--density",
                    "--youngs-modulus", "--poisson-ratio", "--restitution", "--wall-friction",
                    "--timestep", "--height", "--time", "--particles", "--size-spread",
-                   "--slot-length", "--seed"]  # fmt: skip
+                   "--slot-length", "--seed", "--checkpoint-interval"]  # fmt: skip
     refused_everywhere = ["nan", "-1", "-1e-9", "inf", "abc", "", "1e999", "-inf"]
     for option in dem_options:
         for value in rng.sample(refused_everywhere, 3):
@@ -183,6 +183,17 @@ def _cases():
     ]
     cases += [
         ("dem", [*dem_base, "--protocol", "hose"]),
+        ("dem", [*dem_base, "--fill", "sprinkle"]),
+        ("dem", [*dem_base, "--checkpoint-interval", "5"]),
+        ("dem", [*dem_base, "--outlet-diameter", "0.01"]),
+        ("dem", [*dem_base, "--force", "--resume"]),
+        ("dem", ["dem", "rerun", "nowhere", "--out", "run"]),
+        ("dem", ["dem", "rerun", "reference:nothing", "--out", "run"]),
+        ("dem", ["dem", "fields", "nowhere", "--out", "f.png"]),
+        ("dem", ["dem", "fields", "reference:nothing", "--out", "f.jpg"]),
+        ("dem", ["dem", "campaign", "--mu", "0.3,0.3", "--out", "c"]),
+        ("dem", ["dem", "campaign", "--mu", "0.3", "--ranks", "64", "--out", "c"]),
+        ("dem", ["dem", "campaign", "--mu", "0.3", "--wall-friction", "same,", "--out", "c"]),
         ("dem", [*dem_base, "--geometry", "wedge"]),
         ("dem", [*dem_base, "--outlet-width", "0.03"]),
         ("dem", ["dem", "compare", "nowhere"]),

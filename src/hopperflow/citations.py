@@ -181,6 +181,16 @@ ENTRIES: dict[str, str] = {
   year = {1996},
   doi = {10.1063/1.869069}
 }""",
+    "widom_1966": """@article{widom_1966,
+  author = {Widom, B.},
+  title = {Random sequential addition of hard spheres to a volume},
+  journal = {The Journal of Chemical Physics},
+  volume = {44},
+  number = {10},
+  pages = {3888--3894},
+  year = {1966},
+  doi = {10.1063/1.1726548}
+}""",
 }
 
 

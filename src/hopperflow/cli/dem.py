@@ -123,7 +123,10 @@ def _no_subcommand(args) -> int:
 
 
 def references(args) -> list[str]:
-    return ["lammps_2022", "johnson_1985", "beverloo_1961"]
+    refs = ["lammps_2022", "johnson_1985", "beverloo_1961"]
+    if getattr(args, "fill", "auto") != "random":  # the packed fill: random sequential addition
+        refs.append("widom_1966")
+    return refs
 
 
 def compare_references(args) -> list[str]:
@@ -240,12 +243,9 @@ def reuse_line(result, out) -> str:
     then, now = result.timings.get("ranks"), world_size()
     ranks = ""
     if then is not None and then != now:
-        ranks = (
-            f"; it ran on {then} rank(s), here {now}: the rank count does not change the run"
-        )
+        ranks = f"; it ran on {then} rank(s), here {now}: the rank count does not change the run"
     return (
-        f"reused the finished run in {str(out)!r} (the same inputs; --force runs it again)"
-        + ranks
+        f"reused the finished run in {str(out)!r} (the same inputs; --force runs it again)" + ranks
     )
 
 

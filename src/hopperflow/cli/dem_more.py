@@ -256,7 +256,9 @@ def figure_target(out: str) -> Path:
 
     suffix = out.rsplit(".", 1)[-1].lower() if "." in Path(out).name else ""
     if suffix not in FORMATS:
-        raise InputError(f"--out {out!r}: give a file ending in " + ", ".join("." + f for f in FORMATS))
+        raise InputError(
+            f"--out {out!r}: give a file ending in " + ", ".join("." + f for f in FORMATS)
+        )
     target = Path(out)
     if target.is_dir():
         raise InputError(f"--out {out!r} is a directory; give a file name")

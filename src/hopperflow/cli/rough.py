@@ -319,7 +319,7 @@ def _form(args, geo, ratio) -> _Form:
                 "of one outlet size or --outlet-grains"
             )
         scale = (ratio / (ratio - k)) ** e
-        size = (r"L (B - k d)^{3/2}" if geo.per_length else r"(D_o - k d)^{5/2}")
+        size = r"L (B - k d)^{3/2}" if geo.per_length else r"(D_o - k d)^{5/2}"
     else:
         scale = 1.0
     ylabel = rf"$C = W/(\rho_b\sqrt{{g}}\,{size})$, $k = {k:g}$ (every C) [-]"

@@ -23,8 +23,6 @@ doi:10.1016/j.cpc.2021.108171; Beverloo, Leniger & van de Velde, Chem. Eng. Sci.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ..errors import InputError
 from ._engine import EXTRA, available
 from .inputs import PROTOCOLS, DEMInputs, hertz_contact_time

@@ -86,7 +86,7 @@ def restore(sim, ckpt) -> None:
     sim.build(restart=scratch_restart_name(ckpt.path))
     n = int(sim.lmp.get_natoms())
     p = sim.p
-    if n != p.particles and p.protocol != "drain" or n > p.particles:
+    if (n != p.particles and p.protocol != "drain") or n > p.particles:
         raise RunFailed(
             f"the restart file of checkpoint {ckpt.path.name} holds {n} particles, not the "
             f"run's {p.particles}: it is not this run's"

@@ -78,7 +78,9 @@ def predictions(result: DEMResult, models=None, rough: bool = True) -> dict:
     models = all_models() if models is None else tuple(models)
     if result.r1_hat is None or result.phi_bulk is None:
         reason = next((n for n in result.notes if "free surface" in n), result.status)
-        raise InputError(f"the run has no measured free surface to evaluate the models at: {reason}")
+        raise InputError(
+            f"the run has no measured free surface to evaluate the models at: {reason}"
+        )
     p = result.inputs
     geo = geometry_of(result)
     r1 = float(result.r1_hat)
@@ -166,8 +168,11 @@ def _style(j: int, m: str, several: bool) -> dict:
 def _profile_panel(ax, q, i, results, preds) -> None:
     from ..plotting import QUANTITY_LABEL, R_LABEL
 
-    labels = {**QUANTITY_LABEL, "sigma_rr_hat": r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho_p g r_0)$ [-]",
-              "K3": r"$K_z = \sigma_{yy}/\sigma_{rr}$ [-]"}  # fmt: skip
+    labels = {
+        **QUANTITY_LABEL,
+        "sigma_rr_hat": r"$\hat\sigma_{rr} = \sigma_{rr}/(\rho_p g r_0)$ [-]",
+        "K3": r"$K_z = \sigma_{yy}/\sigma_{rr}$ [-]",
+    }
     several = len(results) > 1
     for j, (res, pr) in enumerate(zip(results, preds, strict=True)):
         for m, sol in pr["radial"].items():
@@ -176,9 +181,18 @@ def _profile_panel(ax, q, i, results, preds) -> None:
                 ax.plot(vals, sol.r, **_style(j, m, several))
         prof = res.profiles
         colour = RUN_COLOURS[j % len(RUN_COLOURS)]
-        ax.errorbar(prof[q], prof["r_over_r0"], xerr=prof[q + "_err"], fmt="os^Dv<>"[j % 7],
-                    ms=2.5, color=colour, mfc=colour if j == 0 else "white", elinewidth=0.6,
-                    capsize=1.0, label=f"DEM run {j + 1}" if several else _run_label(res))  # fmt: skip
+        ax.errorbar(
+            prof[q],
+            prof["r_over_r0"],
+            xerr=prof[q + "_err"],
+            fmt="os^Dv<>"[j % 7],
+            ms=2.5,
+            color=colour,
+            mfc=colour if j == 0 else "white",
+            elinewidth=0.6,
+            capsize=1.0,
+            label=f"DEM run {j + 1}" if several else _run_label(res),
+        )
     ax.set_xlabel(labels[q])
     ax.set_ylabel(R_LABEL if i % 2 == 0 else "")
     ax.set_title(f"({'abcdef'[i]})", loc="left")

@@ -276,14 +276,14 @@ def to_grid(cols: dict, name: str):
 __all__ = [
     "ANGULAR_CELLS",
     "CELL_COLUMNS",
-    "columns",
-    "to_grid",
     "QUANTITIES",
     "RADIAL_CELL",
     "SUMS",
     "Grid",
     "block_fields",
+    "columns",
     "grid_for",
     "grid_snapshot",
     "snapshot_sums",
+    "to_grid",
 ]

@@ -1,7 +1,8 @@
 """The packed fill: every particle placed at once, at random and free of overlaps.
 
 Pure numpy and scipy (no DEM engine). :func:`random_packing` places ``n`` spheres of the
-largest diameter by random sequential addition (Widom 1966; Feder 1980): candidates drawn
+largest diameter by random sequential addition (Widom, J. Chem. Phys. 44, 3888, 1966,
+doi:10.1063/1.1726548): candidates drawn
 uniformly in the fill region are kept when they touch neither a kept sphere nor an
 earlier candidate of their batch. The region is the hopper inset from its walls, from
 just above the temporary floor up to the height that holds the particles at the solids
@@ -116,7 +117,7 @@ _FAR = 1e6  # a box side no hopper reaches: no wrapping along x and z
 def _shifted(points, p):
     if p.geometry != "wedge":
         return points
-    q = points + [_FAR / 2, 0.0, _FAR / 2]
+    q = points + np.array([_FAR / 2, 0.0, _FAR / 2])
     q[:, 1] = np.mod(q[:, 1], p.slot)
     return q
 

@@ -12,7 +12,6 @@ and the field.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -308,8 +307,8 @@ def save(result: DEMResult, directory) -> Path:
 
 
 def is_run_directory(directory) -> bool:
-    from . import rundir
     from .._resultdir import read_manifest
+    from . import rundir
 
     m = read_manifest(directory)
     return (m is not None and m["kind"] == rundir.KIND) or rundir.legacy(directory) is not None

@@ -668,7 +668,9 @@ class HopperSimulation:
                     snap["stress_volume"], pairs,
                 )
             )  # fmt: skip
-            raw.field_samples.append(fields.snapshot_sums(raw.grid, snap, p.apex_depth, None, pairs))
+            raw.field_samples.append(
+                fields.snapshot_sums(raw.grid, snap, p.apex_depth, None, pairs)
+            )
             raw.sample_t.append(tk)
         n, m = self.recycle(snap)
         self.count += n
@@ -761,8 +763,9 @@ class HopperSimulation:
         lam = self._lammps_time if "opened" in marks else 0.0
         steps = self._steps if "opened" in marks else 0
         acc = self._acc
-        lam_all, steps_all = lam + acc.get("discharge_lammps_s", 0.0), steps + acc.get(
-            "discharge_steps", 0
+        lam_all, steps_all = (
+            lam + acc.get("discharge_lammps_s", 0.0),
+            steps + acc.get("discharge_steps", 0),
         )
         py_all = self._python_time + acc.get("discharge_python_s", 0.0)
         raw.timings.update(

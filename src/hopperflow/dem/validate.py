@@ -89,8 +89,12 @@ def check_result_json(path: Path) -> dict:
             raise _bad(path, f"{key} = {data[key]!r} is not true, false or null")
     win = data.get("steady_window_s")
     if win is not None:
-        ok = isinstance(win, list) and len(win) == 2 and all(
-            isinstance(x, _NUMBER) and not isinstance(x, bool) and math.isfinite(x) for x in win
+        ok = (
+            isinstance(win, list)
+            and len(win) == 2
+            and all(
+                isinstance(x, _NUMBER) and not isinstance(x, bool) and math.isfinite(x) for x in win
+            )
         )
         if not ok or not 0 <= win[0] < win[1]:
             raise _bad(path, f"steady_window_s = {win!r} is not a window [t0, t1], 0 <= t0 < t1")
@@ -114,7 +118,9 @@ def _finite(path, cols, names):
     for n in names:
         bad = ~np.isfinite(cols[n])
         if bad.any():
-            raise _bad(path, f"{n} holds a blank or non-finite value (row {int(np.argmax(bad)) + 2})")
+            raise _bad(
+                path, f"{n} holds a blank or non-finite value (row {int(np.argmax(bad)) + 2})"
+            )
 
 
 def check_timeseries(path: Path) -> dict:

@@ -1,0 +1,97 @@
+"""Store finished DEM campaigns as the reference set shipped with hopperflow.
+
+    python tools/make_dem_reference.py CAMPAIGN_DIR [CAMPAIGN_DIR ...]
+
+Every finished case of each campaign (``hopperflow dem campaign ... --out CAMPAIGN_DIR``)
+is copied into ``src/hopperflow/validation/dem/<case>/`` as a run directory whose numbers
+are rounded (6 significant digits; the field maps 4; the inputs kept exactly), and
+``index.json`` there lists the campaigns (their command, cases, wall time) and, for each
+run, the ``dem run`` command that makes it again. Every stored run is read back with :func:`hopperflow.dem.load`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1] / "src" / "hopperflow" / "validation" / "dem"
+
+
+def _round(x, digits):
+    if isinstance(x, float):
+        return float(f"{x:.{digits}g}")
+    if isinstance(x, dict):
+        return {k: _round(v, digits) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_round(v, digits) for v in x]
+    return x
+
+
+def _csv(path: Path, digits: int) -> str:
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out = [lines[0]]
+    for line in lines[1:]:
+        out.append(",".join(f"{float(v):.{digits}g}" if v else "" for v in line.split(",")))
+    return "\n".join(out) + "\n"
+
+
+def command(inputs: dict) -> str:
+    """The ``hopperflow dem run`` command of a run's inputs (the options that differ from
+    the defaults, and the ones that name the case)."""
+    size = "--outlet-diameter" if inputs["geometry"] == "cone" else "--outlet-width"
+    parts = ["hopperflow dem run", f"--mu {inputs['mu']:g}", f"--alpha {inputs['alpha_deg']:g}",
+             f"{size} {inputs['outlet']:g}", f"--particle-diameter {inputs['particle_diameter']:g}",
+             f"--geometry {inputs['geometry']}", f"--particles {inputs['particles']}",
+             f"--time {inputs['time']:g}", f"--seed {inputs['seed']}",
+             f"--wall-friction {inputs['wall_friction']:g}", f"--fill {inputs['fill']}",
+             "--out DIR"]  # fmt: skip
+    return " ".join(parts)
+
+
+def store(campaign_dir: Path, index: dict) -> None:
+    from hopperflow.dem import load
+
+    plan = json.loads((campaign_dir / "plan.json").read_text(encoding="utf-8"))
+    summary = json.loads((campaign_dir / "campaign.json").read_text(encoding="utf-8"))
+    name = campaign_dir.name
+    done = [r for r in summary["cases"] if r["status"] == "done"]
+    index["campaigns"] = [c for c in index["campaigns"] if c["name"] != name]
+    index["campaigns"].append({
+        "name": name,
+        "command": " ".join(plan.get("command", [])),
+        "cases": len(summary["cases"]),
+        "stored": len(done),
+        "wall_s": round(sum(r["wall_s"] or 0.0 for r in done), 1),
+        "ranks": sorted({r["ranks"] for r in done if r["ranks"]}),
+    })  # fmt: skip
+    for row in done:
+        src = campaign_dir / "cases" / row["case"]
+        dst = ROOT / row["case"]
+        dst.mkdir(parents=True, exist_ok=True)
+        data = json.loads((src / "result.json").read_text(encoding="utf-8"))
+        # the inputs exactly (a rerun is the same run), the rest rounded
+        exact = ("inputs", "versions")
+        rounded = {k: (v if k in exact else _round(v, 6)) for k, v in data.items()}
+        text = json.dumps(rounded, indent=1, allow_nan=False) + "\n"
+        (dst / "result.json").write_text(text, encoding="utf-8")
+        for f, digits in (("timeseries.csv", 6), ("profiles.csv", 6), ("fields.csv", 4)):
+            if (src / f).is_file():
+                (dst / f).write_text(_csv(src / f, digits), encoding="utf-8")
+        index["runs"][row["case"]] = {"campaign": name, "command": command(data["inputs"])}
+        load(dst)  # every stored run reads back, checked
+
+
+def main(argv) -> None:
+    if not argv:
+        sys.exit(__doc__)
+    path = ROOT / "index.json"
+    index = json.loads(path.read_text()) if path.is_file() else {"campaigns": [], "runs": {}}
+    for d in argv:
+        store(Path(d), index)
+    path.write_text(json.dumps(index, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    print(f"{len(index['runs'])} reference runs in {ROOT}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
