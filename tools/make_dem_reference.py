@@ -6,7 +6,8 @@ Every finished case of each campaign (``hopperflow dem campaign ... --out CAMPAI
 is copied into ``src/hopperflow/validation/dem/<case>/`` as a run directory whose numbers
 are rounded (6 significant digits; the field maps 4; the inputs kept exactly), and
 ``index.json`` there lists the campaigns (their command, cases, wall time) and, for each
-run, the ``dem run`` command that makes it again. Every stored run is read back with :func:`hopperflow.dem.load`.
+run, the ``dem run`` command that makes it again. Every stored run is read back with
+:func:`hopperflow.dem.load`.
 """
 
 from __future__ import annotations
