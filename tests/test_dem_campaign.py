@@ -87,12 +87,21 @@ def test_the_summary_has_a_row_a_case_and_the_seeds_mean_and_spread(tmp_path):
     assert read_manifest(d)["complete"] is True
 
 
-def test_another_campaign_in_the_directory_is_refused(tmp_path):
+def test_another_campaign_in_the_directory_is_refused_a_larger_one_extends_it(tmp_path):
     cs, d = fake_campaign(tmp_path)
     other = K.cases([0.5], ["same"], 3, ["cone"], [800], **COMMON)
     with pytest.raises(InputError, match="holds another campaign"):
         K.claim(d, other)
+    fewer = K.cases([0.3], ["same"], 2, ["cone"], [800], **COMMON)
+    with pytest.raises(InputError, match="holds another campaign"):
+        K.claim(d, fewer)
     assert K.claim(d, cs).holds is not None  # the same one: resumed
+    more = K.cases([0.3], ["same"], 4, ["cone"], [800], **COMMON)  # one more seed
+    K.prepare(K.claim(d, more), more, ["hopperflow", "dem", "campaign", "--seeds", "4"])
+    plan = json.loads((d / "plan.json").read_text())
+    assert len(plan["cases"]) == 4 and len(plan["commands"]) == 2
+    rows = K.write_summary(d, more)["cases"]
+    assert [r["status"] for r in rows] == ["done", "done", "done", "pending"]
 
 
 def test_a_dry_run_prints_the_plan_and_its_cost_from_the_measured_runs(tmp_path, capsys):

@@ -90,31 +90,40 @@ def plan_of(case_list) -> dict:
 
 
 def claim(out, case_list) -> rd.Claim:
-    """Check the campaign directory before any work: new, empty, or this same campaign."""
+    """Check the campaign directory before any work: new, empty, or a campaign whose
+    cases are all in this one with the same inputs (this one may add cases: more seeds,
+    another friction)."""
     claimed = rd.claim(out, KIND, what="campaign directory")
     if claimed.holds is not None:
-        try:
-            old = json.loads((claimed.path / "plan.json").read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            raise InputError(f"{str(claimed.path)!r}: plan.json is missing or damaged") from None
-        mine = plan_of(case_list)
-        a = {c["name"]: c["inputs"] for c in old.get("cases", [])}
-        b = {c["name"]: c["inputs"] for c in mine["cases"]}
-        if a != b:
-            diff = sorted(set(a) ^ set(b)) or sorted(k for k in a if a[k] != b[k])
+        a = {c["name"]: c["inputs"] for c in _plan(claimed.path).get("cases", [])}
+        b = {c["name"]: c["inputs"] for c in plan_of(case_list)["cases"]}
+        diff = sorted(k for k in a if b.get(k) != a[k])
+        if diff:
             raise InputError(
-                f"{str(claimed.path)!r} holds another campaign (differs in {diff[0]}"
-                f"{' and more' if len(diff) > 1 else ''}); give another --out"
+                f"{str(claimed.path)!r} holds another campaign (its case {diff[0]} is not in "
+                f"this one{' or differs' if diff[0] in b else ''}); give another --out"
             )
     return claimed
+
+
+def _plan(d: Path) -> dict:
+    try:
+        return json.loads((d / "plan.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise InputError(f"{str(d)!r}: plan.json is missing or damaged") from None
 
 
 def prepare(claimed: rd.Claim, case_list, command: list[str]) -> Path:
     d = claimed.path
     (d / "cases").mkdir(parents=True, exist_ok=True)
     plan = {**plan_of(case_list), "command": command}
-    if not (d / "plan.json").is_file():
-        write_text_atomic(d / "plan.json", json.dumps(plan, indent=1) + "\n")
+    if (d / "plan.json").is_file():  # a campaign extended: its commands kept, in order
+        old = _plan(d)
+        before = old.get("commands", [old["command"]] if "command" in old else [])
+        plan["commands"] = [*before, command] if command not in before else before
+    else:
+        plan["commands"] = [command]
+    write_text_atomic(d / "plan.json", json.dumps(plan, indent=1) + "\n")
     for c in case_list:
         f = d / "cases" / f"{c.name}.json"
         if not f.is_file():
