@@ -160,16 +160,17 @@ def test_the_packed_fill_runs_with_field_maps(tmp_path):
     res = dem.run(p, tmp_path / "w")
     ts = res.timeseries
     np.testing.assert_allclose(ts["total_mass"], ts["total_mass"][0], rtol=1e-12)
-    assert res.complete and res.W > 0 and res.to_json()["fill"] == "pack"
+    assert res.complete and res.W > 0 and res.to_json()["inputs"]["fill"] == "pack"
     back = dem.load(tmp_path / "w")
     f = back.fields
     assert len(f["r_over_r0"]) > 20 and np.nanmax(f["speed"]) > 0.1
     phi = f["phi"][np.isfinite(f["phi"])]
     assert np.all((phi > 0) & (phi < 0.75))
     # the field map's axis cells and the axis profile see the same packing
-    axis = np.isclose(f["theta_lo_deg"], 0) & (f["r_over_r0"] > 1.5)
-    bulk = back.to_json()["bulk"]
-    assert np.nanmedian(f["phi"][axis]) == pytest.approx(bulk["phi"], abs=0.05)
+    prof = back.profiles
+    axis = np.isclose(f["theta_lo_deg"], 0)
+    axis &= (f["r_hi_over_r0"] <= prof["r_over_r0"][-1]) & (f["r_lo_over_r0"] >= 1.0)
+    assert np.nanmedian(f["phi"][axis]) == pytest.approx(np.median(prof["phi"]), abs=0.05)
 
 
 def test_a_small_campaign_runs_stops_and_resumes(tmp_path):

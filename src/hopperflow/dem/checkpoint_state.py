@@ -43,6 +43,7 @@ def write(sim, why: str) -> None:
         "count": sim.count,
         "mass_out": sim.mass_out,
         "periodic_replaced": raw.periodic_replaced,
+        "band_raised": raw.band_raised,
         "opening_kinetic_energy": raw.opening_kinetic_energy,
         "opening_mass": raw.opening_mass,
         "settled_surface_z": raw.settled_surface_z,
@@ -107,6 +108,7 @@ def restore(sim, ckpt) -> None:
     for k in ("periodic_replaced", "opening_kinetic_energy", "opening_mass",
               "settled_surface_z"):  # fmt: skip
         setattr(raw, k, meta[k])
+    raw.band_raised = float(meta.get("band_raised", 0.0))
     if "settle_simulated_s" in meta["timings"]:
         raw.timings["settle_simulated_s"] = meta["timings"]["settle_simulated_s"]
     where = f"t = {meta['t']:.4g} s of discharge" if meta["phase"] == "discharge" else "settling"

@@ -199,6 +199,11 @@ def analyse(raw, versions: dict) -> DEMResult:
             f"no measured free surface: only {stop} radial bins below it carry stress "
             f"(at least {MIN_PROFILE_BINS} needed); r1/r0 is not reported"
         )
+    if getattr(raw, "band_raised", 0.0) > 0:
+        notes.append(
+            "the rain band 1-4 d above the settled surface was full at times: recycled "
+            f"particles were placed up to {raw.band_raised / p.particle_diameter:.0f} d higher"
+        )
     if raw.periodic_replaced:
         notes.append(
             f"{raw.periodic_replaced} re-entering particles would have overlapped others and "

@@ -98,6 +98,7 @@ class RawRun:
     opening_mass: float = 0.0
     settled_surface_z: float | None = None
     history: list = field(default_factory=list)  # resumes and checkpoints, in words
+    band_raised: float = 0.0  # how far the rain band had to reach above its top [m]
 
 
 @dataclass(frozen=True)
@@ -534,13 +535,15 @@ class HopperSimulation:
 
     def _free_positions(self, n: int, occupied):
         """``n`` positions in the insertion band, clear of ``occupied`` (M, 3) and of one
-        another by the sum of radii (all particles taken at the largest radius)."""
+        another by the sum of radii (all particles taken at the largest radius); where the
+        band is full, it reaches higher, 2 diameters at a time, up to the walls' top."""
         from scipy.spatial import cKDTree
 
         p = self.p
         g = self._geometry()
         half, t = g.half, g.tan
         z_lo, z_hi = self.band
+        ceiling = g.height - 0.5 * p.d_max
         occupied = np.asarray(occupied, dtype=float).reshape(-1, 3)
         if p.geometry == "wedge":  # periodic along y: add the images near both ends
             L = p.slot
@@ -555,10 +558,14 @@ class HopperSimulation:
         while len(placed) < n:
             tries += 1
             if tries > 200:
-                raise RunFailed(
-                    f"recycling found room for only {len(placed)} of {n} particles in the "
-                    "band above the free surface; the hopper is too full to recycle"
-                )
+                if z_hi + 2 * p.d_max > ceiling:
+                    raise RunFailed(
+                        f"recycling found room for only {len(placed)} of {n} particles "
+                        "above the free surface, up to the walls' top; the hopper is too "
+                        "full to recycle"
+                    )
+                z_hi, tries = z_hi + 2 * p.d_max, 0
+                self.raw.band_raised = max(self.raw.band_raised, z_hi - self.band[1])
             k = 4 * (n - len(placed)) + 16
             z = self.rng.uniform(z_lo, z_hi, k)
             limit = half + z * t - 0.6 * p.d_max / math.cos(p.alpha)
