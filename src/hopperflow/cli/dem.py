@@ -15,9 +15,10 @@ def add_parser(sub) -> None:
     dsub = p.add_subparsers(
         dest="dem_command",
         parser_class=Parser,
-        metavar="{run,compare,campaign,fields,reference}",
+        metavar="{run,compare,campaign,rerun,fields,reference}",
         help="run: simulate one hopper; compare: runs beside the models; campaign: many "
-        "runs; fields: draw a run's field maps; reference: the reference runs",
+        "runs; rerun: a stored run's inputs again; fields: draw a run's field maps; "
+        "reference: the reference runs",
     )
     r = dsub.add_parser(
         "run",
@@ -70,6 +71,14 @@ def add_parser(sub) -> None:
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _add_run_controls(r)
     r.set_defaults(run=run, references=references)
+    _add_compare_parser(dsub)
+    from . import dem_more
+
+    dem_more.add_parsers(dsub)
+    p.set_defaults(run=_no_subcommand, references=lambda a: [], dem_parser=p)
+
+
+def _add_compare_parser(dsub) -> None:
     c = dsub.add_parser(
         "compare",
         help="draw DEM runs beside the NSD, no-NSD, HGT and rough-wall predictions",
@@ -88,10 +97,6 @@ def add_parser(sub) -> None:
         "(one DIR; with --out)",
     )
     c.set_defaults(run=compare, references=compare_references)
-    from . import dem_more
-
-    dem_more.add_parsers(dsub)
-    p.set_defaults(run=_no_subcommand, references=lambda a: [], dem_parser=p)
 
 
 def _add_run_controls(r) -> None:

@@ -63,7 +63,6 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
     the signal's own exception (KeyboardInterrupt for SIGINT).
     """
     from . import _engine, rundir
-    from .checkpoint import CheckpointStore
     from .result import analyse
     from .simulation import HopperSimulation, RunFailed
 
@@ -80,15 +79,8 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
     _engine.lammps_module()  # the missing extra is named before the run directory is touched
     sim_args = {"progress": progress}
     if claimed is not None:
-        store = CheckpointStore(claimed.path, rank=_rank())
-        if checkpoint is None:
-            store.remove()  # a replaced run's (--force): ours, listed in its manifest
-        store.clear_scratch()
-
-        def partial(raw):
-            rundir.write_partial(claimed.path, analyse(raw, _engine.versions()))
-
-        sim_args.update(store=store, resume=checkpoint, on_checkpoint=partial)
+        store = _store(claimed, checkpoint)
+        sim_args.update(store=store, resume=checkpoint, on_checkpoint=_partial(claimed))
     sim = HopperSimulation(inputs, **sim_args)
     try:
         raw = sim.run()
@@ -109,10 +101,26 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
     return result
 
 
-def _rank() -> int:
+def _store(claimed, checkpoint):
     from .._parallel import world_rank
+    from .checkpoint import CheckpointStore
 
-    return world_rank()
+    store = CheckpointStore(claimed.path, rank=world_rank())
+    if checkpoint is None:
+        store.remove()  # a replaced run's (--force): ours, listed in its manifest
+    store.clear_scratch()
+    return store
+
+
+def _partial(claimed):
+    """Writes the results so far beside each checkpoint."""
+    from . import _engine, rundir
+    from .result import analyse
+
+    def write(raw):
+        rundir.write_partial(claimed.path, analyse(raw, _engine.versions()))
+
+    return write
 
 
 def _prior(claimed, inputs, reuse: bool, resume: bool):
