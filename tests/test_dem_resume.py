@@ -183,8 +183,9 @@ def test_a_small_campaign_runs_stops_and_resumes(tmp_path):
     first = out / "cases" / "cone-n500-mu0.3-wsame-s1"
     _wait_for(lambda: (first / "checkpoints").is_dir() or (first / "result.json").is_file())
     child.send_signal(signal.SIGINT)
-    child.communicate(timeout=60)
+    err = child.communicate(timeout=60)[1]
     assert child.returncode == 130
+    assert len(err.strip().splitlines()) == 1 and "the campaign stopped during case" in err
     done = subprocess.run([*argv, "--json"], env=_env(), timeout=600, capture_output=True,
                           text=True)  # fmt: skip
     assert done.returncode == 0, done.stderr

@@ -174,3 +174,20 @@ def test_a_size_spread_keeps_each_particle_and_its_mass(tmp_path):
     # uniform diameters in d(1 +- 0.1): <d^3> = d^3 (1 + s^2) on average, to sampling error
     assert ts["total_mass"][0] == pytest.approx(mono * (1 + 0.1**2), rel=0.02)
     assert res.complete and res.W > 0
+
+
+def test_the_smallest_reference_run_reruns_inside_its_error_band(tmp_path):
+    # the CI smoke of the reference set: the same inputs again give the stored W within
+    # the errors (on one rank, with the same library versions, to the last digit)
+    from hopperflow.dem import reference
+
+    rows = [reference.summary(n) for n in reference.names()]
+    if not rows:
+        pytest.fail("no reference runs are installed")
+    small = min(rows, key=lambda r: r["particles"] * r["time"])
+    out = tmp_path / "again"
+    code = main(["dem", "rerun", f"reference:{small['name']}", "--out", str(out), "--json"])
+    assert code == 0
+    again = dem.load(out)
+    stored = dem.load(f"reference:{small['name']}")
+    assert abs(again.W - stored.W) <= 3 * math.hypot(again.W_err, stored.W_err)

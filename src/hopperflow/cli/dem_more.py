@@ -77,7 +77,13 @@ def _add_campaign(dsub) -> None:
     c.add_argument("--particle-diameter", type=number, default=0.004, help="d [m] (0.004)")
     c.add_argument("--time", type=number, default=0.5, help="discharge time [s] (default 0.5)")
     c.add_argument("--fill", default="auto", metavar="{auto,random,pack}", help="(default auto)")
-    c.add_argument("--checkpoint-interval", type=number, default=None, metavar="S")
+    c.add_argument(
+        "--checkpoint-interval",
+        type=number,
+        default=None,
+        metavar="S",
+        help="simulated seconds between a case's checkpoints (default a quarter of --time)",
+    )
     c.add_argument("--out", metavar="DIR", required=True, help="campaign directory")
     c.add_argument("--ranks", type=int, default=1, help="MPI ranks per case (default 1)")
     c.add_argument("--dry-run", action="store_true", help="print the plan and its cost only")

@@ -182,19 +182,23 @@ def run_case(cmd: list[str], log: Path) -> int:
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
+    if got:  # the case checkpointed and said so; the campaign says it once, for both
+        why = (
+            f"the campaign stopped during case {log.stem} (its run directory keeps a "
+            "checkpoint); the same command goes on from it"
+        )
+        raise KeyboardInterrupt(why) if got[0] == signal.SIGINT else _terminated(why)
     if err:
         sys.stderr.write(err)
-    if got:
-        raise KeyboardInterrupt if got[0] == signal.SIGINT else _terminated()
     return child.returncode
 
 
-def _terminated():
+def _terminated(why: str):
     try:
         from ..cli import Terminated
     except ImportError:  # pragma: no cover
         return SystemExit(143)
-    return Terminated()
+    return Terminated(why)
 
 
 # --- the summary -----------------------------------------------------------------------

@@ -1,0 +1,84 @@
+"""The reference DEM runs shipped with hopperflow (hopperflow.validation.dem): present,
+each read back checked, listed by `dem reference`, and usable by name in every command
+that takes a run directory, without LAMMPS."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hopperflow.cli import main
+from hopperflow.dem import load, reference
+
+
+def test_the_reference_set_holds_the_short_and_the_tall_hoppers():
+    rows = [reference.summary(n) for n in reference.names()]
+    kinds = {(r["geometry"], r["particles"]) for r in rows}
+    assert ("cone", 3000) in kinds
+    assert any(g == "cone" and n >= 20000 for g, n in kinds)
+    assert any(g == "wedge" and n >= 30000 for g, n in kinds)
+    for r in rows:
+        assert r["W"] > 0 and r["W_err"] > 0 and r["C"] > 0 and 0 < r["phi_bulk"] < 1
+        assert r["command"].startswith("hopperflow dem run ")
+        if r["geometry"] == "wedge":
+            assert r["Kz_bulk"] is not None
+    tall = [r for r in rows if r["geometry"] == "wedge" and r["particles"] >= 30000]
+    assert all(r["r1_hat"] >= 8 for r in tall)  # the paper's regime: r1/r0 of 8 and more
+
+
+def test_every_reference_run_loads_checked_with_its_fields_and_campaign():
+    idx = reference.index()
+    names = reference.names()
+    assert set(idx["runs"]) == set(names)
+    campaigns = {c["name"] for c in idx["campaigns"]}
+    for n in names:
+        res = load(reference.PREFIX + n)
+        assert res.complete and res.fields and len(res.profiles["r_over_r0"]) >= 3
+        assert idx["runs"][n]["campaign"] in campaigns
+    for c in idx["campaigns"]:
+        assert c["command"].startswith("hopperflow dem campaign")
+
+
+def test_dem_reference_lists_them(capsys):
+    assert main(["dem", "reference", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in data["runs"]] == reference.names()
+    assert main(["dem", "reference"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"reference:{n}:" in out for n in reference.names())
+
+
+def test_an_unknown_reference_is_refused_with_the_known_ones(capsys):
+    assert main(["dem", "compare", "reference:nothing-like-it"]) == 2
+    err = capsys.readouterr().err
+    assert "no reference run 'nothing-like-it'; allowed: reference:" in err
+
+
+def test_commands_take_a_reference_by_name_without_lammps(tmp_path):
+    name = next(n for n in reference.names() if n.startswith("cone-n3000-mu0.3-wsame"))
+    p = load(reference.PREFIX + name).inputs
+    code = f"""
+import sys, json
+from hopperflow.cli import main
+rc = [main(["compare", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "{p.outlet}",
+            "--particle-diameter", "{p.particle_diameter}", "--density", "2500", "--json",
+            "--dem", "reference:{name}"]),
+      main(["dem", "compare", "reference:{name}", "--out", r"{tmp_path / "c.png"}"]),
+      main(["rough-chart", "--points", "3", "--format", "png", "--out", r"{tmp_path / "r"}",
+            "--dem", "reference:{name}"]),
+      main(["dem", "fields", "reference:{name}", "--out", r"{tmp_path / "f.png"}"])]
+print(json.dumps({{"rc": rc, "lammps": "lammps" in sys.modules}}), file=sys.stderr)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, check=False)  # fmt: skip
+    last = json.loads(done.stderr.strip().splitlines()[-1])
+    assert last == {"rc": [0, 0, 0, 0], "lammps": False}, done.stderr
+    assert (tmp_path / "c.png").stat().st_size > 10_000
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_the_reference_field_maps_draw(tmp_path, geometry):
+    name = next(n for n in reference.names() if n.startswith(geometry))
+    assert main(["dem", "fields", reference.PREFIX + name, "--out", str(tmp_path / "f.png")]) == 0
