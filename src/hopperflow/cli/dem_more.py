@@ -137,15 +137,14 @@ def campaign(args) -> int:
             if K.case_state(run_dir) != "done":
                 cmd = K.command_for(d / "cases" / f"{c.name}.json", run_dir, args.ranks)
                 code = K.run_case(cmd, d / "cases" / f"{c.name}.log")
-                if code not in (0, 2, 3):
+                if code not in (0, 2, 3):  # a failed case is a row of the summary
                     raise InputError(f"case {c.name} ended with exit status {code}")
-            K.write_summary(d, cases)
+                K.write_summary(d, cases)
             bar.update(1)
     finally:
         bar.close()
-        if d.is_dir():
-            K.write_summary(d, cases)
-    return _report(args, K.write_summary(d, cases), d)
+        summary = K.write_summary(d, cases)
+    return _report(args, summary, d)
 
 
 def _cases_bar(n: int):

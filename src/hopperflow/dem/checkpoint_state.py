@@ -27,7 +27,7 @@ def write(sim, why: str) -> None:
     # noinit: written as the atoms are, without the re-initialisation (and the wrap of
     # periodic coordinates) that would change the trajectory after it
     sim.cmd(f"write_restart {scratch_restart_name(scratch)} noinit")
-    sim._ckpt_seq = getattr(sim, "_ckpt_seq", 0) + 1
+    sim._ckpt_seq += 1
     step = sim._step()
     meta = {
         "sequence": sim._ckpt_seq,

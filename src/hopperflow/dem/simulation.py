@@ -184,6 +184,7 @@ class HopperSimulation:
         self.k = 0  # recycle intervals done
         self.settle_rounds = 0
         self._acc = {}  # timings accumulated before a resume
+        self._ckpt_seq = 0  # checkpoints written (numbers the next one)
 
     # --- LAMMPS set-up -----------------------------------------------------------------
     def cmd(self, text: str) -> None:
