@@ -43,7 +43,7 @@ def C_table(groups) -> str:
     rows = ["| hopper | μ | tan φw | seeds | r̂1 | φ_b | DEM C (k = 0) | DEM C (k = 1.5) | NSD "
             "| no NSD | HGT | rough NSD (slice) | rough no NSD (slice) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for (geo, n, mu, wall), rs in groups.items():
+    for (geo, n, mu, _wall), rs in groups.items():
         res = [r for _, r in rs]
         pr = [cmp.predictions(r) for r in res]
         c0 = [r.C_no_annulus for r in res]
@@ -75,7 +75,7 @@ def bulk_table(groups) -> str:
     rows = ["| hopper | μ | tan φw | bulk r̂ | DEM K | NSD K | no-NSD K | DEM f | NSD f | "
             "DEM A_rr | NSD A_rr | no-NSD A_rr | DEM Kz | NSD Kz | no-NSD Kz |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for (geo, n, mu, wall), rs in groups.items():
+    for (geo, n, mu, _wall), rs in groups.items():
         vals = defaultdict(list)
         for _, r in rs:
             b = r.to_json()["bulk"]
@@ -110,7 +110,7 @@ def strain_table(groups) -> str:
     |v_r| t / r, from the field maps' axis cells: where it is above 0.1 and 0.3."""
     rows = ["| hopper | μ | tan φw | r̂1 | strain > 0.3 below r̂ | strain > 0.1 below r̂ |",
             "|---|---|---|---|---|---|"]  # fmt: skip
-    for (geo, n, mu, wall), rs in groups.items():
+    for (geo, n, mu, _wall), rs in groups.items():
         out = []
         for _, r in rs:
             f = r.fields
