@@ -62,7 +62,7 @@ def test_commands_take_a_reference_by_name_without_lammps(tmp_path):
 import sys, json
 from hopperflow.cli import main
 rc = [main(["compare", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "{p.outlet}",
-            "--particle-diameter", "{p.particle_diameter}", "--density", "2500", "--json",
+            "--particle-diameter", "{p.particle_diameter}", "--particle-density", "2500", "--json",
             "--dem", "reference:{name}"]),
       main(["dem", "compare", "reference:{name}", "--out", r"{tmp_path / "c.png"}"]),
       main(["rough-chart", "--points", "3", "--format", "png", "--out", r"{tmp_path / "r"}",

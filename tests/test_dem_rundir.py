@@ -68,7 +68,7 @@ def test_commands_refuse_a_damaged_run_with_one_line_and_write_nothing(
 ):
     damage(run_dir)
     cmp = ["compare", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032",
-           "--particle-diameter", "0.004", "--density", "2500"]  # fmt: skip
+           "--particle-diameter", "0.004", "--particle-density", "2500"]  # fmt: skip
     for argv, out in (
         (["dem", "compare", str(run_dir), "--out", str(tmp_path / "f" / "g" / "c.png")], "f"),
         ([*cmp, "--dem", str(run_dir), "--out", str(tmp_path / "cmp")], "cmp"),

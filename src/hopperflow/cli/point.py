@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from . import _options
 from ._common import number, params_of, print_json
 
 HELP = "material-point run of the 3-D model under a preset flow"
@@ -18,16 +19,21 @@ def add_parser(sub) -> None:
         metavar="{simple-shear,conical-radial,plane-radial,compression}",
         help="preset velocity gradient, unit rate of its natural strain",
     )
-    p.add_argument("--mu", type=number, required=True, help="particle friction coefficient")
+    _options.add_case(p)
+    _options.add(
+        p, "--mu", "--solids-fraction", "--particle-diameter",
+        help={
+            "--solids-fraction": "initial volume fraction (phi_c + 0.005)",
+            "--particle-diameter": "particle d [m] (default 1: p in units of k/d)",
+        },
+    )  # fmt: skip
     p.add_argument("--strain", type=number, default=20.0, help="total strain (default 20)")
-    p.add_argument("--phi", type=number, default=None, help="volume fraction (phi_c + 0.005)")
     p.add_argument("--Z0", type=number, default=None, help="initial Z (default f(phi))")
     p.add_argument("--no-nsd", action="store_true", help="drop the normal-stress terms")
     p.add_argument(
         "--norm", default="half", metavar="{half,full}", help="norm of |A|, |S| (default half)"
     )
     p.add_argument("--stiffness", type=number, default=1.0, help="particle k [N/m] (default 1)")
-    p.add_argument("--diameter", type=number, default=1.0, help="particle d [m] (default 1)")
     p.add_argument(
         "--params",
         metavar="FILE",
@@ -35,8 +41,10 @@ def add_parser(sub) -> None:
         help="TOML file of material-constant overrides (name = value)",
     )
     p.add_argument("--points", type=int, default=201, help="output points (201)")
-    p.add_argument("--out", metavar="FILE.csv", default=None, help="time series as CSV")
-    p.add_argument("--plot", metavar="FILE", default=None, help="figure (.png, .pdf, .svg)")
+    p.add_argument("--out", metavar="FILE.csv", default=None,
+                   help="time series as CSV")  # fmt: skip
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="figure (.png, .pdf, .svg)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p.set_defaults(run=run, references=references)
@@ -46,33 +54,32 @@ def references(args) -> list[str]:
     return ["sun_sundaresan_2011"]
 
 
-def run(args) -> int:
+def _case(material) -> dict:
+    """The case-file tables of the run: its material (a material point has no hopper)."""
+    from ..case import to_case
+    from ..domain import Hopper
+
+    return {"hopper": {}, "material": to_case(Hopper(), material)["material"]}
+
+
+def _check_outputs(args) -> None:
+    """The output files' names and places, before any work."""
     from pathlib import Path
 
-    from .. import point
+    from .._io import check_writable
 
     if args.out is not None and not args.out.endswith(".csv"):
         raise InputError(f"--out must end in .csv; got {args.out!r}")
     if args.plot is not None and Path(args.plot).suffix.lstrip(".") not in ("png", "pdf", "svg"):
         raise InputError(f"--plot must end in .png, .pdf or .svg; got {args.plot!r}")
-    from .._io import check_writable
-
     for target in (args.out, args.plot):
         if target is not None:
             check_writable(target)
-    res = point.simulate(
-        args.flow,
-        args.strain,
-        args.mu,
-        params_of(args),
-        nsd=not args.no_nsd,
-        Z0=args.Z0,
-        phi0=args.phi,
-        stiffness=args.stiffness,
-        diameter=args.diameter,
-        norm=args.norm,
-        n_out=args.points,
-    )
+
+
+def _write(args, res) -> None:
+    from pathlib import Path
+
     if args.out is not None:
         from .._io import write_text_atomic
 
@@ -88,38 +95,59 @@ def run(args) -> int:
 
         path = Path(args.plot)
         save_figure(plot_point(res), path.with_suffix(""), (path.suffix.lstrip("."),))
+
+
+def run(args) -> int:
+    from .. import point
+
+    _check_outputs(args)
+    _, material, _ = _options.domain_of(
+        args, defaults={"particle_diameter": 1.0}, required=("particle_friction",)
+    )
+    res = point.simulate(
+        args.flow,
+        args.strain,
+        material.mu,
+        params_of(args),
+        nsd=not args.no_nsd,
+        Z0=args.Z0,
+        phi0=material.solids_fraction,
+        stiffness=args.stiffness,
+        diameter=material.particle_diameter,
+        norm=args.norm,
+        n_out=args.points,
+    )
+    _write(args, res)
     inputs = {
         "flow": args.flow,
-        "mu": args.mu,
+        "mu": material.mu,
         "strain": args.strain,
         "nsd": not args.no_nsd,
         "norm": args.norm,
         "phi0": float(res.phi[0]),
         "Z0": float(res.Z[0]),
         "stiffness": args.stiffness,
-        "diameter": args.diameter,
+        "diameter": material.particle_diameter,
+        "case": _case(material),
     }
     final = res.final()
     if args.json:
         print_json({"inputs": inputs, "final": final})
         return 0
+    _print(args, material, final)
+    return 0
+
+
+FINAL = ("A_Shat", "Z", "phi", "eta", "mu_b", "p", "N1", "N2", "N1_over_p", "N2_over_p",
+         "stress_ratio")  # fmt: skip
+
+
+def _print(args, material, final) -> None:
     print(
-        f"{args.flow}, mu = {args.mu:g}, strain = {args.strain:g}, "
+        f"{args.flow}, mu = {material.mu:g}, strain = {args.strain:g}, "
         f"{'with' if not args.no_nsd else 'without'} NSD, norm {args.norm}"
     )
-    for key in (
-        "A_Shat",
-        "Z",
-        "phi",
-        "eta",
-        "mu_b",
-        "p",
-        "N1",
-        "N2",
-        "N1_over_p",
-        "N2_over_p",
-        "stress_ratio",
-    ):
+    for key in FINAL:
         print(f"  {key:<13}{final[key]: .6g}")
     print(
         "  A            "
@@ -127,4 +155,3 @@ def run(args) -> int:
             "\n", "\n" + " " * 15
         )
     )
-    return 0

@@ -45,10 +45,11 @@ def geometry_of(result: DEMResult):
 
 def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: float,
                   particle_diameter: float, mu: float, particle_density=None,
-                  rtol: float = 1e-9) -> None:  # fmt: skip
+                  wall_friction=None, rtol: float = 1e-9) -> None:  # fmt: skip
     """Refuse (InputError naming the input) a run that is not of this hopper and material:
     geometry, half-angle, outlet, particle diameter, friction and, when given, the
-    particle density; and a run without a measured rate."""
+    particle density and the wall friction (tan phi_w); and a run without a measured
+    rate."""
     p = run.inputs
     mine = {"geometry": geometry, "half-angle": alpha_deg, "outlet": outlet,
             "particle diameter": particle_diameter, "mu": mu}  # fmt: skip
@@ -56,6 +57,8 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
               "particle diameter": p.particle_diameter, "mu": p.mu}  # fmt: skip
     if particle_density is not None:
         mine["particle density"], theirs["particle density"] = particle_density, p.density
+    if wall_friction is not None:
+        mine["wall friction"], theirs["wall friction"] = wall_friction, p.mu_wall
     for key, a in mine.items():
         b = theirs[key]
         same = a == b if isinstance(a, str) else math.isclose(float(a), float(b), rel_tol=rtol)

@@ -152,7 +152,7 @@ def random_packing(p, rng, n=None, should_stop=None, max_rounds: int = 400) -> n
     if len(kept) < n:
         raise InputError(
             f"the packed fill placed only {len(kept)} of {n} particles; allowed: fewer "
-            "particles or a taller hopper (--height)"
+            "particles or a taller hopper (--wall-height)"
         )
     return kept
 
