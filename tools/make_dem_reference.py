@@ -1,6 +1,9 @@
 """Store finished DEM campaigns as the reference set shipped with hopperflow.
 
     python tools/make_dem_reference.py CAMPAIGN_DIR [CAMPAIGN_DIR ...]
+    python tools/make_dem_reference.py --name NAME CAMPAIGN_DIR
+
+(``--name``: the campaign's name in the index, default its directory's name.)
 
 Every finished case of each campaign (``hopperflow dem campaign ... --out CAMPAIGN_DIR``)
 is copied into ``src/hopperflow/validation/dem/<case>/`` as a run directory whose numbers
@@ -50,12 +53,12 @@ def command(inputs: dict) -> str:
     return " ".join(parts)
 
 
-def store(campaign_dir: Path, index: dict) -> None:
+def store(campaign_dir: Path, index: dict, name: str | None = None) -> None:
     from hopperflow.dem import load
 
     plan = json.loads((campaign_dir / "plan.json").read_text(encoding="utf-8"))
     summary = json.loads((campaign_dir / "campaign.json").read_text(encoding="utf-8"))
-    name = campaign_dir.name
+    name = name or campaign_dir.name
     done = [r for r in summary["cases"] if r["status"] == "done"]
     index["campaigns"] = [c for c in index["campaigns"] if c["name"] != name]
     index["campaigns"].append({
@@ -84,12 +87,17 @@ def store(campaign_dir: Path, index: dict) -> None:
 
 
 def main(argv) -> None:
+    name = None
+    if argv[:1] == ["--name"]:
+        if len(argv) != 3:
+            sys.exit("--name NAME takes one campaign directory")
+        name, argv = argv[1], argv[2:]
     if not argv:
         sys.exit(__doc__)
     path = ROOT / "index.json"
     index = json.loads(path.read_text()) if path.is_file() else {"campaigns": [], "runs": {}}
     for d in argv:
-        store(Path(d), index)
+        store(Path(d), index, name)
     path.write_text(json.dumps(index, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"{len(index['runs'])} reference runs in {ROOT}")
 
