@@ -36,6 +36,8 @@ class Comparison:
     left_out: dict[str, str] = field(default_factory=dict)
     hopper: Hopper | None = None
     material: Material | None = None
+    #: The DEM runs behind the rows ``dem``, ``dem-2``, ... (not in :meth:`to_dict`).
+    dem_runs: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {
@@ -91,6 +93,7 @@ def compare(
             raise InputError(f"unknown theory {n!r}; allowed: " + ", ".join(THEORIES))
     predictions: dict[str, Prediction] = {}
     left_out: dict[str, str] = {}
+    dem_runs: dict = {}
     for n in names:
         entry = THEORIES[n]
         if entry.opt_in and not (continuum and n == "continuum"):
@@ -100,6 +103,8 @@ def compare(
         for i, run in enumerate(runs or [None]):
             options = {"run": run} if "run" in entry.options else {}
             row = n if i == 0 else f"{n}-{i + 1}"
+            if run is not None:
+                dem_runs[row] = run
             why = entry.reason(hopper, material, **options)
             if why is None:
                 try:
@@ -108,7 +113,8 @@ def compare(
                 except NotApplicable as exc:
                     why = str(exc)
             left_out[row] = why
-    return Comparison(_inputs(hopper, material), predictions, left_out, hopper, material)
+    dem_runs = {k: v for k, v in dem_runs.items() if k in predictions}
+    return Comparison(_inputs(hopper, material), predictions, left_out, hopper, material, dem_runs)
 
 
 def _check(hopper: Hopper, material: Material) -> None:
@@ -208,17 +214,19 @@ def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
     return out
 
 
-def figure(curves: dict, mu_value: float, points=None):
+def figure(curves: dict, mu_value: float, points=None, *, k=None, geometry=None, title=None):
     """C against mu for every theory (the styles of its table entry), the compared mu
     marked; ``points`` are measured ``{label: (mu, C, C_err)}`` (DEM runs), with error
-    bars."""
+    bars. Every C is in one Beverloo form, ``k`` (named in the axis label and the legend's
+    title when given; ``geometry`` a cone or wedge for the form's size term); ``title``
+    heads the legend."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
 
     from .plotting import FIGURE_WIDTH, STYLE
 
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 3.1), layout="constrained")
         ax = fig.subplots()
         for name, C in curves.items():
             if name == "mu":
@@ -232,11 +240,75 @@ def figure(curves: dict, mu_value: float, points=None):
         if mu_value is not None:
             ax.axvline(mu_value, color="0.7", linewidth=0.6)
         ax.set_xlabel(r"particle friction coefficient $\mu$ [-]")
-        ax.set_ylabel(r"Beverloo coefficient $C$ [-]")
+        ax.set_ylabel(beverloo_label(k, geometry))
         ax.set_xlim(-0.02, 1.0)
         ax.set_ylim(0, None)
-        fig.legend(loc="outside upper center", ncol=2)
+        form = None if k is None else f"every C in Beverloo's form with k = {k:g}"
+        legend_title = "\n".join(t for t in (title, form) if t) or None
+        fig.legend(loc="outside upper center", ncol=2, title=legend_title,
+                   title_fontsize="small")  # fmt: skip
     return fig
+
+
+def beverloo_label(k=None, geometry=None) -> str:
+    """The axis label of C in Beverloo's form with ``k`` (its size term a cone's or a
+    wedge's), or the bare name where ``k`` is not given."""
+    if k is None:
+        return r"Beverloo coefficient $C$ [-]"
+    per_length = geometry is not None and geometry.per_length
+    size = r"L\,(B - k d)^{3/2}" if per_length else r"(D_o - k d)^{5/2}"
+    return rf"$C = W/(\rho_b\sqrt{{g}}\,{size})$, $k = {k:g}$ [-]"
+
+
+#: A DEM run is drawn on the curves only within this relative distance of their r1.
+R1_MATCH = 0.05
+
+
+def dem_points(cmp: Comparison) -> tuple[dict, list[str]]:
+    """``({label: (mu, C, C_err)}, notes)``: the DEM runs that the curves of ``cmp`` are
+    for (their r1 within :data:`R1_MATCH`, the same wall friction: the hopper's, smooth
+    where it gives none; the material is the compared one, checked with the rows), and
+    one note for each run left off the curves, saying why."""
+    h = cmp.hopper
+    wall = 0.0 if h is None or h.wall_friction is None else float(h.wall_friction)
+    r1 = cmp.inputs.get("r1")
+    points, notes = {}, []
+    for name, run in cmp.dem_runs.items():
+        t = cmp.theories[name]
+        label = f"{name.upper()} (N = {run.inputs.particles}, r1 = {_r1_text(run)})"
+        if run.r1_hat is None or r1 is None or abs(run.r1_hat - r1) > R1_MATCH * r1:
+            notes.append(
+                f"{name.upper()} not drawn: its free surface r1/r0 = {_r1_text(run)}, the "
+                f"curves' r1 = {r1:g} (`hopperflow dem compare` draws a run beside models at "
+                "its own r1)"
+            )
+        elif abs(run.inputs.mu_wall - wall) > 1e-9 * max(1.0, wall):
+            notes.append(f"{name.upper()} not drawn: its walls have tan φw = "
+                         f"{run.inputs.mu_wall:g}, the curves' {wall:g}")  # fmt: skip
+        else:
+            points[label] = (run.inputs.mu, t.C, t.C_err)
+    return points, notes
+
+
+def _r1_text(run) -> str:
+    return "not measured" if run.r1_hat is None else f"{run.r1_hat:.3g}"
+
+
+def caption(cmp: Comparison, notes=()) -> str:
+    """What the C-against-mu figure shows: mu, the hopper, tan phi_w, r1, the models and
+    the Beverloo form, and the DEM runs left off it."""
+    inp, h = cmp.inputs, cmp.hopper
+    wall = "smooth walls" if not inp.get("tan_phi_w") else f"tan φw = {inp['tan_phi_w']:g}"
+    models = ", ".join(n for n in cmp.theories if n.split("-")[0] != "dem" and
+                       cmp.theories[n].C is not None)  # fmt: skip
+    text = (
+        f"Beverloo coefficient against the particle friction for the {h.describe()}; "
+        f"μ = {_cell(inp['mu'], 'g')} marked; {wall} (the radial models smooth-walled, the "
+        f"rough-wall models at the hopper's tan φw); r1 = {_cell(inp['r1'], 'g')} at the "
+        f"wall; models: {models}; every C (theories and DEM) in Beverloo's form with "
+        f"k = {inp['k']:g}."
+    )
+    return " ".join([text, *notes])
 
 
 def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
@@ -250,11 +322,15 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
 
     out = output_dir(out)
     curves = C_against_mu(cmp)
-    points = {}
-    for name, t in cmp.theories.items():
-        if name.split("-")[0] == "dem":
-            points[name.upper()] = (cmp.inputs["mu"], t.C, t.C_err)
-    fig = figure(curves, cmp.inputs["mu"], points)
+    points, notes = dem_points(cmp)
+    text = caption(cmp, notes)
+    inp = cmp.inputs
+    tpw = inp.get("tan_phi_w") or 0.0
+    smooth = " (smooth)" if tpw == 0 else ""
+    title = (f"μ = {_cell(inp['mu'], 'g')}, {cmp.hopper.geometry.describe()}, "
+             f"tan φw = {tpw:g}{smooth}, r1 = {_cell(inp['r1'], 'g')} at the wall")  # fmt: skip
+    fig = figure(curves, inp["mu"], points, k=inp["k"], geometry=cmp.hopper.geometry,
+                 title=title)  # fmt: skip
     paths = save_figure(fig, out / "compare_C", formats)
     head = ("theory", "W [kg/s]", "C", "assumptions")
     rows = [(n, _cell(t.W, ".5g"), _cell(t.C, ".4f"), "; ".join(t.all_notes))
@@ -264,7 +340,7 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     md = ["# hopperflow comparison", "", inputs, "", "| " + " | ".join(head) + " |"]
     md += ["|" + "---|" * len(head)]
     md += ["| " + " | ".join(x.replace("|", "\\|") for x in r) + " |" for r in rows]
-    md += ["", "![C against mu](compare_C.png)", ""]
+    md += ["", "![C against mu](compare_C.png)", "", text, ""]
     paths.append(write_text_atomic(out / "compare.md", "\n".join(md) + "\n"))
     e = html.escape
     page = [
@@ -280,8 +356,7 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     page += [
         "</tbody></table>",
         f'<figure><img alt="C against mu" src="data:image/png;base64,{data}">',
-        "<figcaption>Beverloo coefficient of every theory against the particle friction "
-        "coefficient, for this hopper; the vertical line marks the compared mu.</figcaption>",
+        f"<figcaption>{e(text)}</figcaption>",
         "</figure></body></html>",
         "",
     ]
@@ -289,4 +364,4 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     return paths
 
 
-__all__ = ["THEORIES", "Comparison", "compare", "format_text"]
+__all__ = ["THEORIES", "Comparison", "caption", "compare", "dem_points", "format_text"]

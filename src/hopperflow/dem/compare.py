@@ -155,6 +155,7 @@ def _title(results) -> str:
             f"tan φw = {p.mu_wall:g}, {p.alpha_deg:g}° {p.geometry}, N = {p.particles}, "
             f"models at the run's r1/r0 = {r.r1_hat:.2f} (the paper's is 10)"
         )
+    lines.append("(C): every C in Beverloo's form with k = 0 (DEM and models alike)")
     return "\n".join(lines)
 
 
