@@ -331,12 +331,23 @@ def compare(args) -> int:
         )
         for k, v in row["C_models"].items():
             rel = (v - row["C_dem"]) / row["C_dem"]
-            print(f"  {k:<26} C = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
+            print(f"  {k:<26} C (k = 0) = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
+        if "Kz" in row:
+            print("  " + _kz_text(row["Kz"]))
         for n in row["notes"]:
             print(f"  note: {n}")
     if args.out is not None:
         print(f"wrote {args.out}")
     return 0
+
+
+def _kz_text(kz: dict) -> str:
+    """A wedge's Kz = sigma_yy/sigma_rr over the bulk, DEM beside the models."""
+    lo, hi = kz["r_over_r0"]
+    models = ", ".join(f"{k} {v:.3f}" for k, v in kz.items()
+                       if k not in ("dem", "dem_err", "r_over_r0") and v is not None)  # fmt: skip
+    return (f"Kz = sigma_yy/sigma_rr over r/r0 in [{lo:.2f}, {hi:.2f}]: DEM {kz['dem']:.3f} +- "
+            f"{kz['dem_err']:.2g}; {models}")  # fmt: skip
 
 
 def _compare_continuum(args, results, target) -> int:
