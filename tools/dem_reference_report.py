@@ -144,12 +144,17 @@ def figures(groups, out: Path) -> None:
     from hopperflow.dem.plots import fields_figure
 
     out.mkdir(parents=True, exist_ok=True)
-    pick = {}
-    for (geo, n, mu, wall), rs in groups.items():
-        if mu == 0.3 and wall == "same":
-            pick[(geo, n)] = rs[0]
-    cones = [r for (g, _), (_, r) in sorted(pick.items()) if g == "cone"]
-    wedges = [r for (g, _), (_, r) in sorted(pick.items()) if g == "wedge"]
+    # mu = 0.3, seed 1: the cones with smooth walls (the radial models' walls), short and
+    # tall; the wedge with smooth walls and with tan phi_w = mu
+    cones, wedges = [], []
+    for (geo, _n, mu, _wall), rs in groups.items():
+        name, run = rs[0]
+        if mu != 0.3:
+            continue
+        if geo == "cone" and run.inputs.mu_wall == 0:
+            cones.append(run)
+        elif geo == "wedge":
+            wedges.append(run)
     if cones:
         save_figure_to(cmp.figure(cones), out / "dem_reference_cones.png")
     if wedges:

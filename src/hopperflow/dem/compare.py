@@ -141,8 +141,7 @@ def figure(results, models=None, rough: bool = True):
         if len(panels) % 2:
             mosaic[f"p{len(panels)}"].set_visible(False)
         _C_panel(mosaic["c"], results, preds)
-        _legend(fig, mosaic, len(panels))
-        fig.suptitle(_title(results), fontsize=6)
+        _legend(fig, mosaic, len(panels), _title(results))
     return fig
 
 
@@ -202,14 +201,15 @@ def _profile_panel(ax, q, i, results, preds) -> None:
     ax.set_title(f"({'abcdef'[i]})", loc="left")
 
 
-def _legend(fig, mosaic, n) -> None:
+def _legend(fig, mosaic, n, title=None) -> None:
     handles, labs = {}, []
     for i in range(n):
         for h, lab in zip(*mosaic[f"p{i}"].get_legend_handles_labels(), strict=True):
             if lab not in handles:
                 handles[lab] = h
                 labs.append(lab)
-    fig.legend([handles[k] for k in labs], labs, loc="outside upper center", ncol=2)
+    fig.legend([handles[k] for k in labs], labs, loc="outside upper center", ncol=2,
+               title=title, title_fontsize=6)  # fmt: skip
 
 
 def _C_panel(ax, results, preds) -> None:
