@@ -16,8 +16,10 @@ def add_parser(sub) -> None:
     dsub = p.add_subparsers(
         dest="dem_command",
         parser_class=Parser,
-        metavar="{run,compare}",
-        help="run: simulate one hopper; compare: runs beside the models",
+        metavar="{run,compare,campaign,rerun,fields,reference}",
+        help="run: simulate one hopper; compare: runs beside the models; campaign: many "
+        "runs; rerun: a stored run's inputs again; fields: draw a run's field maps; "
+        "reference: the reference runs",
     )
     r = dsub.add_parser(
         "run",
@@ -45,7 +47,16 @@ def add_parser(sub) -> None:
                    help="run directory")  # fmt: skip
     r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_run_controls(r)
     r.set_defaults(run=run, references=references, command_path=["dem", "run"])
+    _add_compare_parser(dsub)
+    from . import dem_more
+
+    dem_more.add_parsers(dsub)
+    p.set_defaults(run=_no_subcommand, references=lambda a: [], dem_parser=p)
+
+
+def _add_compare_parser(dsub) -> None:
     c = dsub.add_parser(
         "compare",
         help="draw DEM runs beside the NSD, no-NSD, HGT and rough-wall predictions",
@@ -58,8 +69,37 @@ def add_parser(sub) -> None:
                    help="figure file (.png/.pdf/.svg)")  # fmt: skip
     c.add_argument("--no-rough", action="store_true", help="leave out the rough-wall models")
     c.add_argument("--json", action="store_true", help="print the C table as JSON")
+    c.add_argument(
+        "--continuum",
+        metavar="CDIR",
+        default=None,
+        help="a continuum solve of the same hopper: draw it beside the DEM run's field maps "
+        "(one DIR; with --out)",
+    )
     c.set_defaults(run=compare, references=compare_references)
-    p.set_defaults(run=_no_subcommand, references=lambda a: [], dem_parser=p)
+
+
+def _add_run_controls(r) -> None:
+    """The options of a long run: its fill, checkpoints and resuming."""
+    r.add_argument(
+        "--fill",
+        default="auto",
+        metavar="{auto,random,pack}",
+        help="how the hopper is filled (default auto: random up to 4000 particles, pack above)",
+    )
+    r.add_argument(
+        "--checkpoint-interval",
+        type=number,
+        default=None,
+        metavar="S",
+        help="simulated seconds between checkpoints (default a quarter of --time)",
+    )
+    r.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on with the interrupted run in DIR (the same command does it too); "
+        "refused if there is none",
+    )
 
 
 def _no_subcommand(args) -> int:
@@ -68,7 +108,10 @@ def _no_subcommand(args) -> int:
 
 
 def references(args) -> list[str]:
-    return ["lammps_2022", "johnson_1985", "beverloo_1961"]
+    refs = ["lammps_2022", "johnson_1985", "beverloo_1961"]
+    if getattr(args, "fill", "auto") != "random":  # the packed fill: random sequential addition
+        refs.append("widom_1966")
+    return refs
 
 
 def compare_references(args) -> list[str]:
@@ -106,12 +149,15 @@ def inputs_of(args):
         dest = flag.lstrip("-").replace("-", "_")
         if getattr(args, dest) is not None:
             numerics[FIELD.get(dest, dest)] = getattr(args, dest)
+    for dest in ("fill", "checkpoint_interval"):  # the run controls (_add_run_controls)
+        if getattr(args, dest, None) is not None:
+            numerics[dest] = getattr(args, dest)
     return DEMInputs.from_domain(hopper, material, **numerics), hopper, material, numerics
 
 
 def _hopper_rate(result, hopper) -> dict:
     """A wedge's rate per unit length and for the hopper's slot length, where it has one."""
-    if hopper.geometry.axisymmetric or result.W_per_length is None:
+    if hopper is None or hopper.geometry.axisymmetric or result.W_per_length is None:
         return {}
     out = {"W_per_length": result.W_per_length}
     if hopper.slot_length is not None:
@@ -127,6 +173,7 @@ class _Bar:
     rank 0 only under mpiexec)."""
 
     def __init__(self, total: float):
+        import os
         import shutil
 
         from tqdm import tqdm
@@ -134,7 +181,9 @@ class _Bar:
         from .._parallel import world_rank
 
         size = shutil.get_terminal_size()
+        position = os.environ.get("HOPPERFLOW_BAR_POSITION", "")  # under a campaign's bar
         self.bar = tqdm(
+            position=int(position) if position.isdigit() else None,
             total=round(total, 6),
             unit="s",
             unit_scale=False,
@@ -149,7 +198,12 @@ class _Bar:
         )
         self.done = 0.0
 
+    def phase(self, text: str) -> None:
+        self.bar.set_description_str(f"dem: {text}")
+
     def __call__(self, t, t_end, discharged):
+        if self.done == 0.0:
+            self.phase("discharging")
         self.bar.update(round(t - self.done, 9))
         self.done = t
         self.bar.set_postfix_str(f"{discharged} discharged", refresh=False)
@@ -159,33 +213,57 @@ class _Bar:
 
 
 def run(args) -> int:
+    inputs, hopper, material, numerics = inputs_of(args)
+    return execute(args, inputs, (hopper, material, numerics))
+
+
+def execute(args, inputs, domain=None) -> int:
+    """Run (or reuse, or resume) ``inputs`` into ``args.out`` and report it (``domain``:
+    the hopper, material and numerics the inputs were built from, where known)."""
     from .. import dem
     from .._parallel import world_rank
-    from ..dem._engine import lammps_module
 
-    inputs, hopper, material, numerics = inputs_of(args)
-    lammps_module()  # the missing extra is named before any work
     bar = _Bar(
         max(1, round(inputs.time / inputs.recycle_interval))
         * inputs.steps(inputs.recycle_interval)
         * inputs.dt
     )
+    if args.force and args.resume:
+        raise InputError("--force runs again from the start; --resume goes on: give one")
     try:
-        result = dem.run(inputs, args.out, reuse=not args.force, progress=bar)
+        result = dem.run(inputs, args.out, reuse=not args.force, progress=bar, resume=args.resume)
     finally:
         bar.close()
     if world_rank() != 0:
         return 0  # under mpiexec only rank 0 reports
-    extra = _hopper_rate(result, hopper)
+    hopper, material, numerics = domain if domain is not None else (None, None, None)
+    if result.reused:
+        print(f"hopperflow: {reuse_line(result, args.out)}", file=sys.stderr)
+    extra = _hopper_rate(result, hopper) if result.W is not None else {}
     if args.json:
         from ..case import to_case
 
         data = {**result.to_json(), **extra}
-        data["inputs"] = {**data["inputs"], "case": to_case(hopper, material, {"dem": numerics})}
+        if domain is not None:
+            case = to_case(hopper, material, {"dem": numerics})
+            data["inputs"] = {**data["inputs"], "case": case}
         print_json(data)
         return 0
     _print(result, extra.get("hopper"))
     return 0
+
+
+def reuse_line(result, out) -> str:
+    """What a reused run directory is, in one line (with the rank count asked for)."""
+    from .._parallel import world_size
+
+    then, now = result.timings.get("ranks"), world_size()
+    ranks = ""
+    if then is not None and then != now:
+        ranks = f"; it ran on {then} rank(s), here {now}: the rank count does not change the run"
+    return (
+        f"reused the finished run in {str(out)!r} (the same inputs; --force runs it again)" + ranks
+    )
 
 
 def _print(res, hopper_rate=None) -> None:
@@ -195,9 +273,12 @@ def _print(res, hopper_rate=None) -> None:
     )
     print(f"DEM: {where}, mu = {p.mu:g}, wall {p.mu_wall:g}, {p.particles} particles, {p.protocol}")
     unit = "kg/s" + (f" over the {p.slot:g} m periodic depth" if p.geometry == "wedge" else "")
-    a, b = res.steady_window_s
-    print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s "
-          f"({'steady' if res.steady else 'NOT steady'})")  # fmt: skip
+    if res.W is None:
+        print(f"no rate measured ({res.status})")
+    else:
+        a, b = res.steady_window_s
+        state = "steady" if res.steady else "NOT steady: see the note"
+        print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s ({state})")
     if hopper_rate is not None:
         line = f"  {hopper_rate['W_per_length']:.4g} kg/(s m)"
         if "W" in hopper_rate:
@@ -208,9 +289,11 @@ def _print(res, hopper_rate=None) -> None:
             f"C = {res.C:.4f} +- {res.C_err:.2g} (Beverloo, k = {p.beverloo_k:g}); "
             f"{res.C_no_annulus:.4f} with k = 0; rho_b = {res.bulk_density:.1f} kg/m^3"
         )
-    print(
-        f"free surface r1/r0 = {res.r1_hat:.3f}; profiles in {len(res.profiles['r_over_r0'])} bins"
-    )
+    bins = len(res.profiles.get("r_over_r0", ()))
+    if res.r1_hat is None:
+        print(f"free surface: not measured (see the note); profiles in {bins} bins")
+    else:
+        print(f"free surface r1/r0 = {res.r1_hat:.3f}; profiles in {bins} bins")
     t = res.timings
     if t.get("steps_per_s"):
         print(
@@ -219,33 +302,23 @@ def _print(res, hopper_rate=None) -> None:
         )
     for n in res.notes:
         print(f"note: {n}")
+    for h in res.history:
+        print(f"history: {h}")
 
 
 def compare(args) -> int:
     from .. import dem
     from ..dem import compare as C
+    from .dem_more import figure_target, save_figure_to
 
-    if args.out is not None:
-        from .._io import check_writable
-        from ..plotting import FORMATS
-
-        suffix = args.out.rsplit(".", 1)[-1].lower() if "." in args.out else ""
-        if suffix not in FORMATS:
-            raise InputError(
-                f"--out {args.out!r}: give a file ending in " + ", ".join("." + f for f in FORMATS)
-            )
-        check_writable(args.out)
+    target = figure_target(args.out) if args.out is not None else None
     results = [dem.load(d) for d in args.dirs]
+    if args.continuum is not None:
+        return _compare_continuum(args, results, target)
     rough = not args.no_rough
     rows = C.table(results, rough=rough)
-    if args.out is not None:
-        from pathlib import Path
-
-        from ..plotting import save_figure
-
-        fig = C.figure(results, rough=rough)
-        target = Path(args.out)
-        save_figure(fig, target.with_suffix(""), (target.suffix[1:].lower(),))
+    if target is not None:
+        save_figure_to(C.figure(results, rough=rough), target)
     if args.json:
         print_json({"runs": rows})
         return 0
@@ -258,9 +331,34 @@ def compare(args) -> int:
         )
         for k, v in row["C_models"].items():
             rel = (v - row["C_dem"]) / row["C_dem"]
-            print(f"  {k:<26} C = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
+            print(f"  {k:<26} C (k = 0) = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
+        if "Kz" in row:
+            print("  " + _kz_text(row["Kz"]))
         for n in row["notes"]:
             print(f"  note: {n}")
     if args.out is not None:
         print(f"wrote {args.out}")
+    return 0
+
+
+def _kz_text(kz: dict) -> str:
+    """A wedge's Kz = sigma_yy/sigma_rr over the bulk, DEM beside the models."""
+    lo, hi = kz["r_over_r0"]
+    models = ", ".join(f"{k} {v:.3f}" for k, v in kz.items()
+                       if k not in ("dem", "dem_err", "r_over_r0") and v is not None)  # fmt: skip
+    return (f"Kz = sigma_yy/sigma_rr over r/r0 in [{lo:.2f}, {hi:.2f}]: DEM {kz['dem']:.3f} +- "
+            f"{kz['dem_err']:.2g}; {models}")  # fmt: skip
+
+
+def _compare_continuum(args, results, target) -> int:
+    """One DEM run beside a continuum solve of the same hopper (a figure)."""
+    from ..continuum.result import load as load_continuum
+    from ..dem.plots import continuum_figure
+    from .dem_more import save_figure_to
+
+    if len(results) != 1 or target is None:
+        raise InputError("--continuum draws one DEM run beside it: give one DIR and --out FIG")
+    fig = continuum_figure(results[0], load_continuum(args.continuum))
+    save_figure_to(fig, target)
+    print(f"wrote {args.out}")
     return 0

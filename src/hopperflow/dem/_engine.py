@@ -21,6 +21,25 @@ EXTRA = 'pip install "hopperflow[dem]"'
 MPI_LIBRARY = "libmpi.so.12"
 
 
+def install_hint() -> str:
+    """The command that installs the dem extra for this hopperflow: from the package index,
+    or, for a hopperflow installed from a source checkout, from that checkout."""
+    import json
+    from urllib.parse import unquote, urlparse
+
+    try:
+        text = metadata.distribution("hopperflow").read_text("direct_url.json")
+        info = json.loads(text) if text else {}
+    except (metadata.PackageNotFoundError, ValueError):
+        info = {}
+    url = info.get("url", "")
+    if "dir_info" in info and url.startswith("file://"):
+        where = unquote(urlparse(url).path)
+        editable = "-e " if info["dir_info"].get("editable") else ""
+        return f'pip install {editable}"{where}[dem]" (hopperflow is installed from that checkout)'
+    return EXTRA
+
+
 def _candidate_dirs():
     yield Path(sys.prefix) / "lib"
     try:
@@ -47,15 +66,51 @@ def lammps_module():
     try:
         metadata.version("lammps")
     except metadata.PackageNotFoundError:
-        raise InputError(f"DEM needs LAMMPS, an optional extra: {EXTRA}") from None
+        raise InputError(f"DEM needs LAMMPS, an optional extra: {install_hint()}") from None
     _preload_mpi()
     try:
         import lammps
     except (ImportError, OSError) as exc:
         raise InputError(
-            f"LAMMPS is installed but does not load ({exc}); reinstall with {EXTRA}"
+            f"LAMMPS is installed but does not load ({exc}); reinstall with {install_hint()}"
         ) from None
     return lammps
+
+
+#: MPICH's handles (its ABI, fixed since MPICH 3.x): MPI_COMM_WORLD, MPI_DOUBLE, MPI_MAX.
+_MPICH_WORLD, _MPICH_DOUBLE, _MPICH_MAX = 0x44000000, 0x4C00080B, 0x58000001
+
+
+@cache
+def _allreduce():
+    """MPI_Allreduce of the MPI library LAMMPS runs on, where that is MPICH (None else)."""
+    lib = ctypes.CDLL(None)  # the process's symbols: libmpi was loaded RTLD_GLOBAL
+    try:
+        version = lib.MPI_Get_library_version
+        fn = lib.MPI_Allreduce
+    except AttributeError:
+        return None
+    buf, n = ctypes.create_string_buffer(8192), ctypes.c_int()
+    version(buf, ctypes.byref(n))
+    if not buf.value.startswith(b"MPICH"):
+        return None
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * 4
+    return fn
+
+
+def allreduce_max(values) -> list[float]:
+    """The elementwise maximum of ``values`` over the MPI ranks (called on every rank, as
+    any collective; needs MPICH, the dem extra's MPI)."""
+    fn = _allreduce()
+    if fn is None:
+        raise InputError(
+            "runs on more than one rank need MPICH (the dem extra's MPI); this MPI is not it"
+        )
+    n = len(values)
+    send, recv = (ctypes.c_double * n)(*values), (ctypes.c_double * n)()
+    if fn(send, recv, n, _MPICH_DOUBLE, _MPICH_MAX, _MPICH_WORLD) != 0:  # pragma: no cover
+        raise InputError("MPI_Allreduce failed")
+    return list(recv)
 
 
 def versions() -> dict:
