@@ -208,3 +208,15 @@ def test_no_field_names_the_largest_angle_that_has_one(monkeypatch):
     needle = r"no radial stress field .*largest half-angle with one is 37"
     with pytest.raises(InputError, match=needle):
         R.field(0.3, 45.0, 0.1, "nsd", "wedge")
+
+
+def test_the_field_figure_says_which_model_friction_and_wall_it_shows():
+    from hopperflow.plotting import rough_field_figure
+
+    cap = R.wall_friction_cap(0.3, "no-nsd", "wedge")
+    fields = [R.field(0.3, a, 0.5 * cap, "no-nsd", "wedge") for a in (15.0, 30.0)]
+    title = rough_field_figure(fields).get_suptitle()
+    assert "wedge: no-NSD" in title and r"$\mu$ = 0.3" in title
+    assert rf"$\tan\phi_w$ = {0.5 * cap:.3g}" in title and "gravity vertical" in title
+    mixed = [R.field(mu, 30.0, 0.1, "nsd", "cone") for mu in (0.3, 1.0)]
+    assert r"$\mu$ = 0.3, 1" in rough_field_figure(mixed).get_suptitle()

@@ -357,11 +357,30 @@ def rough_wall_figure(
     return fig
 
 
+def _rough_field_title(fields) -> str:
+    """'NSD model, mu = 0.3, tan(phi_w) = 0.2, ...' from the fields' own values."""
+
+    def values(of, fmt):
+        return ", ".join(dict.fromkeys(fmt(of(f)) for f in fields))
+
+    models = values(lambda f: "NSD" if f.table.nsd else "no-NSD", str)
+    geometries = values(lambda f: f.table.geometry.name, str)
+    mus = values(lambda f: f.table.mu, lambda v: f"{v:g}")
+    tans = values(lambda f: f.tan_phi_w, lambda v: f"{v:.3g}")
+    gravity = values(lambda f: f.gravity, str)
+    return (
+        f"rough-wall field, {geometries}: {models}, $\\mu$ = {mus}, "
+        f"$\\tan\\phi_w$ = {tans}\nradial (the same at every r), gravity {gravity}"
+    )
+
+
 def rough_field_figure(fields) -> Figure:
     """(a) the velocity ``F/<F>`` across the hopper and (b) the stress field ``Y(theta)``,
-    for a few rough-wall fields (e.g. several half-angles)."""
+    for a few rough-wall fields (e.g. several half-angles), titled with what they share
+    or differ in: the model, mu, tan(phi_w) and the gravity treatment."""
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.4), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
+        fig.suptitle(_rough_field_title(fields), fontsize="medium")
         a, b = fig.subplots(1, 2)
         colours = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00")
         for fld, colour in zip(fields, colours, strict=False):
