@@ -7,7 +7,8 @@ extra) and writes a run directory; :func:`hopperflow.dem.load` reads it back wit
 LAMMPS, and :func:`hopperflow.dem.compare.figure` draws the measured profiles and ``C``
 beside every model solved for the run's own ``mu``, hopper, measured ``r1`` and solids
 fraction — the figure of ``hopperflow dem compare``. This example draws a **stored**
-run, ``examples/data/dem_small`` (result.json, timeseries.csv, profiles.csv), made by::
+run, ``examples/data/dem_small`` (result.json, timeseries.csv, profiles.csv, fields.csv and
+the manifest hopperflow.json), made by::
 
     hopperflow dem run --mu 0.3 --alpha 30 --outlet-diameter 0.032 \\
         --particle-diameter 0.004 --particles 2000 --time 0.3 --out dem_small

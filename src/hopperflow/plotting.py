@@ -306,11 +306,15 @@ def rough_wall_figure(
     measured_C: float | None = BEVERLOO_C,
     dem=None,
     title: str | None = None,
+    *,
+    ylabel: str | None = None,
+    measured_label: str | None = None,
 ) -> Figure:
     """Beverloo's C against the wall friction coefficient: ``curves`` maps
     ``'<model> <method>'`` (model 'nsd' or 'no-nsd'; method 'perturbation' or 'slice') to C
     over ``tan_phi_w``; ``smooth`` maps the model to its smooth-wall C; Beverloo's measured
-    C and DEM points ``(tan_phi_w, C, C_err)`` are marked when given."""
+    C and DEM points ``(tan_phi_w, C, C_err)`` are marked when given. ``ylabel`` and
+    ``measured_label`` name the Beverloo form when every C is given in one form."""
     x = np.asarray(tan_phi_w, dtype=float)
     with rc_context(STYLE):
         fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
@@ -337,25 +341,46 @@ def rough_wall_figure(
                 color="0.3",
                 linewidth=0.8,
                 linestyle="-.",
-                label=rf"Beverloo $C \approx {measured_C:g}$",
+                label=measured_label or rf"Beverloo $C \approx {measured_C:g}$",
             )
         if dem:
             t, C, err = (np.asarray(v, dtype=float) for v in zip(*dem, strict=True))
             ax.errorbar(t, C, yerr=err, fmt="s", color="k", markersize=3, label="DEM")
         ax.set_xlabel(r"wall friction $\tan\phi_w$ [-]")
-        ax.set_ylabel(r"Beverloo coefficient $C$ (exact form) [-]")
+        ax.set_ylabel(ylabel or r"Beverloo coefficient $C$ (exact form) [-]")
         ax.set_ylim(0, None)
         ax.legend(loc="upper right")
         if title:
-            ax.set_title(title, loc="left")
+            import textwrap
+
+            ax.set_title("\n".join(textwrap.wrap(title, 95)), loc="left", fontsize=6)
     return fig
+
+
+def _rough_field_title(fields) -> str:
+    """'NSD model, mu = 0.3, tan(phi_w) = 0.2, ...' from the fields' own values."""
+
+    def values(of, fmt):
+        return ", ".join(dict.fromkeys(fmt(of(f)) for f in fields))
+
+    models = values(lambda f: "NSD" if f.table.nsd else "no-NSD", str)
+    geometries = values(lambda f: f.table.geometry.name, str)
+    mus = values(lambda f: f.table.mu, lambda v: f"{v:g}")
+    tans = values(lambda f: f.tan_phi_w, lambda v: f"{v:.3g}")
+    gravity = values(lambda f: f.gravity, str)
+    return (
+        f"rough-wall field, {geometries}: {models}, $\\mu$ = {mus}, "
+        f"$\\tan\\phi_w$ = {tans}\nradial (the same at every r), gravity {gravity}"
+    )
 
 
 def rough_field_figure(fields) -> Figure:
     """(a) the velocity ``F/<F>`` across the hopper and (b) the stress field ``Y(theta)``,
-    for a few rough-wall fields (e.g. several half-angles)."""
+    for a few rough-wall fields (e.g. several half-angles), titled with what they share
+    or differ in: the model, mu, tan(phi_w) and the gravity treatment."""
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.4), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.9), layout="constrained")
+        fig.suptitle(_rough_field_title(fields), fontsize="medium")
         a, b = fig.subplots(1, 2)
         colours = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00")
         for fld, colour in zip(fields, colours, strict=False):
