@@ -25,6 +25,7 @@ A comment just before the block says what it needs, in the README as
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -135,9 +136,16 @@ def _same(expected, actual, noise) -> bool:
         if isinstance(e, str) or isinstance(a, str):
             if e != a:
                 return False
-        elif abs(float(e[0]) - float(a[0])) > _tolerance(e[0], noise):
+        elif not _close(e[0], a[0], noise):
             return False
     return True
+
+
+def _close(shown: str, printed: str, noise: float) -> bool:
+    """Numbers beyond a float's range (``1e504``) match only as written."""
+    if not all(math.isfinite(float(x)) for x in (shown, printed)):
+        return shown.lower() == printed.lower()
+    return abs(float(shown) - float(printed)) <= _tolerance(shown, noise)
 
 
 PUNCTUATION = re.compile(r"([;,:()\[\]{}=])")

@@ -111,6 +111,7 @@ def test_the_matcher():
     assert m("... end", "anything at all end") and not m("... end", "end more")
     assert not m("nsd 1.8678", "nsd 1.8678 extra")
     assert m("mu = 0.3, r1 = 10, phi = 0.5949", "mu = 0.3, r1 = 10, phi = 0.59491")
+    assert m("(about 1e504 kg/s)", "(about 1e504 kg/s)") and not m("1e504", "1e503")
     assert console.output_matches(["a", "...", "z"], ["a", "b", "c", "z"]) is None
     assert console.output_matches(["a", "..."], ["a", "b"]) is None
     assert console.output_matches(["a"], ["a", "b"]) is not None
