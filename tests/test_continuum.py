@@ -4,6 +4,7 @@
 """
 
 import json
+import re
 import subprocess
 import sys
 
@@ -12,7 +13,7 @@ import pytest
 
 from hopperflow import InputError
 from hopperflow.cli import main
-from hopperflow.continuum import ContinuumInputs, available, well_posed_window
+from hopperflow.continuum import ContinuumInputs, available, install_hint, well_posed_window
 from hopperflow.continuum.result import ContinuumResult, axis_profiles, barker_q
 from hopperflow.materials.mu_i import JOP_2006_GLASS_BEADS as GB
 
@@ -45,11 +46,39 @@ def test_defaults_and_derived_numbers():
         ({"surcharge": -5.0}, "surcharge"),
         ({"eps": (0.1, 0.3)}, "decrease"),
         ({"geometry": "sphere"}, "geometry"),
+        ({"model": "bingham"}, "unknown model"),
+        ({"mu": 0.3}, "mu is an input of the microstructural model"),
+        ({"params": {"b1": 0.1}}, "params is an input of the microstructural model"),
+        ({"model": "nsd"}, "needs mu"),
+        ({"model": "nsd", "mu": -0.2}, "mu (particle friction coefficient) must be >= 0"),
+        ({"model": "nsd", "mu": 0.3, "mu_s": 0.4}, "mu_s is a mu(I) constant"),
+        ({"model": "nsd", "mu": 0.3, "params": {"q9": 1.0}}, "unknown material parameter"),
+        ({"model": "nsd", "mu": 0.3, "params": {"mu": 0.2}}, "cannot override mu"),
+        ({"model": "nsd", "mu": 0.3, "mesh_study": (1.0,)}, "distinct numbers in (1, 8]"),
+        ({"model": "nsd", "mu": 0.3, "mesh_study": (6.0,)}, "would not resolve the outlet"),
     ],
 )
 def test_bad_inputs_are_refused_with_the_reason(change, needle):
-    with pytest.raises(InputError, match=needle):
+    with pytest.raises(InputError, match=re.escape(needle)):
         ContinuumInputs(**{**BASE, **change})
+
+
+def test_the_microstructural_models_inputs():
+    from hopperflow import ExtrapolationWarning, sun_sundaresan_parameters
+    from hopperflow.continuum.inputs import EPS_FABRIC, EPS_MU_I
+
+    p = ContinuumInputs(**BASE, model="nsd", mu=0.3, params={"c3": 90})
+    assert p.nsd and p.mesh_study == (2.0,) and p.eps == EPS_FABRIC
+    assert p.h_outlet == pytest.approx(0.01 / 16)  # the fabric triples the unknowns
+    assert p.material() == sun_sundaresan_parameters(0.3, c3=90.0)
+    d = p.to_dict()
+    assert "mu_s" not in d and d["params"] == {"c3": 90.0} and d["model"] == "nsd"
+    assert ContinuumInputs.from_dict(d).to_dict() == d
+    mi = ContinuumInputs(**BASE)
+    assert mi.model == "mu-i" and mi.mesh_study == () and mi.eps == EPS_MU_I
+    assert mi.material() is None and mi.h_outlet == pytest.approx(0.01 / 24)
+    with pytest.warns(ExtrapolationWarning, match="outside the fitted range"):
+        ContinuumInputs(**BASE, model="no-nsd", mu=1.5)
 
 
 def test_a_few_grains_across_warn_that_the_continuum_means_little():
@@ -113,7 +142,148 @@ def test_without_the_extra_the_command_says_what_it_needs(capsys):
     code = main([*argv, "--particle-diameter", "0.001"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
-    assert "Python >= 3.12" in err and 'pip install "hopperflow[continuum]"' in err
+    assert "Python >= 3.12" in err and install_hint() in err
+
+
+class _Dist:
+    def __init__(self, text):
+        self.text = text
+
+    def read_text(self, name):
+        return self.text
+
+
+@pytest.mark.parametrize(
+    "direct_url, hint",
+    [
+        (None, 'pip install "hopperflow[continuum]"'),  # from the package index
+        ('{"url": "https://example.org/hopperflow-0.1.tar.gz", "archive_info": {}}',
+         'pip install "hopperflow[continuum]"'),
+        ('{"url": "file:///home/me/hopperflow", "dir_info": {"editable": true}}',
+         'pip install -e "/home/me/hopperflow[continuum]"'),
+        ('{"url": "file:///src/hf%20copy", "dir_info": {}}',
+         'pip install "/src/hf copy[continuum]"'),
+    ],
+)  # fmt: skip
+def test_the_install_hint_works_from_a_checkout_and_from_a_package(monkeypatch, direct_url, hint):
+    from importlib import metadata
+
+    from hopperflow.continuum import _engine
+
+    monkeypatch.setattr(metadata, "distribution", lambda name: _Dist(direct_url))
+    assert _engine.install_hint().startswith(hint)
+
+
+# ------------------------------------------------------------------ output directories
+ARGV = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05",
+        "--particle-diameter", "0.001"]  # fmt: skip
+
+
+def _refused(capsys, out, needle):
+    code = main([*ARGV, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_directory_of_a_users_files_is_refused_untouched(capsys, tmp_path):
+    (tmp_path / "thesis.tex").write_text("precious")
+    _refused(capsys, tmp_path, "holds files that are not a hopperflow continuum result")
+    assert [p.name for p in tmp_path.iterdir()] == ["thesis.tex"]
+    assert (tmp_path / "thesis.tex").read_text() == "precious"
+
+
+def test_a_dem_run_directory_is_refused_untouched(capsys, tmp_path):
+    for name in ("result.json", "timeseries.csv", "profiles.csv"):  # written before manifests
+        (tmp_path / name).write_text("{}" if name.endswith("json") else "t\n")
+    _refused(capsys, tmp_path, "holds a hopperflow dem-run result, not a continuum one")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "profiles.csv", "result.json", "timeseries.csv"
+    ]  # fmt: skip
+
+
+def test_an_impossible_out_is_refused_before_any_work(capsys, tmp_path):
+    (tmp_path / "f").write_text("x")
+    _refused(capsys, tmp_path / "f", "is a file")
+    _refused(capsys, tmp_path / "f" / "sub", "is a file, not a directory")
+    assert [p.name for p in tmp_path.iterdir()] == ["f"]
+
+
+def _result(**changes):
+    p = ContinuumInputs(**BASE)
+    res = ContinuumResult(
+        p, 0.2, 0.78, True, {"W": 0.21, "C": 0.79, "method": "x"}, 1e-16, None, 100, 20, 1,
+        [{"kind": "eps", "eps": 1.0, "eta_min": 0.01, "converged": True, "W": 0.2, "C": 0.78,
+          "newton_iterations": 4, "seconds": 0.1}],
+        {"r_hat": np.array([1.0, 2.0]), "K": np.array([2.0, 1.9])}, {"window": [0.01, 0.8]},
+        {"solve_s": 1.0}, {"dolfinx": "test"}, "converged",
+    )  # fmt: skip
+    data = res.to_json()
+    data.update(changes)
+    return data
+
+
+def test_an_earlier_continuum_result_is_recognised_without_a_manifest(tmp_path):
+    from hopperflow.continuum.run import claim
+
+    (tmp_path / "result.json").write_text(json.dumps(_result()))
+    (tmp_path / "fields.png").write_bytes(b"png")
+    c = claim(tmp_path)
+    assert c.holds["kind"] == "continuum"
+    assert c.holds["entries"] == ["result.json", "fields.png"]
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"W": -0.2}, "field W must be > 0"),
+        ({"W": float("nan")}, "field W must be finite"),
+        ({"C": "0.78"}, "field C must be a number"),
+        ({"converged": "yes"}, "field converged"),
+        ({"status": "eps not converged"}, "field status"),
+        ({"dofs": -1}, "field dofs"),
+        ({"axis_profiles": {"r_hat": [1.0, 2.0], "K": [2.0]}}, "columns of different lengths"),
+        ({"axis_profiles": {"r_hat": [1.0, "x"]}}, "field axis_profiles.r_hat[1]"),
+        ({"stages": [{"kind": "boil"}]}, "field stages[0].kind"),
+        ({"model": "nsd"}, "field model"),
+        ({"inputs": {"alpha_deg": 30.0}}, "field inputs are not valid"),
+        ({"rigid_fraction": {"fraction": 1.5}}, "field rigid_fraction.fraction"),
+    ],
+)
+def test_a_damaged_or_edited_result_is_refused_naming_the_field(tmp_path, change, field):
+    from hopperflow.continuum import load
+
+    (tmp_path / "result.json").write_text(json.dumps(_result(**change)))
+    with pytest.raises(InputError, match="damaged or was edited") as err:
+        load(tmp_path)
+    assert field in str(err.value) and str(tmp_path / "result.json") in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_a_missing_key_and_bad_json_are_refused(tmp_path):
+    from hopperflow.continuum import load
+
+    data = _result()
+    del data["stages"]
+    (tmp_path / "result.json").write_text(json.dumps(data))
+    with pytest.raises(InputError, match="field stages is missing"):
+        load(tmp_path)
+    (tmp_path / "result.json").write_text("{not json")
+    with pytest.raises(InputError, match="not a readable JSON file"):
+        load(tmp_path)
+    (tmp_path / "result.json").write_text(json.dumps(_result()))
+    assert load(tmp_path).W == 0.2
+
+
+def test_compare_without_the_extra_leaves_every_continuum_row_out_with_the_reason():
+    if available():
+        pytest.skip("the continuum extra is installed here")
+    from hopperflow.compare import compare
+
+    c = compare(0.3, 30, 0.001, 2500, "cone", 0.02, None, None, None, 4.0, None, 45.0, 1.5,
+                9.80665, None, None, True)  # fmt: skip
+    for name in ("continuum", "continuum-nsd", "continuum-no-nsd"):
+        assert name not in c.theories
+        assert install_hint() in c.left_out[name] and "partial" not in c.left_out[name]
 
 
 def test_bad_input_is_refused_even_without_the_extra(capsys, tmp_path):

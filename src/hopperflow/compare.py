@@ -40,8 +40,17 @@ THEORIES = (
     "rose-tanaka",
     "brown-richards",
     "continuum",
+    "continuum-nsd",
+    "continuum-no-nsd",
     "dem",
 )
+
+
+#: Rows that depend on mu but are solved at the compared mu only: drawn as points.
+POINT_ROWS = {
+    "continuum-nsd": "2-D continuum, with NSD",
+    "continuum-no-nsd": "2-D continuum, without NSD",
+}
 
 
 @dataclass(frozen=True)
@@ -134,11 +143,13 @@ def compare(
         with its C from its own measured bulk density; a run of another hopper or material
         is refused.
     continuum : bool
-        Add the 2-D mu(I) finite-element solve (:mod:`hopperflow.continuum`, the continuum
-        extra on Python >= 3.12) of this hopper, its walls' top at ``r1`` on the axis, no-slip
-        walls (Coulomb with ``tan_phi_w``), W at the default ``eta_min`` with the
-        extrapolation to 0 in the notes. A few seconds; left out with the reason when the
-        extra is missing.
+        Add the 2-D finite-element solves (:mod:`hopperflow.continuum`, the continuum extra
+        on Python >= 3.12) of this hopper -- ``continuum`` (mu(I)), ``continuum-nsd`` and
+        ``continuum-no-nsd`` (the microstructural model at ``mu``, its fabric transported
+        from an isotropic top) -- the walls' top rim at ``r1`` from the virtual apex,
+        no-slip walls (Coulomb with ``tan_phi_w``), W at the default ``eta_min`` with the
+        extrapolation to 0 in the notes; each row left out with its reason when its solve
+        does not converge or the extra is missing (:func:`hopperflow.continuum.theory_row`).
     """
     name = geometry if isinstance(geometry, str) else resolve_geometry(geometry).name
     geo = resolve_geometry(name, alpha_deg)
@@ -239,22 +250,8 @@ def compare(
         theories["brown-richards"] = Theory(
             W, W / scale, ("minimum energy, arch on the outlet, no empty annulus", *common)
         )
-    if not continuum:
-        left_out["continuum"] = "not asked for (--continuum: a 2-D finite-element solve)"
-    else:
-        from . import continuum as cont
-
-        if not cont.available():
-            left_out["continuum"] = (
-                'needs Python >= 3.12 and the continuum extra: pip install "hopperflow[continuum]"'
-            )
-        else:
-            try:
-                theories["continuum"] = _continuum_theory(
-                    geo, size, d, rho_p, phi, r0, r1, tan_phi_w, g, scale, k
-                )
-            except SolverError as exc:
-                left_out["continuum"] = f"the 2-D solve did not converge: {exc}"
+    _continuum_rows(continuum, theories, left_out, geo, size, d, rho_p, phi, mu, r1,
+                    tan_phi_w, g, scale, k)  # fmt: skip
     if not dem:
         left_out["dem"] = "no DEM run given (--dem DIR)"
     for i, run in enumerate(dem or ()):
@@ -284,32 +281,27 @@ def compare(
     return Comparison(inputs, ordered, left_out)
 
 
-def _continuum_theory(geo, size, d, rho_p, phi, r0, r1, tan_phi_w, g, scale, k) -> Theory:
-    import math
+def _continuum_rows(asked, theories, left_out, geo, size, d, rho_p, phi, mu, r1, tan_phi_w,
+                    g, scale, k) -> None:  # fmt: skip
+    """The continuum rows (mu(I), the microstructural model with and without NSD), or
+    each one's reason for being left out."""
+    from . import continuum as cont
+    from .continuum.rows import ROWS
 
-    from .continuum import ContinuumInputs, solve
-
-    height = r1 * r0 * math.cos(geo.alpha) - size / 2 / math.tan(geo.alpha)
-    wall = {"wall": "coulomb", "wall_friction": tan_phi_w} if tan_phi_w is not None else {}
-    res = solve(
-        ContinuumInputs(
-            alpha_deg=geo.half_angle_deg, outlet=size, height=height, particle_diameter=d,
-            geometry=geo.name, density=rho_p, phi=phi, g=g, **wall,
-        )
-    )  # fmt: skip
-    W = res.W * (geo.length if geo.per_length else 1.0)
-    ex = res.eta_min_extrapolated
-    notes = (
-        f"2-D mu(I) (Jop et al. 2006 glass beads), {'Coulomb' if wall else 'no-slip'} walls, "
-        f"top at r1 = {r1:g} on the axis (height {height:.4g} m)",
-        f"eta_min = {res.inputs.eta_min:g}; extrapolated to 0: C (k = 0 form) "
-        f"{ex['C']:.4f} against {res.C:.4f}"
-        if ex.get("C") is not None
-        else "no extrapolation",
-        f"{res.dofs} dofs; {res.status}",
-        f"rho_b = phi rho_p; C with k = {k:g}",
-    )
-    return Theory(float(W), float(W / scale), notes)
+    for name, model in ROWS.items():
+        if not asked:
+            left_out[name] = "not asked for (--continuum: a 2-D finite-element solve)"
+        elif not cont.available():
+            left_out[name] = f"needs Python >= 3.12 and the continuum extra: {cont.install_hint()}"
+        else:
+            try:
+                W, notes, _ = cont.theory_row(
+                    model, geo, size, d, rho_p, phi, mu=mu, r1=r1, g=g,
+                    wall_friction=tan_phi_w, length=geo.length if geo.per_length else None, k=k,
+                )  # fmt: skip
+                theories[name] = Theory(W, W / scale, notes)
+            except SolverError as exc:
+                left_out[name] = f"the 2-D solve did not converge: {exc}"
 
 
 def _dem_theory(run, mu, geo, size, d, scale_per_density, r1) -> Theory:
@@ -386,7 +378,7 @@ def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
     out = {"mu": mu}
     rough_mu = np.linspace(float(mu.min()), float(mu.max()), 6)  # a table (~0.4 s) each
     for name, t in cmp.theories.items():
-        if name.startswith("dem"):  # a measurement at one mu: a point, not a curve
+        if name.startswith("dem") or name in POINT_ROWS:  # at one mu: a point, not a curve
             continue
         if name in MODELS:
             out[name] = factor * np.asarray(flow_rate(mu, name, r1=inp["r1"], geometry=geo))
@@ -465,6 +457,8 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     for name, t in cmp.theories.items():
         if name.startswith("dem"):
             points[name.upper()] = (cmp.inputs["mu"], t.C, t.C_err)
+        elif name in POINT_ROWS:  # solved at the compared mu only
+            points[POINT_ROWS[name]] = (cmp.inputs["mu"], t.C, 0.0)
     fig = figure(curves, cmp.inputs["mu"], points)
     paths = save_figure(fig, out / "compare_C", formats)
     head = ("theory", "W [kg/s]", "C", "assumptions")

@@ -1,13 +1,18 @@
-"""``hopperflow continuum``: the 2-D steady mu(I) hopper on FEniCSx (the continuum extra)."""
+"""``hopperflow continuum``: the 2-D steady hopper on FEniCSx (the continuum extra), with
+mu(I) or the microstructural model (its fabric transported along the streamlines)."""
 
 from __future__ import annotations
 
 import sys
 
 from ..errors import InputError
-from ._common import number, outlet_of, print_json
+from ._common import add_params_option, number, outlet_of, params_of, print_json
 
-HELP = "the 2-D continuum hopper: steady mu(I) discharge on FEniCSx (Python >= 3.12 extra)"
+HELP = (
+    "the 2-D continuum hopper: steady mu(I) or microstructural-model discharge on FEniCSx "
+    "(Python >= 3.12 extra)"
+)
+MODELS = ("mu-i", "nsd", "no-nsd")
 
 
 def add_parser(sub) -> None:
@@ -38,16 +43,89 @@ def add_parser(sub) -> None:
         "--mesh-size",
         type=number,
         default=None,
-        help="element size at the outlet [m] (default: the outlet's half-width / 24)",
+        help="element size at the outlet [m] (default: the outlet's half-width / 24 for "
+        "mu(I), / 16 for nsd and no-nsd)",
     )
     p.add_argument("--out", metavar="DIR", default=None, help="write result, fields, figures")
     p.add_argument("--no-fields", action="store_true", help="with --out: no ParaView fields")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_model_options(p)
     p.set_defaults(run=run, references=references)
 
 
+def _add_model_options(p) -> None:
+    p.add_argument(
+        "--model",
+        default="mu-i",
+        metavar="{" + ",".join(MODELS) + "}",
+        help="rheology: mu(I) (default), or the microstructural model with (nsd) or "
+        "without (no-nsd) normal-stress differences",
+    )
+    p.add_argument(
+        "--mu",
+        type=number,
+        default=None,
+        help="particle friction coefficient of the microstructural model (required with "
+        "nsd and no-nsd; fits valid on [0, 1])",
+    )
+    add_params_option(p)
+    p.add_argument(
+        "--mesh-study",
+        default=None,
+        metavar="FACTORS",
+        help="coarsening factors at which the solve is repeated to report W's mesh "
+        "dependence, e.g. 2 or 2,4, or none (default: 2 for nsd and no-nsd, none for mu(I))",
+    )
+    p.add_argument(
+        "--dem",
+        metavar="DIR",
+        nargs="+",
+        default=None,
+        help="DEM run directories (dem run) of the same hopper, drawn beside the profiles",
+    )
+
+
 def references(args) -> list[str]:
-    return ["jop_2006", "staron_2012", "barker_2015", "dolfinx_2023"]
+    refs = ["jop_2006", "staron_2012", "barker_2015", "dolfinx_2023"]
+    if getattr(args, "model", "mu-i") != "mu-i":
+        refs = ["sun_sundaresan_2011", "sun_sundaresan_2012", *refs[1:]]
+    return refs
+
+
+def _mesh_study(text):
+    if text is None:
+        return None
+    if text.strip().lower() == "none":
+        return ()
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise InputError(
+            f"--mesh-study {text!r}: give coarsening factors like 2 or 2,4, or none"
+        ) from None
+
+
+def _model_inputs(args) -> dict:
+    """The model's own options, refused where the model does not take them."""
+    model = args.model
+    if model not in MODELS:
+        raise InputError(f"unknown model {model!r}; allowed: " + ", ".join(MODELS))
+    if model == "mu-i":
+        for flag, value in (("--mu", args.mu), ("--params", args.params)):
+            if value is not None:
+                raise InputError(
+                    f"{flag} belongs to the microstructural model (--model nsd or no-nsd); "
+                    "mu(I), the default model, takes its own constants"
+                )
+        return {"mesh_study": _mesh_study(args.mesh_study)}
+    if args.mu is None:
+        raise InputError(f"--model {model} needs --mu, the particle friction coefficient")
+    return {
+        "model": model,
+        "mu": args.mu,
+        "params": params_of(args),
+        "mesh_study": _mesh_study(args.mesh_study),
+    }
 
 
 def inputs_of(args):
@@ -66,20 +144,53 @@ def inputs_of(args):
         wall_friction=args.wall_friction,
         surcharge=args.surcharge,
         mesh_size=args.mesh_size,
+        **_model_inputs(args),
     )
+
+
+def dem_runs(args, inputs) -> tuple:
+    """The DEM runs of ``--dem``, read (and checked) before any work, of this hopper."""
+    if not args.dem:
+        return ()
+    from ..dem import load
+
+    runs = tuple(load(d) for d in args.dem)
+    for d, run in zip(args.dem, runs, strict=True):
+        p = run.inputs
+        mine = {"geometry": inputs.geometry, "half-angle": inputs.alpha_deg,
+                "outlet": inputs.outlet, "d": inputs.particle_diameter}  # fmt: skip
+        theirs = {"geometry": p.geometry, "half-angle": p.alpha_deg, "outlet": p.outlet,
+                  "d": p.particle_diameter}  # fmt: skip
+        if inputs.model != "mu-i":
+            mine["mu"], theirs["mu"] = inputs.mu, p.mu
+        for key, a in mine.items():
+            b = theirs[key]
+            same = a == b if isinstance(a, str) else abs(float(a) - float(b)) <= 1e-9 * abs(a)
+            if not same:
+                raise InputError(
+                    f"--dem {d!r} is a run of another hopper or material ({key} {b} against "
+                    f"{a} here); give runs of this hopper"
+                )
+    return runs
+
+
+STAGE_TEXT = {
+    "stokes": lambda st: "Stokes guess",
+    "friction": lambda st: f"friction, eps = {st.eps:g}",
+    "transport": lambda st: f"fabric alone, eps = {st.eps:g}",
+    "fabric": lambda st: f"fabric on, eps = {st.eps:g}",
+    "eps": lambda st: f"eps = {st.eps:g}",
+    "eta_min": lambda st: f"eta_min = {st.eta_min:g}",
+    "mesh_study": lambda st: f"mesh study, {st.eps:g} h",
+}
 
 
 def _stage_line(st) -> None:
     if not sys.stderr.isatty():
         return
-    what = {
-        "stokes": "Stokes guess",
-        "eps": f"eps = {st.eps:g}",
-        "eta_min": f"eta_min = {st.eta_min:g}",
-    }
     state = f"C = {st.C:.5f}" if st.converged else "no convergence"
     print(
-        f"continuum: {what[st.kind]:<18} {state}  "
+        f"continuum: {STAGE_TEXT[st.kind](st):<22} {state}  "
         f"({st.newton_iterations} Newton, {st.seconds:.2f} s)",
         file=sys.stderr,
     )
@@ -88,29 +199,34 @@ def _stage_line(st) -> None:
 def run(args) -> int:
     from .. import continuum
     from ..continuum._engine import modules
+    from ..continuum.run import claim
 
     inputs = inputs_of(args)
-    if args.out is not None:
-        from pathlib import Path
-
-        out = Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out {args.out!r} is a file; give a directory")
-        if not out.parent.is_dir():
-            raise InputError(f"the parent of --out {args.out!r} does not exist")
+    runs = dem_runs(args, inputs)
+    claimed = claim(args.out) if args.out is not None else None  # before any work
     modules()  # the missing extra or Python version is named before any work
-    res = continuum.solve(inputs, args.out, progress=_stage_line, fields=not args.no_fields)
+    from ..continuum.run import run as solve_and_write
+
+    res = solve_and_write(
+        inputs, claimed, progress=_stage_line, fields=not args.no_fields, dem=runs
+    )
     MPI = modules()[4]
     if MPI.COMM_WORLD.rank != 0:
         return 0  # under mpiexec only rank 0 reports
     if args.json:
         print_json(res.to_json())
         return 0
+    _print_summary(res, args, continuum)
+    return 0
+
+
+def _print_summary(res, args, continuum) -> None:
     P = res.inputs
     unit = "kg/(s m)" if P.geometry == "wedge" else "kg/s"
     ex = res.eta_min_extrapolated
+    model = "mu(I)" if P.model == "mu-i" else f"{P.model} (mu = {P.mu:g})"
     print(
-        f"continuum mu(I): {P.alpha_deg:g}-degree {P.geometry}, outlet {P.outlet:g} m, "
+        f"continuum {model}: {P.alpha_deg:g}-degree {P.geometry}, outlet {P.outlet:g} m, "
         f"height {P.height:g} m, d = {P.particle_diameter:g} m, {P.wall} walls"
     )
     print(f"W = {res.W:.5g} {unit}, C = {res.C:.4f} at eta_min = {P.eta_min:g} ({res.status})")
@@ -127,8 +243,17 @@ def run(args) -> int:
             f"mu(I) ill-posed outside I in [{lo:.3g}, {hi:.3g}]: {100 * ill['below']:.0f} % of the "
             f"hopper below, {100 * ill['above']:.0f} % above"
         )
+    if res.rigid_fraction is not None:
+        rf = res.rigid_fraction
+        print(
+            f"near-rigid (|D| < eps/2 = {rf['strain_rate_below_per_s']:.3g} 1/s, the fabric's "
+            f"isotropic stand-in): {100 * rf['fraction']:.2f} % of the hopper"
+        )
+    for row in res.mesh_study:
+        W = f"W = {row['W']:.5g} {unit}, C = {row['C']:.4f}" if row["W"] is not None else "no W"
+        state = "" if row["converged"] else " (not converged)"
+        print(f"mesh study: h = {row['mesh_size']:.3g} m, {row['dofs']} dofs: {W}{state}")
     for n in res.notes:
         print(f"note: {n}")
     if args.out is not None:
         print(f"wrote {args.out}")
-    return 0

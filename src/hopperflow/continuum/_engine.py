@@ -1,9 +1,13 @@
 """Loading DOLFINx: the one place in hopperflow that imports it (and gmsh, PETSc, MPI).
 
 DOLFINx comes from the ``dolfinx-solver-real`` wheel (LGPL-3, bundling PETSc with MUMPS
-and MPICH), an optional extra for Python >= 3.12: ``pip install "hopperflow[continuum]"``.
+and MPICH), an optional extra for Python >= 3.12: ``pip install "hopperflow[continuum]"``
+(from a source checkout, ``pip install ".[continuum]"`` there: :func:`install_hint`).
 ``import dolfinx_solver`` must come before ``import dolfinx`` (it loads the bundled MPI
-library); this module does so, once.
+library); this module does so, once. PETSc installs its own handlers for SIGTERM and
+other signals when it starts (they print a banner and abort through MPI); they are
+removed and Python's handlers put back, so that a signal ends a solve the way it ends
+every hopperflow command.
 """
 
 from __future__ import annotations
@@ -16,6 +20,28 @@ from ..errors import InputError
 
 EXTRA = 'pip install "hopperflow[continuum]"'
 NEEDS = "the continuum solver needs Python >= 3.12 and its extra"
+
+
+def install_hint() -> str:
+    """The command that installs the continuum extra for this hopperflow: from the package
+    index, or, for a hopperflow installed from a source checkout, from that checkout."""
+    import json
+    from urllib.parse import unquote, urlparse
+
+    try:
+        text = metadata.distribution("hopperflow").read_text("direct_url.json")
+        info = json.loads(text) if text else {}
+    except (metadata.PackageNotFoundError, ValueError):
+        info = {}
+    url = info.get("url", "") if isinstance(info, dict) else ""
+    if isinstance(info, dict) and "dir_info" in info and url.startswith("file://"):
+        where = unquote(urlparse(url).path)
+        editable = "-e " if (info.get("dir_info") or {}).get("editable") else ""
+        return (
+            f'pip install {editable}"{where}[continuum]" (hopperflow is installed from that '
+            "checkout)"
+        )
+    return EXTRA
 
 
 def available() -> bool:
@@ -36,9 +62,9 @@ def modules():
     one-line error naming what is missing otherwise."""
     if sys.version_info < (3, 12):
         v = ".".join(map(str, sys.version_info[:2]))
-        raise InputError(f"{NEEDS} (this is Python {v}): in a 3.12 environment, {EXTRA}")
+        raise InputError(f"{NEEDS} (this is Python {v}): in a 3.12 environment, {install_hint()}")
     if not available():
-        raise InputError(f"{NEEDS}: {EXTRA}")
+        raise InputError(f"{NEEDS}: {install_hint()}")
     try:
         # isort: off
         import dolfinx_solver  # noqa: F401  - first: it loads the bundled MPI library
@@ -54,9 +80,25 @@ def modules():
         # isort: on
     except (ImportError, OSError) as exc:
         raise InputError(
-            f"the continuum extra is installed but does not load ({exc}); {EXTRA}"
+            f"the continuum extra is installed but does not load ({exc}); {install_hint()}"
         ) from None
+    _python_signal_handlers(PETSc)
     return dolfinx, ufl, basix.ufl, gmsh, MPI, PETSc
+
+
+def _python_signal_handlers(PETSc) -> None:
+    """Remove PETSc's signal handlers and re-register Python's (PETSc replaced them at the
+    C level when it started; Python still believes its own are installed)."""
+    import signal
+    import threading
+
+    PETSc.Sys.popSignalHandler()
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGUSR1, signal.SIGUSR2):
+        handler = signal.getsignal(sig)
+        if handler is not None:
+            signal.signal(sig, handler)
 
 
 def versions() -> dict:

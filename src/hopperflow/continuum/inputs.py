@@ -19,6 +19,17 @@ MIN_OUTLET_GRAINS = 5.0
 WARN_OUTLET_GRAINS = 10.0
 #: At least this many elements across the outlet's half-width.
 MIN_ELEMENTS_ACROSS = 4.0
+#: The eps stages of mu(I) (units of sqrt(g / R), on the shear rate |gamma| = 2|D|).
+EPS_MU_I = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
+#: The eps stages of the microstructural model: halvings at the end, where a rate-
+#: independent stress makes Newton's steps short (shear layers thin as eps falls).
+EPS_FABRIC = (1.0, 0.3, 0.1, 0.03, 0.01, 0.005, 0.0025, 0.00125)
+#: The rheologies: mu(I), and the microstructural model with and without NSD.
+MODELS = ("mu-i", "nsd", "no-nsd")
+#: Elements across the outlet's half-width by default, by model.
+DEFAULT_ELEMENTS_ACROSS = {"mu-i": 24, "nsd": 16, "no-nsd": 16}
+#: The coarsening factors of the mesh study of the microstructural model (W at h and 2h).
+DEFAULT_MESH_STUDY = (2.0,)
 
 
 def _pos(name, value, unit=""):
@@ -27,7 +38,7 @@ def _pos(name, value, unit=""):
 
 @dataclass(frozen=True)
 class ContinuumInputs(HopperShape):
-    """One hopper for the steady mu(I) solver.
+    """One hopper for the steady continuum solver.
 
     ``outlet`` is the outlet diameter of a cone or the slot width of a wedge [m];
     ``height`` the height of the walls above the outlet [m]; ``phi`` the (uniform) solids
@@ -38,8 +49,17 @@ class ContinuumInputs(HopperShape):
     reached at the end (in units of ``rho_b sqrt(g R) R``, ``R`` the outlet half-width),
     starting the continuation at ``eta_min_start``; ``eps`` the regularisation stages of
     the strain rate (in units of ``sqrt(g / R)``), stopped once ``W`` changes by less
-    than ``rtol`` from one stage to the next. ``half_domain=False`` solves a wedge on its
-    whole cross-section, without the symmetry line (a check of the symmetry).
+    than ``rtol`` from one stage to the next (default :data:`EPS_MU_I`, or
+    :data:`EPS_FABRIC` for the microstructural model). ``half_domain=False`` solves a wedge
+    on its whole cross-section, without the symmetry line (a check of the symmetry).
+
+    ``model`` is the rheology: ``'mu-i'`` (Jop et al. 2006, constants ``mu_s``, ``mu_2``,
+    ``I0``), or the microstructural model of Sun & Sundaresan (2011) with (``'nsd'``) or
+    without (``'no-nsd'``) its normal-stress differences, at the particle friction ``mu``
+    (the cited fits; :func:`~hopperflow.sun_sundaresan_parameters` warns outside [0, 1])
+    with ``params`` overrides (a mapping of constant names to values). ``mesh_study``
+    lists coarsening factors of the mesh at which the solve is repeated to report W's mesh
+    dependence (default ``(2,)`` for the microstructural model, none for mu(I)).
     """
 
     alpha_deg: float
@@ -57,12 +77,16 @@ class ContinuumInputs(HopperShape):
     mu_s: float = JOP_2006_GLASS_BEADS.mu_s
     mu_2: float = JOP_2006_GLASS_BEADS.mu_2
     I0: float = JOP_2006_GLASS_BEADS.I0
-    eps: tuple = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
+    eps: tuple | None = None
     rtol: float = 1e-3
     eta_min_start: float = 1e-2
     eta_min: float = 1.25e-3
     g: float = G_STANDARD
     half_domain: bool = True
+    model: str = "mu-i"
+    mu: float | None = None
+    params: dict | None = None
+    mesh_study: tuple | None = None
 
     def __post_init__(self):
         self._geometry_name()  # a Cone or Wedge: its name, the same angle
@@ -132,7 +156,7 @@ class ContinuumInputs(HopperShape):
             )
         if not 1 <= self.mesh_growth <= 50:
             raise InputError(f"mesh growth must lie in [1, 50]; got {self.mesh_growth:g}")
-        eps = tuple(float(e) for e in self.eps)
+        eps = tuple(float(e) for e in (default_eps(self) if self.eps is None else self.eps))
         if not eps or any(not (math.isfinite(e) and e > 0) for e in eps):
             raise InputError("eps stages must be positive numbers")
         if any(b >= a for a, b in itertools.pairwise(eps)):
@@ -143,11 +167,73 @@ class ContinuumInputs(HopperShape):
         e0, e1 = _pos("eta_min_start", self.eta_min_start), _pos("eta_min", self.eta_min)
         if e1 > e0:
             raise InputError("eta_min must not exceed eta_min_start")
+        self._check_model()
+
+    def _check_model(self) -> None:
+        """The rheology: ``model`` and its own inputs (``mu``, ``params`` for the
+        microstructural model; ``mu_s``, ``mu_2``, ``I0`` for mu(I)), and the mesh study."""
+        if self.model not in MODELS:
+            raise InputError(f"unknown model {self.model!r}; allowed: " + ", ".join(MODELS))
+        defaults = {f.name: f.default for f in fields(self)}
+        if self.model == "mu-i":
+            for name in ("mu", "params"):
+                if getattr(self, name) is not None:
+                    raise InputError(
+                        f"{name} is an input of the microstructural model (--model nsd or "
+                        "no-nsd); mu(I) takes its own constants (mu_s, mu_2, I0)"
+                    )
+        else:
+            changed = [n for n in ("mu_s", "mu_2", "I0") if getattr(self, n) != defaults[n]]
+            if changed:
+                raise InputError(
+                    f"{changed[0]} is a mu(I) constant; the {self.model} model takes mu (and "
+                    "params overrides) instead"
+                )
+            if self.mu is None:
+                raise InputError(f"the {self.model} model needs mu (--mu), the particle friction")
+            object.__setattr__(self, "mu", float(self.mu))
+            params = self.material()  # warns outside [0, 1], refuses bad overrides
+            object.__setattr__(self, "params", _overrides_of(self.params, params))
+        study = self.mesh_study
+        if study is None:
+            study = () if self.model == "mu-i" else DEFAULT_MESH_STUDY
+        try:
+            study = tuple(float(f) for f in study)
+        except (TypeError, ValueError):
+            raise InputError("mesh_study must be a list of coarsening factors (> 1)") from None
+        bad = any(not (math.isfinite(f) and 1 < f <= 8) for f in study)
+        if bad or len(set(study)) < len(study):
+            raise InputError("mesh_study factors must be distinct numbers in (1, 8]")
+        for f in study:
+            if self.h_outlet * f > self.half / MIN_ELEMENTS_ACROSS:
+                raise InputError(
+                    f"the mesh study's coarsest mesh (h = {self.h_outlet * f:.3g} m, {f:g}x the "
+                    f"mesh size) would not resolve the outlet: allowed factors <= "
+                    f"{self.half / MIN_ELEMENTS_ACROSS / self.h_outlet:.3g}"
+                )
+        object.__setattr__(self, "mesh_study", study)
+
+    def material(self):
+        """The constants of the microstructural model at ``mu`` with the ``params``
+        overrides (:class:`~hopperflow.materials.sun_sundaresan.SunSundaresanParameters`);
+        None for mu(I)."""
+        if self.model == "mu-i":
+            return None
+        from ..materials.sun_sundaresan import resolve_parameters
+
+        return resolve_parameters(self.mu, self.params)
+
+    @property
+    def nsd(self) -> bool:
+        return self.model == "nsd"
 
     @property
     def h_outlet(self) -> float:
+        """The element size at the outlet [m] (the default: the outlet's half-width over
+        24 for mu(I), over 16 for the microstructural model, whose fabric triples the
+        unknowns)."""
         if self.mesh_size is None:
-            return self.half / 24
+            return self.half / DEFAULT_ELEMENTS_ACROSS.get(self.model, 24)
         return _pos("mesh size", self.mesh_size, " m")
 
     @property
@@ -158,6 +244,10 @@ class ContinuumInputs(HopperShape):
         d = {f.name: getattr(self, f.name) for f in fields(self)}
         d["eps"] = list(self.eps)
         d["mesh_size"] = self.h_outlet
+        d["mesh_study"] = list(self.mesh_study)
+        if self.model != "mu-i":  # not this model's inputs
+            for name in ("mu_s", "mu_2", "I0"):
+                del d[name]
         return d
 
     @classmethod
@@ -167,6 +257,23 @@ class ContinuumInputs(HopperShape):
         if unknown:
             raise InputError("unknown continuum inputs: " + ", ".join(sorted(unknown)))
         d = dict(d)
-        if "eps" in d:
-            d["eps"] = tuple(d["eps"])
+        for name in ("eps", "mesh_study"):
+            if isinstance(d.get(name), list):
+                d[name] = tuple(d[name])
         return cls(**d)
+
+
+def default_eps(inputs) -> tuple:
+    """The eps stages of the inputs' model (``eps=None``)."""
+    return EPS_MU_I if getattr(inputs, "model", "mu-i") == "mu-i" else EPS_FABRIC
+
+
+def _overrides_of(given, params) -> dict | None:
+    """The overrides as a plain dict of floats (None for none), for to_dict/from_dict."""
+    if given is None:
+        return None
+    from ..materials.sun_sundaresan import SunSundaresanParameters
+
+    if isinstance(given, SunSundaresanParameters):
+        return {k: float(v) for k, v in given.as_dict().items() if k != "mu"}
+    return {k: float(getattr(params, k)) for k in dict(given)}

@@ -70,6 +70,13 @@ class ContinuumResult:
     versions: dict
     status: str
     notes: list = field(default_factory=list)
+    rigid_fraction: dict | None = None
+    mesh_study: list = field(default_factory=list)
+    radial_models: dict = field(default_factory=dict)
+
+    @property
+    def model(self) -> str:
+        return self.inputs.model
 
     @property
     def W_per_length(self):
@@ -96,10 +103,17 @@ class ContinuumResult:
             "versions": self.versions,
             "status": self.status,
             "notes": list(self.notes),
+            "model": self.inputs.model,
+            "rigid_fraction": self.rigid_fraction,
+            "mesh_study": [dict(row) for row in self.mesh_study],
+            "radial_models": {
+                name: {k: _plain(v) for k, v in m.items()} for name, m in self.radial_models.items()
+            },
         }
 
     @classmethod
     def from_json(cls, data: dict) -> ContinuumResult:
+        """A result from its JSON, unchecked (:func:`load` checks a stored one first)."""
         return cls(
             inputs=ContinuumInputs.from_dict(data["inputs"]),
             W=data["W"],
@@ -118,18 +132,60 @@ class ContinuumResult:
             versions=data["versions"],
             status=data["status"],
             notes=data.get("notes", []),
+            rigid_fraction=data.get("rigid_fraction"),
+            mesh_study=list(data.get("mesh_study") or []),
+            radial_models={
+                name: {
+                    k: (np.asarray(v, dtype=float) if isinstance(v, list) else v)
+                    for k, v in m.items()
+                }
+                for name, m in (data.get("radial_models") or {}).items()
+            },
         )
 
 
+def _plain(v):
+    return [float(x) for x in v] if isinstance(v, np.ndarray) else v
+
+
+#: The kind of result directory (:mod:`hopperflow._resultdir`).
+KIND = "continuum"
+#: The entries a continuum output directory may hold.
+ENTRIES = ("result.json", "axis_profiles.csv", "axis_profiles.png", "fields.png", "fields.bp")
+#: The keys that make a ``result.json`` a continuum result (written before manifests).
+_SIGNATURE = ("inputs", "W", "C", "converged", "eta_min_extrapolated", "stages", "axis_profiles")
+_DEM_FILES = ("result.json", "timeseries.csv", "profiles.csv")
+
+
+def legacy(directory) -> dict | None:
+    """The manifest a result directory written before manifests would have had: a
+    continuum result (``result.json`` with the continuum keys), or a DEM run directory
+    (refused by a continuum claim as a result of another kind)."""
+    d = Path(directory)
+    if all((d / f).is_file() for f in _DEM_FILES):
+        return {"kind": "dem-run", "complete": None, "entries": list(_DEM_FILES)}
+    try:
+        data = json.loads((d / "result.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if isinstance(data, dict) and all(k in data for k in _SIGNATURE):
+        return {"kind": KIND, "complete": None, "entries": [e for e in ENTRIES if (d / e).exists()]}
+    return None
+
+
 def load(directory) -> ContinuumResult:
-    """Read ``result.json`` of a continuum output directory."""
+    """Read ``result.json`` of a continuum output directory, checked (a damaged or edited
+    file is refused naming the file and the field)."""
+    from .validate import check_result
+
     path = Path(directory) / "result.json"
     if not path.is_file():
         raise InputError(f"{str(directory)!r} holds no continuum result (no result.json)")
     try:
-        return ContinuumResult.from_json(json.loads(path.read_text(encoding="utf-8")))
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"cannot read {str(path)!r}: {exc}") from None
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{str(path)!r} is not a readable JSON file ({exc})") from None
+    return check_result(data, path)
 
 
 def axis_profiles(samples: dict, z, inputs: ContinuumInputs) -> dict:
@@ -161,68 +217,172 @@ def axis_profiles(samples: dict, z, inputs: ContinuumInputs) -> dict:
         "u_z": samples["uz"][ok],
         "p": samples["p"][ok],
     }
+    if "A_zz" in samples:  # the microstructural model: its fabric and friction on the axis
+        prof["A_rr"] = samples["A_zz"][ok]
+        prof["A_33"] = samples["A_33"][ok]
+        prof["A_S"] = samples["A_S"][ok]
+        prof["eta"] = samples["eta"][ok]
     return prof
 
 
+def profiles_csv(prof: dict) -> str:
+    """The axis profiles as CSV (one column each, full precision)."""
+    names = list(prof)
+    rows = [",".join(names)]
+    rows += [",".join(repr(float(prof[n][i])) for n in names) for i in range(len(prof[names[0]]))]
+    return "\n".join(rows) + "\n"
+
+
+def _mirror(v):
+    return np.concatenate([v[:, :0:-1], v], axis=1)  # the half domain and its mirror
+
+
+def _inertial_number_norm(full, window):
+    """A log scale for I: a decade either side of the well-posed window (the colour bar's
+    arrows carry the rest), not the thin free-surface and free-fall layers where I grows
+    without bound as p -> 0; without a window, the 5th to 95th percentiles."""
+    from matplotlib import colors
+
+    if window is not None:
+        return colors.LogNorm(vmin=window[0] / 10, vmax=window[1] * 10)
+    pos = full[np.isfinite(full) & (full > 0)]
+    if not pos.size:
+        return None
+    lo, hi = np.percentile(pos, [5, 95])
+    return colors.LogNorm(vmin=lo, vmax=max(hi, 2 * lo))
+
+
 def fields_figure(grid: dict, inputs: ContinuumInputs):
-    """Speed, pressure and inertial number over the hopper (mirrored about the axis)."""
-    from matplotlib import colors, rc_context
+    """Speed, pressure and, for mu(I), the inertial number with its well-posed window
+    (Barker et al. 2015) outlined; for the microstructural model, the fabric's ``A:S_hat``
+    with the near-rigid zone (``|D| < eps/2``) outlined and the major principal stress
+    direction on the pressure panel. Mirrored about the axis."""
+    from matplotlib import rc_context
     from matplotlib.figure import Figure
 
     from ..plotting import FIGURE_WIDTH, STYLE
 
     X, Z = grid["x"], grid["z"]
     extent = [-X.max() * 1e3, X.max() * 1e3, Z.min() * 1e3, Z.max() * 1e3]
-    panels = (
-        ("speed", "speed |u| [m/s]", None),
-        ("p", "pressure p [Pa]", None),
-        ("I", "inertial number I [-]", "log"),
-    )
+    fabric = inputs.model != "mu-i"
+    third = ("A_S", r"fabric $A:\hat S$ [-]") if fabric else ("I", "inertial number I [-]")
+    window = None if fabric else well_posed_window(inputs.mu_s, inputs.mu_2, inputs.I0)
+    panels = (("speed", "speed |u| [m/s]"), ("p", "pressure p [Pa]"), third)
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.6), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.7), layout="constrained")
         axes = fig.subplots(1, 3, sharey=True)
-        for ax, (name, label, scale) in zip(axes, panels, strict=True):
-            v = grid[name]
-            full = np.concatenate([v[:, :0:-1], v], axis=1)  # mirror the half domain
-            kw = {}
-            if scale == "log":
-                pos = full[np.isfinite(full) & (full > 0)]
-                if pos.size:
-                    kw["norm"] = colors.LogNorm(vmin=max(pos.min(), 1e-4), vmax=pos.max())
+        for ax, (name, label) in zip(axes, panels, strict=True):
+            full = _mirror(grid[name])
+            kw, extend = {}, "neither"
+            if name == "I":
+                norm = _inertial_number_norm(full, window)
+                kw = {"norm": norm} if norm is not None else {}
+                extend = "both"
             im = ax.imshow(full, origin="lower", extent=extent, aspect="equal", **kw)
-            cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.02)
+            cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.02, extend=extend)
             cb.set_label(label)
             ax.set_xlabel("x [mm]")
+            if name == "I" and window is not None:
+                _outline_window(ax, cb, full, extent, window)
+                cb.set_label(f"{label}; well posed between\nthe white lines, "
+                             f"{window[0]:.2g} < I < {window[1]:.2g}")  # fmt: skip
+            if name == "A_S":
+                _outline(ax, _mirror(grid["rigid"]), extent, "near-rigid")
+            if name == "p" and "angle" in grid:
+                _principal_ticks(ax, grid)
         axes[0].set_ylabel("z above the outlet [mm]")
     return fig
 
 
-def profiles_figure(result: ContinuumResult, radial=None):
-    """K, f and sigma_rr_hat against r/r0 along the axis, beside radial solutions."""
+def _outline(ax, field, extent, label, levels=(0.5,)):
+    finite = np.where(np.isfinite(field), field, 0.0)
+    if np.nanmax(finite) > levels[0] > np.nanmin(finite):
+        ax.contour(finite, levels=list(levels), colors="white", linewidths=0.6,
+                   origin="lower", extent=extent)  # fmt: skip
+        ax.text(0.03, 0.97, f"white: {label}", transform=ax.transAxes, color="white", size=5,
+                va="top")  # fmt: skip
+
+
+def _outline_window(ax, cb, full, extent, window):
+    """Contours of I at the well-posed window's ends, and the window on the colour bar."""
+    logI = np.log10(np.where(np.isfinite(full) & (full > 0), full, np.nan))
+    filled = np.where(np.isfinite(logI), logI, np.nanmax(logI) + 1)
+    ax.contour(filled, levels=sorted(np.log10(window)), colors="white", linewidths=0.6,
+               origin="lower", extent=extent)  # fmt: skip
+    for end in window:
+        cb.ax.axvline(end, color="white", linewidth=1.0)
+
+
+def _principal_ticks(ax, grid, n=9):
+    """Short bars along the major principal stress direction on a coarse lattice."""
+    X, Z, ang = grid["x"] * 1e3, grid["z"] * 1e3, np.radians(grid["angle"])
+    iz = np.linspace(0, X.shape[0] - 1, n + 2).astype(int)[1:-1]
+    ix = np.linspace(0, X.shape[1] - 1, n + 2).astype(int)[1:-1]
+    sub = np.ix_(iz, ix)
+    a, x, z = ang[sub], X[sub], Z[sub]
+    ok = np.isfinite(a)
+    L = 0.35 * (X.max() - X.min()) / n
+    dx, dz = L * np.sin(a[ok]), L * np.cos(a[ok])
+    for sgn in (1.0, -1.0):  # the half domain and its mirror image
+        xs = sgn * x[ok]
+        ax.plot([xs - sgn * dx, xs + sgn * dx], [z[ok] - dz, z[ok] + dz], color="white",
+                linewidth=0.5)  # fmt: skip
+
+
+def profiles_figure(result: ContinuumResult, radial=None, dem=()):
+    """K, f, sigma_rr_hat (and, for the microstructural model, A_rr) against r/r0 along
+    the axis, beside radial solutions of the same hopper and DEM runs (``dem``:
+    :class:`hopperflow.dem.DEMResult` objects)."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
 
     from ..plotting import FIGURE_WIDTH, MODEL_STYLE, QUANTITY_LABEL, R_LABEL, STYLE
 
     prof = result.axis_profiles
+    fabric = result.inputs.model != "mu-i"
+    panels = [("K", "K"), ("f", "f"), ("sigma_rr_hat", "sigma_rr")]
+    if fabric:
+        panels.append(("A_rr", "A_rr"))
+    label = "continuum mu(I), axis" if not fabric else f"continuum {result.inputs.model}, axis"
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.4), layout="constrained")
-        axes = fig.subplots(1, 3, sharey=True)
-        for ax, (q, attr) in zip(
-            axes, (("K", "K"), ("f", "f"), ("sigma_rr_hat", "sigma_rr")), strict=True
-        ):
-            ax.plot(prof[q], prof["r_hat"], color="black", label="continuum mu(I), axis")
+        rows = 2 if fabric else 1
+        fig = Figure(figsize=(FIGURE_WIDTH, 2.5 * rows + 0.2), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(rows, len(panels) // rows, sharey=True)).ravel()
+        for ax, (q, attr) in zip(axes, panels, strict=True):
+            ax.plot(prof[q], prof["r_hat"], color="black", label=label)
             for name, sol in (radial or {}).items():
                 vals = getattr(sol, attr, None)
                 if vals is None and attr == "f":
                     vals = (sol.K - 1) / (2 * np.sqrt(sol.K))
+                if vals is None:
+                    continue
                 style = MODEL_STYLE.get(name, {"color": "#CC79A7", "linestyle": "--"})
-                ax.plot(vals, sol.r, **{"label": f"radial {name}", **style})
+                ax.plot(vals, sol.r, **{**style, "label": f"radial {style.get('label', name)}"})
+            for i, run in enumerate(dem):
+                _dem_profile(ax, run, q, i)
             ax.set_xlabel(QUANTITY_LABEL["sigma_rr" if q == "sigma_rr_hat" else q])
-        axes[0].set_ylabel(R_LABEL)
+        for ax in axes[:: len(panels) // rows]:
+            ax.set_ylabel(R_LABEL)
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside upper center", ncol=2)
     return fig
+
+
+DEM_MARKERS = ("o", "s", "^", "v", "D")
+
+
+def _dem_profile(ax, run, q, i):
+    prof = run.profiles
+    if q not in prof or "r_over_r0" not in prof:
+        return
+    r, v = np.asarray(prof["r_over_r0"], float), np.asarray(prof[q], float)
+    err = np.asarray(prof.get(f"{q}_err", np.zeros_like(v)), float)
+    ok = np.isfinite(r) & np.isfinite(v)
+    mw = run.inputs.mu_wall
+    ax.errorbar(v[ok], r[ok], xerr=np.where(np.isfinite(err[ok]), err[ok], 0.0), fmt="none",
+                ecolor="0.5", elinewidth=0.5)  # fmt: skip
+    ax.plot(v[ok], r[ok], DEM_MARKERS[i % len(DEM_MARKERS)], color="0.35", markersize=2.5,
+            linestyle="none", label=f"DEM, wall friction {mw:g}")  # fmt: skip
 
 
 def finite_or_none(x):

@@ -52,6 +52,8 @@ NITSCHE_PENALTY = 100.0  # symmetric Nitsche needs a large enough penalty for P2
 PICARD_ITERATIONS = 40  # a round of the fallback: fixed-point steps before Newton again
 PICARD_ROUNDS = 2
 STEP_CUTS = 3  # a failed continuation step is retried in 2, 4 and 8 pieces
+STALL_ITERATIONS = 10  # a Newton attempt still above half its first residual by then stops
+STALL_FRACTION = 0.5
 PRESSURE_SMOOTHING = 1e-6  # the p_+ smoothing, in units of rho_b g R
 
 
@@ -117,19 +119,29 @@ def divergence(ufl, u, mesh, axisymmetric: bool):
 class HopperSolver:
     """The finite-element problem of one hopper; :meth:`solve` runs the continuation."""
 
-    def __init__(self, inputs: ContinuumInputs, comm=None, progress=None):
+    #: What a failed stage tried (for the one-line error).
+    TRIED = "Newton with a critical-point line search and LU, then Picard rounds"
+
+    def __init__(self, inputs: ContinuumInputs, comm=None, progress=None, interrupts=None):
+        from ._signals import IDLE
+
         self.p = inputs
         self.progress = progress
+        self.interrupts = IDLE if interrupts is None else interrupts
         dolfinx, ufl, basix_ufl, gmsh, MPI, PETSc = modules()
         self.dolfinx, self.ufl, self.basix_ufl, self.gmsh = dolfinx, ufl, basix_ufl, gmsh
         self.MPI, self.PETSc = MPI, PETSc
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.axi = inputs.geometry == "cone"
+        self.phase = "meshing"
         t0 = time.perf_counter()
         self._mesh()
         self.t_mesh = time.perf_counter() - t0
+        self.interrupts.check()
+        self.phase = "assembly of the forms"
         self._spaces()
         self._forms()
+        self.solution = Solution(inputs, dofs=self.dofs, cells=self.cells, ranks=self.comm.size)
 
     # --- geometry and mesh -----------------------------------------------------------------
     @property
@@ -144,7 +156,9 @@ class HopperSolver:
         gmsh, p = self.gmsh, self.p
         h_out = p.h_outlet / p.half
         h_far = h_out * p.mesh_growth
-        gmsh.initialize()
+        # not interruptible: gmsh would set SIGINT to its default action (an instant death,
+        # no message, the scratch directory left behind) until finalize
+        gmsh.initialize(interruptible=False)
         gmsh.option.setNumber("General.Terminal", 0)
         try:
             gmsh.model.add("hopper")
@@ -182,10 +196,16 @@ class HopperSolver:
                 gmsh.option.setNumber("Mesh.Algorithm", 6)
                 gmsh.option.setNumber("Mesh.RandomSeed", 1)
                 gmsh.model.mesh.generate(2)
-            data = self.dolfinx.io.gmsh.model_to_mesh(gmsh.model, self.comm, 0, gdim=2)
+            data = self.dolfinx.io.gmsh.model_to_mesh(
+                gmsh.model, self.comm, 0, gdim=2, partitioner=self._partitioner()
+            )
         finally:
             gmsh.finalize()
         self.mesh, self.facets = data.mesh, data.facet_tags
+
+    def _partitioner(self):
+        """The cell partitioner of the mesh (None: DOLFINx's default, no ghosts)."""
+        return None
 
     # --- spaces, forms -------------------------------------------------------------------
     def _spaces(self) -> None:
@@ -360,9 +380,36 @@ class HopperSolver:
             # room for the delayed pivots of the ill-conditioned near-rigid zones
             "mat_mumps_icntl_14": 400,
         }
-        return NonlinearProblem(
-            self.F, self.w, bcs=self.bcs, petsc_options_prefix=prefix, petsc_options=opts
+        return self.watch(
+            NonlinearProblem(
+                self.F, self.w, bcs=self.bcs, petsc_options_prefix=prefix, petsc_options=opts
+            )
         )
+
+    def watch(self, problem, stall: bool = True):
+        """Stop ``problem``'s Newton at its next iteration once a signal has come (on any
+        rank: the check is collective, and every rank iterates in step), and, with
+        ``stall``, once it stalls: still above half its first residual after
+        :data:`STALL_ITERATIONS` iterations (where Newton converges at all it has done so
+        by then, in these problems; a stalled one only burns time)."""
+        PETSc = self.PETSc
+        first = {}
+
+        def monitor(snes, it, norm):
+            if it == 0:
+                first["norm"] = norm
+            if self.interrupts.interrupted():
+                snes.setConvergedReason(PETSc.SNES.ConvergedReason.DIVERGED_FUNCTION_DOMAIN)
+            elif stall and it >= STALL_ITERATIONS and norm > STALL_FRACTION * first["norm"]:
+                snes.setConvergedReason(PETSc.SNES.ConvergedReason.DIVERGED_DTOL)
+
+        problem.solver.setMonitor(monitor)
+        return problem
+
+    def fields(self):
+        """The solution's fields (:class:`Fields`)."""
+        self.phase = "measurements"
+        return Fields(self)
 
     def stokes(self) -> Stage:
         from dolfinx.fem.petsc import LinearProblem
@@ -388,6 +435,7 @@ class HopperSolver:
                 (self.W.sub(0), self.V), tdim - 1, self.facets.find(WALL)
             )
             bcs = [*bcs, fem.dirichletbc(fem.Function(self.V), dofs, self.W.sub(0))]
+        self.interrupts.check()
         lp = LinearProblem(
             a,
             L,
@@ -436,7 +484,7 @@ class HopperSolver:
                 frozen.x.scatter_forward()
 
             prob.solver.setUpdate(sync)
-            self._picard_problem = prob
+            self._picard_problem = self.watch(prob, stall=False)
         return self._picard_problem
 
     def _solve_with(self, problem) -> tuple[bool, int]:
@@ -446,6 +494,7 @@ class HopperSolver:
             its = problem.solver.getIterationNumber()
         except Exception:  # PETSc errors (a failed factorisation): a failed attempt
             reason, its = -1, problem.solver.getIterationNumber()
+        self.interrupts.check()  # a signal stopped it (or came in a callback): raise it now
         if reason <= 0:  # a failed factorisation must not poison the next attempt
             problem.solver.getKSP().reset()
         ok = reason > 0 and bool(np.all(np.isfinite(self.w.x.array)))
@@ -453,6 +502,7 @@ class HopperSolver:
 
     def _step(self, problem, kind: str, eps: float, eta_min: float) -> Stage:
         t0 = time.perf_counter()
+        self.phase = f"{kind} stage (eps = {eps:g}, eta_min = {eta_min:g})"
         self.eps.value, self.eta_min.value = eps, eta_min
         backup = self.w.x.array.copy()
         ok, its = self._solve_with(problem)
@@ -495,12 +545,48 @@ class HopperSolver:
                 self._report(st)
                 raise NotConverged(
                     f"Newton did not converge at the {kind} stage {target:g} (reached "
-                    f"{value:g}; tried the step whole and cut in 2, 4 and 8, Newton with a "
-                    "critical-point line search and LU, then Picard rounds); partial results "
-                    "kept",
+                    f"{value:g}; tried the step whole and cut in 2, 4 and 8, {self.TRIED})"
+                    f"{self._diagnosis(stages)}",
                     stages,
                 )
             left *= 2
+
+    def _diagnosis(self, stages) -> str:
+        """Where Newton stalled (the momentum residual's largest entry at the last
+        converged state under the failed stage's parameters) and how much W still moved
+        between the last two converged eps stages."""
+        fem = self.dolfinx.fem
+        from dolfinx.fem.petsc import assemble_vector, set_bc
+
+        b = assemble_vector(fem.form(self.F))
+        b.ghostUpdate(addv=self.PETSc.InsertMode.ADD, mode=self.PETSc.ScatterMode.REVERSE)
+        set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
+        V, dofs = self.W.sub(0).collapse()
+        dofs = np.asarray(dofs).ravel()
+        n = self.W.dofmap.index_map.size_local * self.W.dofmap.index_map_bs
+        local = dofs[dofs < n]
+        vals = np.abs(b.array[local]) if len(local) else np.zeros(1)
+        i = int(np.argmax(vals)) if len(local) else 0
+        X = V.tabulate_dof_coordinates()
+        bs = V.dofmap.index_map_bs
+        pos = X[np.flatnonzero(dofs < n)[i] // bs][:2] if len(local) else np.zeros(2)
+        best = self.comm.allreduce((float(vals[i]), tuple(pos)), op=self.MPI.MAXLOC)[1]
+        b.destroy()
+        x_mm, z_mm = (1e3 * self.p.half * c for c in best)
+        a = self.p.alpha  # the distance from the wall x = R + z tan(alpha)
+        wall_mm = abs((x_mm - 1e3 * self.p.half) * math.cos(a) - z_mm * math.sin(a))
+        out = (
+            f"; the residual is largest at x = {x_mm:.3g} mm, z = {z_mm:.3g} mm above the "
+            f"outlet, {wall_mm:.2g} mm from the wall"
+        )
+        eps = [st for st in stages if st.kind == "eps" and st.converged]
+        if len(eps) >= 2 and eps[-2].W:
+            change = abs(eps[-1].W / eps[-2].W - 1)
+            out += (
+                f"; W changed by {100 * change:.2g} % from eps = {eps[-2].eps:g} to "
+                f"{eps[-1].eps:g} (rtol {100 * self.p.rtol:g} %)"
+            )
+        return out
 
     def _report(self, st: Stage) -> None:
         if self.progress is not None and self.comm.rank == 0:
@@ -508,8 +594,9 @@ class HopperSolver:
 
     def solve(self) -> Solution:
         P = self.p
-        sol = Solution(P, dofs=self.dofs, cells=self.cells, ranks=self.comm.size)
+        sol = self.solution
         t0 = time.perf_counter()
+        self.phase = "Stokes guess"
         st = self.stokes()
         sol.stages.append(st)
         self._report(st)
@@ -521,7 +608,7 @@ class HopperSolver:
                 sol.stages.append(first)
                 raise NotConverged(
                     f"Newton did not converge at the first eps stage ({P.eps[0]:g}) from the "
-                    "Stokes guess; partial results kept",
+                    "Stokes guess",
                     sol.stages,
                 )
             sol.stages.append(first)
@@ -584,18 +671,32 @@ class Fields:
     """
 
     NAMES = ("speed", "p", "eta", "gamma", "I", "sxx", "szz", "sxz", "ux", "uz")
+    #: What the figures draw over the hopper.
+    GRID_NAMES = ("speed", "p", "I")
 
     def __init__(self, solver: HopperSolver):
-        fem, ufl = solver.dolfinx.fem, solver.ufl
-        P = solver.p
+        fem = solver.dolfinx.fem
         self.solver = solver
+        X = solver.Q.element.interpolation_points
+        self.functions = {}
+        for name, ex in self.expressions(solver).items():
+            f = fem.Function(solver.Q, name=name)
+            f.interpolate(fem.Expression(ex, X))
+            self.functions[name] = f
+
+    @staticmethod
+    def scales(P) -> tuple[float, float, float]:
+        """The velocity, stress and time scales of the solver's units."""
+        return math.sqrt(P.g * P.half), P.rho_b * P.g * P.half, math.sqrt(P.half / P.g)
+
+    def expressions(self, solver) -> dict:
+        """The UFL expressions of the fields, by name (SI units)."""
+        ufl, P = solver.ufl, solver.p
         u, p = solver.w.split()
-        U = math.sqrt(P.g * P.half)  # velocity scale
-        S = P.rho_b * P.g * P.half  # stress scale
-        T = math.sqrt(P.half / P.g)  # time scale
+        U, S, T = self.scales(P)
         eta, pp, gam = solver.viscosity(u, p, on_axis=True)
         e = ufl.sym(ufl.grad(u))
-        exprs = {
+        return {
             "speed": U * ufl.sqrt(ufl.dot(u, u)),
             "p": S * p,
             "eta": S * T * eta,
@@ -607,16 +708,11 @@ class Fields:
             "ux": U * u[0],
             "uz": U * u[1],
         }
-        X = solver.Q.element.interpolation_points
-        self.functions = {}
-        for name, ex in exprs.items():
-            f = fem.Function(solver.Q, name=name)
-            f.interpolate(fem.Expression(ex, X))
-            self.functions[name] = f
 
-    def sample(self, points, names=NAMES) -> dict:
+    def sample(self, points, names=None) -> dict:
         """Values at ``points`` (N, 2) in metres, NaN outside the domain; every rank gets
         all of them."""
+        names = self.NAMES if names is None else names
         geom = self.solver.dolfinx.geometry
         comm = self.solver.comm
         R = self.solver.p.half

@@ -1,0 +1,121 @@
+"""What a continuum solve is compared with: Beverloo, the radial solutions of the same
+hopper, mu(I)'s well-posed window, and the row it gives the ``compare`` table.
+
+Numpy only (the radial solvers of :mod:`hopperflow.radial`); no finite elements here.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .result import well_posed_window
+
+#: Points of the radial profiles stored in a result.
+PROFILE_POINTS = 201
+#: The radial models drawn beside each continuum model (same rheology where one exists).
+RADIAL_BESIDE = {"mu-i": ("mu-i",), "nsd": ("nsd", "no-nsd"), "no-nsd": ("nsd", "no-nsd")}
+
+
+def ill_posed(grid, P) -> dict:
+    """Volume fractions of the hopper where mu(I) is ill posed (Barker et al. 2015); for
+    the microstructural model, for which no well-posedness analysis exists, None."""
+    if P.model != "mu-i":
+        return {"window": None, "below": None, "above": None}
+    window = well_posed_window(P.mu_s, P.mu_2, P.I0)
+    inertial = grid["I"]
+    inside = np.isfinite(inertial)
+    wgt = np.where(inside, grid["x"] if P.geometry == "cone" else 1.0, 0.0)
+    total = float(wgt.sum())
+    if window is None or total == 0:
+        return {"window": None, "below": None, "above": None}
+    lo, hi = window
+    below = float(wgt[inside & (inertial < lo)].sum() / total)
+    above = float(wgt[inside & (inertial > hi)].sum() / total)
+    return {"window": [lo, hi], "below": below, "above": above}
+
+
+def top_radius(P) -> float:
+    """``r_hat1`` of the hopper: the top on the axis, from the virtual apex, over ``r0``."""
+    return (P.height + P.apex_depth) / P.r0
+
+
+def radial_models(P) -> dict:
+    """The radial solutions of the same hopper at its own ``r_hat1`` (smooth walls):
+    ``{name: {"solution": RadialSolution, "json": {...}}}``; a model without a solution
+    here is left out."""
+    out = {}
+    for name in RADIAL_BESIDE[P.model]:
+        try:
+            sol, C = _radial(P, name)
+        except Exception:  # a comparison only: drawn and reported where it exists
+            continue
+        r1 = top_radius(P)
+        r = np.linspace(1.0, r1, PROFILE_POINTS)  # the solvers' own nodes, resampled
+        at = functools.partial(_resample, r, np.asarray(sol.r, float))
+        K = at(sol.K)
+        A_rr = getattr(sol, "A_rr", None)
+        out[name] = {
+            "solution": sol,
+            "json": {
+                "r1": r1,
+                "V_hat": float(sol.V_hat),
+                "C": C,
+                "r_hat": r,
+                "K": K,
+                "f": (K - 1) / (2 * np.sqrt(K)),
+                "sigma_rr_hat": at(sol.sigma_rr),
+                **({"A_rr": at(A_rr)} if A_rr is not None else {}),
+            },
+        }
+    return out
+
+
+def _resample(r, nodes, values):
+    return np.interp(r, nodes, np.asarray(values, float))
+
+
+def _radial(P, name):
+    from ..geometry import Cone, Wedge
+
+    geo = Cone(P.alpha_deg) if P.geometry == "cone" else Wedge(P.alpha_deg)
+    r1 = top_radius(P)
+    if name == "mu-i":
+        from ..materials.mu_i import MuIParameters
+        from ..radial import mu_i as radial_mu_i
+
+        params = MuIParameters(P.mu_s, P.mu_2, P.I0, "continuum inputs")
+        sol = radial_mu_i.solve(
+            P.particle_diameter / P.r0, r1=r1, geometry=geo, phi=P.phi, params=params
+        )
+    else:
+        from .. import radial
+
+        sol = radial.solve(P.mu, name, r1=r1, phi=P.phi, params=P.material(), n=201, geometry=geo)
+    return sol, float(geo.beverloo_coefficient(sol.V_hat, "exact"))
+
+
+def notes(P, W, radial) -> list[str]:
+    """The notes every result carries: Beverloo's W (a cone), the radial C."""
+    out = []
+    if W is not None and P.geometry == "cone":
+        from ..correlations import beverloo
+
+        Wb = float(beverloo(P.rho_b, P.outlet, P.particle_diameter))
+        out.append(
+            f"Beverloo (C = 0.58, k = 1.5): W = {Wb:.4g} kg/s; this solve: {W / Wb:.3g}x that"
+        )
+    r1 = top_radius(P)
+    if "mu-i" in radial:
+        out.append(
+            f"the radial mu(I) flow of this hopper (smooth walls, r1/r0 = {r1:.3g}, "
+            f"the same rheology): C = {radial['mu-i']['json']['C']:.4g}"
+        )
+    for name in ("nsd", "no-nsd"):
+        if name in radial:
+            out.append(
+                f"the radial {name} flow of this hopper (smooth walls, r1/r0 = {r1:.3g}, "
+                f"mu = {P.mu:g}): C = {radial[name]['json']['C']:.4g}"
+            )
+    return out

@@ -1,0 +1,537 @@
+"""The hopper with the microstructural model: flow and fabric solved together.
+
+Unknowns: velocity ``u`` (P2), pressure ``p`` (P1) and the fabric's in-plane components
+``a = (A_xx, A_xz, A_zz)`` (DG1; ``A_33 = -A_xx - A_zz``), in the units of
+:mod:`.solver`. The momentum balance is that of the mu(I) solver with the model's stress,
+
+.. math::  \\int \\big[(\\nabla u\\,u)\\cdot v - p_+\\Sigma : D(v) + 2\\eta_{min} D(u):D(v)
+           - p\\,\\nabla\\cdot v - q\\,\\nabla\\cdot u - g\\cdot v\\big]\\, r\\,dx = 0,
+
+``Sigma = sigma/p - I`` of :func:`.fabric.stress_over_p` at ``A`` and
+``S_hat = S/|D|_eps`` with ``|D|_eps = sqrt(|D|^2 + (eps/2)^2)`` -- ``eps`` regularises
+the shear rate ``|gamma| = 2|D|`` as in the mu(I) solver, so that with
+``b2 = a3 = a4 = 0`` the two weak forms agree term by term (up to the discrete
+divergence in ``S = D - tr(D)/3 I``) when ``mu_s = mu_2 = b1``. The fabric obeys the
+steady fabric law of :mod:`.fabric` (upwind DG, isotropic on the top) with the same
+``|D|_eps`` in its relaxation ``c2 |D|_eps A``: where the grains are near-rigid
+(``|D| < eps/2``) it relaxes the fabric towards isotropy, the documented stand-in for
+the fabric a dead zone keeps from its filling.
+
+Continuation: a Stokes guess; a constant-friction stage, ``eta = b1 + b2 chi`` without
+NSD (the fabric solved on that flow but not yet acting on it, ``chi`` the steady
+``A:S_hat`` of extensional flow); the fabric switched on; then ``eps`` and ``eta_min``
+as in the mu(I) solver. Newton on all three fields at once (the full Jacobian), the mu(I)
+solver's step cutting and a Picard fallback in which the stress's coefficients
+(``p_+ / |D|_eps``, ``A``) and the transport's velocity are frozen at the iterate.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from .fabric import (
+    ModelConstants,
+    fabric_source,
+    fabric_tensor,
+    half_norm,
+    in_plane,
+    spin_tensor,
+    stress_over_p,
+    transport_residual,
+)
+from .solver import (
+    AXIS,
+    NITSCHE_PENALTY,
+    OUTLET,
+    PRESSURE_SMOOTHING,
+    QUADRATURE_DEGREE,
+    TOP,
+    WALL,
+    Fields,
+    HopperSolver,
+    NotConverged,
+    Solution,
+    Stage,
+    strain_rate,
+)
+
+#: Steps of the coupling theta (0: constant friction, 1: the fabric acts on the flow).
+COUPLING_STEPS = (1.0,)
+#: Newton iterations with the line search before the trust region takes over (Newton
+#: converges in 3-8 where it converges at all).
+NEWTON_ITERATIONS = 12
+#: Iterations of the trust-region Newton.
+TRUST_ITERATIONS = 30
+
+
+def strain_rate_3d(ufl, u, mesh, axisymmetric: bool, on_axis: bool = False):
+    """The 3x3 strain rate: the in-plane part and the hoop rate ``u_x / x`` (cone; with
+    ``on_axis`` its limit on the axis, as :func:`.solver.strain_rate`) or 0 (wedge)."""
+    if axisymmetric:
+        return strain_rate(ufl, u, mesh, True, on_axis)
+    e = ufl.sym(ufl.grad(u))
+    return ufl.as_tensor([[e[0, 0], e[0, 1], 0], [e[1, 0], e[1, 1], 0], [0, 0, 0]])
+
+
+class FabricSolver(HopperSolver):
+    """The hopper with the model of Sun & Sundaresan (2011); :meth:`solve` continues."""
+
+    TRIED = (
+        "Newton with a critical-point line search, Newton with a trust region, then a "
+        "Picard round, each with LU"
+    )
+
+    def __init__(self, inputs, comm=None, progress=None, interrupts=None):
+        self.material = inputs.material()
+        super().__init__(inputs, comm=comm, progress=progress, interrupts=interrupts)
+
+    def _partitioner(self):
+        m = self.dolfinx.mesh  # interior-facet integrals need the facet-sharing ghosts
+        return m.create_cell_partitioner(m.GhostMode.shared_facet, 2)
+
+    def _spaces(self) -> None:
+        fem, bu = self.dolfinx.fem, self.basix_ufl
+        cell = self.mesh.basix_cell()
+        P2 = bu.element("Lagrange", cell, 2, shape=(2,))
+        P1 = bu.element("Lagrange", cell, 1)
+        DG = bu.element("DG", cell, 1, shape=(3,))
+        self.W = fem.functionspace(self.mesh, bu.mixed_element([P2, P1, DG]))
+        self.V, _ = self.W.sub(0).collapse()
+        self.Q, _ = self.W.sub(1).collapse()
+        self.w = fem.Function(self.W)
+        imap = self.W.dofmap.index_map
+        self.dofs = imap.size_global * self.W.dofmap.index_map_bs
+        self.cells = self.mesh.topology.index_map(2).size_global
+
+    def D3(self, u, on_axis: bool = False):
+        return strain_rate_3d(self.ufl, u, self.mesh, self.axi, on_axis)
+
+    def _constants(self) -> None:
+        fem, PETSc, msh = self.dolfinx.fem, self.PETSc, self.mesh
+        P = self.p
+
+        def const(v):
+            return fem.Constant(msh, PETSc.ScalarType(v))
+
+        self.k = ModelConstants.of(self.material, self.p.nsd, make=const)
+        self.chi = const(float(self.material.chi))
+        self.theta = const(0.0)
+        self.transport = const(0.0)
+        self.eps = const(P.eps[0])
+        self.eta_min = const(P.eta_min_start)
+
+    def flow_constants(self) -> ModelConstants:
+        """The constants the stress sees: constant friction ``b1 + b2 chi`` at
+        ``theta = 0``, the model itself at ``theta = 1``."""
+        k, th = self.k, self.theta
+        return ModelConstants(
+            b1=k.b1 + (1 - th) * k.b2 * self.chi,
+            b2=th * k.b2,
+            a3=th * k.a3,
+            a4=th * k.a4,
+            c1=k.c1,
+            c2=k.c2,
+            c3=k.c3,
+        )
+
+    def stress_parts(self, u, p, a, on_axis: bool = False):
+        """``(p_+, |D|_eps, Sigma)``: the deviatoric stress is ``p_+ Sigma`` (compressive
+        positive), ``Sigma = sigma/p - I`` at the fabric ``a``."""
+        ufl = self.ufl
+        pp = 0.5 * (p + ufl.sqrt(p * p + PRESSURE_SMOOTHING**2))
+        D = self.D3(u, on_axis)
+        mag = half_norm(ufl, D, self.eps / 2)
+        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        Sigma = stress_over_p(ufl, fabric_tensor(ufl, a), S_hat, self.flow_constants())
+        return pp, mag, Sigma - ufl.Identity(3)
+
+    def secant_viscosity(self, u, p, a):
+        """``eta_min + p_+ eta / (2 |D|_eps)``: the viscosity the deviatoric stress would
+        have without NSD (the Nitsche terms' scale)."""
+        ufl = self.ufl
+        pp, mag, _ = self.stress_parts(u, p, a)
+        D = self.D3(u)
+        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        k = self.flow_constants()
+        eta = k.b1 + k.b2 * ufl.inner(fabric_tensor(ufl, a), S_hat)
+        return self.eta_min + pp * eta / (2 * mag)
+
+    def _forms(self) -> None:
+        fem, ufl = self.dolfinx.fem, self.ufl
+        msh = self.mesh
+        self._constants()
+        u, p, a = ufl.split(self.w)
+        v, q, psi = ufl.TestFunctions(self.W)
+        x = ufl.SpatialCoordinate(msh)
+        r = x[0] if self.axi else 1.0
+        md = {"quadrature_degree": QUADRATURE_DEGREE}
+        self.dx = ufl.dx(domain=msh, metadata=md)
+        self.dS = ufl.dS(domain=msh, metadata=md)
+        self.ds = ufl.Measure("ds", domain=msh, subdomain_data=self.facets, metadata=md)
+        self.r = r
+        self.w_frozen = fem.Function(self.W)
+        uf, pf, af = ufl.split(self.w_frozen)
+        F = self._residual(u, p, a, v, q, psi, (u, p, a))
+        F_frozen = self._residual(u, p, a, v, q, psi, (uf, pf, af))
+        self.F = F
+        self.bcs = self._bcs()
+        self.J_picard = ufl.derivative(F_frozen, self.w, ufl.TrialFunction(self.W))
+        n = ufl.FacetNormal(msh)
+        ds = self.ds
+        self.flux_out = fem.form(ufl.dot(u, n) * r * ds(OUTLET))
+        self.flux_top = fem.form(-ufl.dot(u, n) * r * ds(TOP))
+        self.flux_wall = fem.form(ufl.dot(u, n) * r * ds(WALL))
+        self.area = fem.form(r * ds(OUTLET))
+        rigid = ufl.conditional(ufl.lt(half_norm(ufl, self.D3(u)), self.eps / 2), 1.0, 0.0)
+        self.rigid_volume = fem.form(rigid * r * self.dx)
+        self.volume = fem.form(r * self.dx)
+
+    def _bcs(self) -> list:
+        fem = self.dolfinx.fem
+        P, tdim = self.p, self.mesh.topology.dim
+        bcs = []
+        if P.wall == "no-slip":
+            dofs = fem.locate_dofs_topological(
+                (self.W.sub(0), self.V), tdim - 1, self.facets.find(WALL)
+            )
+            bcs.append(fem.dirichletbc(fem.Function(self.V), dofs, self.W.sub(0)))
+        Vx, _ = self.W.sub(0).sub(0).collapse()
+        zero_x = fem.Function(Vx)
+        for tag in (TOP, AXIS) if P.half_domain else (TOP,):
+            dofs = fem.locate_dofs_topological(
+                (self.W.sub(0).sub(0), Vx), tdim - 1, self.facets.find(tag)
+            )
+            bcs.append(fem.dirichletbc(zero_x, dofs, self.W.sub(0).sub(0)))
+        return bcs
+
+    def _residual(self, u, p, a, v, q, psi, coef):
+        """Momentum, mass and fabric; ``coef = (uc, pc, ac)`` is where the stress's
+        coefficients and the transport's velocity are taken (the iterate itself for the
+        true residual, a frozen copy for the Picard Jacobian)."""
+        ufl, P = self.ufl, self.p
+        uc, pc, ac = coef
+        r, dx = self.r, self.dx
+        pp, mag, Sigma = self.stress_parts(uc, pc, ac)
+        frozen = uc is not u
+        if frozen:  # linear in u: the rate direction at the iterate, the magnitude frozen
+            D = self.D3(u)
+            S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+            Sigma = stress_over_p(ufl, fabric_tensor(ufl, ac), S_hat, self.flow_constants())
+            Sigma -= ufl.Identity(3)
+        g = ufl.as_vector([0.0, -1.0])
+        F = (
+            (
+                ufl.inner(ufl.grad(u) * u, v)
+                - pp * ufl.inner(Sigma, self.D3(v))
+                + 2 * self.eta_min * ufl.inner(self.D3(u), self.D3(v))
+                - p * self.div(v)
+                - q * self.div(u)
+                - ufl.inner(g, v)
+            )
+            * r
+            * dx
+        )
+        s_hat = P.surcharge / (P.rho_b * P.g * P.half)
+        if s_hat:
+            F += s_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
+        if P.wall == "coulomb":
+            F += self._coulomb_fabric(u, p, a, v, q, coef)
+        F += self._fabric_residual(a, psi, uc if frozen else u)
+        return F
+
+    def _fabric_residual(self, a, psi, u):
+        ufl = self.ufl
+        A = fabric_tensor(ufl, a)
+        src = fabric_source(ufl, A, self.D3(u), spin_tensor(ufl, u), self.k, self.eps / 2)
+        zero = ufl.as_vector([0.0, 0.0, 0.0])
+        n = ufl.FacetNormal(self.mesh)
+        F = transport_residual(
+            ufl, a, psi, u, in_plane(ufl, src), self.r, n, self.dx, self.dS, self.ds(TOP), zero
+        )
+        # transport = 0: the fabric held isotropic (the first stage solves the flow alone)
+        return self.transport * F + (1 - self.transport) * ufl.inner(a, psi) * self.dx
+
+    def _coulomb_fabric(self, u, p, a, v, q, coef):
+        """Coulomb slip on the walls by Nitsche's method, as in the mu(I) solver, with the
+        model's normal stress in the consistency term and its secant viscosity as the
+        scale of the symmetric and penalty terms."""
+        ufl = self.ufl
+        uc, pc, ac = coef
+        n3 = ufl.as_vector([ufl.FacetNormal(self.mesh)[0], ufl.FacetNormal(self.mesh)[1], 0])
+        n = ufl.FacetNormal(self.mesh)
+        h = ufl.CellDiameter(self.mesh)
+        pp, _, Sigma = self.stress_parts(u, p, a) if uc is u else self.stress_parts(uc, pc, ac)
+        eta = self.secant_viscosity(uc, pc, ac)
+        tau = -p * ufl.Identity(3) - pp * Sigma + 2 * self.eta_min * self.D3(u)
+        tau_nn = ufl.dot(n3, ufl.dot(tau, n3))
+        sym_nn = -q + 2 * eta * ufl.dot(n, ufl.dot(ufl.sym(ufl.grad(v)), n))
+        un, vn = ufl.dot(u, n), ufl.dot(v, n)
+        ut, vt = u - un * n, v - vn * n
+        wdir = ut if uc is u else uc - ufl.dot(uc, n) * n
+        slip = ut / ufl.sqrt(ufl.dot(wdir, wdir) + self.eps**2)
+        mu_w = float(self.p.wall_friction)
+        return (
+            (
+                -tau_nn * vn
+                - sym_nn * un
+                + NITSCHE_PENALTY * eta / h * un * vn
+                + mu_w * pp * ufl.dot(slip, vt)
+            )
+            * self.r
+            * self.ds(WALL)
+        )
+
+    # --- solving ---------------------------------------------------------------------------
+    def _problem(self, prefix: str, **changes):
+        from dolfinx.fem.petsc import NonlinearProblem
+
+        opts = {
+            "snes_type": "newtonls",
+            "snes_linesearch_type": "cp",
+            "snes_rtol": 1e-9,
+            "snes_atol": 1e-10,
+            "snes_stol": 1e-11,
+            "snes_max_it": NEWTON_ITERATIONS,
+            "ksp_type": "preonly",
+            "pc_type": "lu",
+            "pc_factor_mat_solver_type": "mumps",
+            "mat_mumps_icntl_14": 400,
+            **changes,
+        }
+        if opts["snes_type"] != "newtonls":  # PETSc warns at exit of options never used
+            del opts["snes_linesearch_type"]
+        return self.watch(
+            NonlinearProblem(
+                self.F, self.w, bcs=self.bcs, petsc_options_prefix=prefix, petsc_options=opts
+            )
+        )
+
+    def _newton(self, prefix: str):
+        return self._problem(prefix)
+
+    def _trust_region(self):
+        """Newton with a trust region instead of a line search: slower, but it converges
+        where the line search stalls (small eps, the walls' shear layers)."""
+        if getattr(self, "_tr_problem", None) is None:
+            self._tr_problem = self._problem(
+                "hopperflow_fabric_tr_", snes_type="newtontr", snes_max_it=TRUST_ITERATIONS
+            )
+        return self._tr_problem
+
+    def _step(self, problem, kind: str, eps: float, eta_min: float) -> Stage:
+        """One stage: Newton with a line search and Newton with a trust region from the
+        same start (the one that converged last first), then a Picard round."""
+        t0 = time.perf_counter()
+        self.phase = f"{kind} stage (eps = {eps:g}, eta_min = {eta_min:g})"
+        self.eps.value, self.eta_min.value = eps, eta_min
+        backup = self.w.x.array.copy()
+        its = 0
+        attempts = ["newton", "trust"]
+        if getattr(self, "_trust_first", False):
+            attempts.reverse()
+        for name in (*attempts, "picard"):
+            attempt = self._trust_region() if name == "trust" else problem
+            if name == "picard":
+                ok, more = self._solve_with(self._picard())
+                its += more
+            ok, more = self._solve_with(attempt)
+            its += more
+            if ok:
+                self._trust_first = name == "trust"
+                W, C = self.W_C(self.rates()["out"])
+                return Stage(kind, eps, eta_min, True, its, W, C, time.perf_counter() - t0)
+            self.w.x.array[:] = backup
+            self.w.x.scatter_forward()
+        return Stage(kind, eps, eta_min, False, its, None, None, time.perf_counter() - t0)
+
+    def stokes(self) -> Stage:
+        """The Stokes guess of the mu(I) solver for the flow; an isotropic fabric."""
+        from dolfinx.fem.petsc import LinearProblem
+
+        ufl = self.ufl
+        t0 = time.perf_counter()
+        uu, pt, at = ufl.TrialFunctions(self.W)
+        v, q, psi = ufl.TestFunctions(self.W)
+        r, dx = self.r, self.dx
+        eta0 = 10.0
+        a = (
+            (
+                2 * eta0 * ufl.inner(self.D(uu), self.D(v))
+                - pt * self.div(v)
+                - q * self.div(uu)
+                + ufl.inner(at, psi)
+            )
+            * r
+            * dx
+        )
+        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx
+        bcs = self.bcs
+        if self.p.wall == "coulomb":
+            fem = self.dolfinx.fem
+            dofs = fem.locate_dofs_topological((self.W.sub(0), self.V), 1, self.facets.find(WALL))
+            bcs = [*bcs, fem.dirichletbc(fem.Function(self.V), dofs, self.W.sub(0))]
+        opts = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
+        self.interrupts.check()
+        lp = LinearProblem(
+            a, L, bcs=bcs, petsc_options_prefix="hopperflow_fstokes_", petsc_options=opts
+        )
+        sol = lp.solve()
+        self.w.x.array[:] = sol.x.array
+        self.w.x.scatter_forward()
+        W, C = self.W_C(self.rates()["out"])
+        return Stage("stokes", None, None, True, 1, W, C, time.perf_counter() - t0)
+
+    def rigid_fraction(self) -> float:
+        """Volume fraction of the hopper where ``|D| < eps/2`` (the fabric's stand-in)."""
+        return self.assemble(self.rigid_volume) / self.assemble(self.volume)
+
+    def rigid_report(self) -> dict:
+        """The near-rigid fraction at the final eps, with what it means."""
+        eps = float(self.eps.value)
+        P = self.p
+        return {
+            "fraction": float(self.rigid_fraction()),
+            "eps": eps,
+            "strain_rate_below_per_s": eps / 2 * math.sqrt(P.g / P.half),
+            "meaning": "volume fraction (of the whole hopper) where |D| < eps/2: the fabric "
+            "there relaxes to the isotropic stand-in",
+        }
+
+    def fields(self):
+        self.phase = "measurements"
+        return FabricFields(self)
+
+    def solve(self) -> Solution:
+        P = self.p
+        sol = self.solution
+        t0 = time.perf_counter()
+        self.phase = "Stokes guess"
+        st = self.stokes()
+        sol.stages.append(st)
+        self._report(st)
+        problem = self._newton("hopperflow_fabric_")
+        em0 = P.eta_min_start
+        try:
+            self.theta.value = 0.0
+            for kind, on in (("friction", 0.0), ("transport", 1.0)):
+                self.transport.value = on
+                first = self._step(problem, kind, P.eps[0], em0)
+                sol.stages.append(first)
+                self._report(first)
+                if not first.converged:
+                    what = "constant-friction flow" if on == 0 else "fabric on that flow"
+                    raise NotConverged(
+                        f"Newton did not converge at the first stage ({what}, eps = "
+                        f"{P.eps[0]:g}) from the Stokes guess",
+                        sol.stages,
+                    )
+            prev = self._couple(problem, P.eps[0], em0, sol.stages)
+            self._eps_and_eta_min(problem, prev, sol)
+        finally:
+            sol.timings = {"mesh_s": self.t_mesh, "solve_s": time.perf_counter() - t0}
+        return sol
+
+    def _couple(self, problem, eps, eta_min, stages) -> Stage:
+        """Switch the fabric on: theta from 0 to 1 (halving a failed step, three times)."""
+        done, cuts = 0.0, 0
+        steps = list(COUPLING_STEPS)
+        while steps:
+            th = steps[0]
+            self.theta.value = th
+            st = self._step(problem, "fabric", eps, eta_min)
+            if st.converged:
+                done = th
+                steps.pop(0)
+                if not steps:
+                    stages.append(st)
+                    self._report(st)
+                    return st
+                continue
+            cuts += 1
+            if cuts > 3:
+                stages.append(st)
+                self._report(st)
+                raise NotConverged(
+                    f"Newton did not converge switching the fabric on (reached theta = "
+                    f"{done:g} of 1; tried the step whole and cut in 2, 4 and 8, "
+                    f"{self.TRIED})",
+                    stages,
+                )
+            self.theta.value = done
+            steps.insert(0, (done + th) / 2)
+        raise AssertionError("unreachable")
+
+    def _eps_and_eta_min(self, problem, prev, sol) -> None:
+        P = self.p
+        em0 = P.eta_min_start
+        e_prev = P.eps[0]
+        for e in P.eps[1:]:
+            st = self._continue(problem, "eps", e_prev, e, lambda t: t, lambda t: em0, sol.stages)
+            change = abs(st.W - prev.W) / abs(prev.W)
+            prev, e_prev = st, e
+            if change < P.rtol:
+                sol.eps_converged = e
+                break
+        em = em0
+        while em > P.eta_min * (1 + 1e-12):
+            nxt = max(em / 2, P.eta_min)
+            self._continue(problem, "eta_min", em, nxt, lambda t: e_prev, lambda t: t, sol.stages)
+            em = nxt
+        self.eps_final = e_prev
+
+
+class FabricFields(Fields):
+    """The fields of :class:`~.solver.Fields` with the model's: ``eta`` is its friction
+    coefficient ``b1 + b2 A:S_hat`` [-] here (not a viscosity), ``A_xx, A_xz, A_zz, A_33``
+    the fabric [-], ``A_S`` = ``A:S_hat`` [-], ``s33`` the hoop (cone) or along-slot
+    (wedge) stress [Pa], ``angle`` the major principal stress's angle from the vertical
+    [deg] and ``rigid`` 1 where ``|D| < eps/2`` (the fabric's isotropic stand-in), else 0.
+    """
+
+    NAMES = (
+        *Fields.NAMES, "s33", "A_xx", "A_xz", "A_zz", "A_33", "A_S", "angle", "rigid",
+    )  # fmt: skip
+    GRID_NAMES = ("speed", "p", "A_S", "rigid", "angle")
+
+    def expressions(self, solver) -> dict:
+        ufl, P = solver.ufl, solver.p
+        u, p, a = solver.w.split()
+        U, S, T = self.scales(P)
+        pp, mag, Sigma = solver.stress_parts(u, p, a, on_axis=True)
+        D = solver.D3(u, on_axis=True)
+        sig = p * ufl.Identity(3) + pp * Sigma - 2 * solver.eta_min * D
+        A = fabric_tensor(ufl, a)
+        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        AS = ufl.inner(A, S_hat)
+        k = solver.flow_constants()
+        gam = 2 * half_norm(ufl, D)
+        out = {
+            "speed": U * ufl.sqrt(ufl.dot(u, u)),
+            "p": S * p,
+            "eta": k.b1 + k.b2 * AS,
+            "gamma": gam / T,
+            "I": gam * (P.particle_diameter / P.half) / ufl.sqrt(P.phi * pp),
+            "sxx": S * sig[0, 0],
+            "szz": S * sig[1, 1],
+            "sxz": S * sig[0, 1],
+            "ux": U * u[0],
+            "uz": U * u[1],
+            "s33": S * sig[2, 2],
+            "A_xx": a[0],
+            "A_xz": a[1],
+            "A_zz": a[2],
+            "A_33": -a[0] - a[2],
+            "A_S": AS,
+            "angle": principal_angle(ufl, sig[0, 0], sig[1, 1], sig[0, 1]),
+            "rigid": ufl.conditional(ufl.lt(gam, solver.eps), 1.0, 0.0),
+        }
+        return out
+
+
+def principal_angle(ufl, sxx, szz, sxz):
+    """Angle [deg] of the major principal (compressive) stress from the vertical."""
+    return ufl.atan2(2 * sxz, szz - sxx) / 2 * (180 / math.pi)
+
+
+__all__ = ["FabricFields", "FabricSolver", "principal_angle", "strain_rate_3d"]

@@ -1,0 +1,297 @@
+"""One continuum solve from inputs to its output directory: the solver of the chosen
+model, the mesh study, the measurements, the comparisons, the files, and what an
+interrupt or a failure leaves behind.
+
+Output directory (a hopperflow result of kind ``continuum``, :mod:`hopperflow._resultdir`,
+claimed before any work): ``result.json``, ``axis_profiles.csv``, ``axis_profiles.png``,
+``fields.png`` and ``fields.bp`` (VTX). A solve that does not converge writes the
+stages that did (``converged: false``, ``status: "unconverged: ..."``, manifest
+``complete: false``) and raises :class:`~hopperflow.errors.SolverError`; an interrupted
+one (SIGINT, SIGTERM) writes ``result.json`` alone with the stages done so far
+(``status: "interrupted (SIGINT) ..."``, ``complete: false``) and re-raises -- unless
+it was interrupted before its first stage, when nothing is written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import _resultdir as rd
+from ._signals import Interrupts
+from .inputs import ContinuumInputs
+from .result import KIND, ContinuumResult, finite_or_none, legacy
+
+GRID = 160  # points across the hopper's width for the figures and the volume fractions
+AXIS_POINTS = 241
+
+
+def claim(out) -> rd.Claim:
+    """Check ``out`` before any work: a new path, an empty directory or a continuum result
+    (a DEM run directory, a user's files, a file are refused)."""
+    return rd.claim(out, KIND, what="output directory", legacy=legacy)
+
+
+def make_solver(inputs: ContinuumInputs, comm, progress, interrupts):
+    if inputs.model == "mu-i":
+        from .solver import HopperSolver as cls
+    else:
+        from .fabric_solver import FabricSolver as cls
+    return cls(inputs, comm=comm, progress=progress, interrupts=interrupts)
+
+
+def run(inputs, claimed, *, progress=None, fields=True, comm=None, dem=()) -> ContinuumResult:
+    """Solve, measure and (with ``claimed``) write; see the module docstring."""
+    from ._engine import modules, versions
+    from .solver import NotConverged
+
+    MPI = modules()[4]
+    comm = MPI.COMM_WORLD if comm is None else comm
+    solver = None
+    with Interrupts(comm) as intr:
+        try:
+            solver = make_solver(inputs, comm, progress, intr)
+            failure = None
+            try:
+                sol = solver.solve()
+            except NotConverged as exc:
+                failure = exc
+                sol = solver.solution
+            study = _mesh_study(inputs, solver, failure, comm, progress, intr)
+            result, extras = measure(solver, sol, failure, versions(), study)
+            intr.check()
+            if claimed is not None:
+                write(solver, result, extras, claimed, fields, dem)
+        except Exception:
+            raise
+        except BaseException as exc:  # KeyboardInterrupt, the CLI's Terminated, SystemExit
+            if claimed is not None and solver is not None and intr.pending:
+                _write_interrupted(solver, claimed, intr.pending, versions())
+            raise exc from None
+    if failure is not None:
+        if claimed is not None:
+            raise NotConverged(
+                f"{failure}; the stages that converged are in {str(claimed.path)!r} "
+                "(converged: false)",
+                failure.stages,
+            )
+        raise failure
+    return result
+
+
+def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
+    """W at the coarser meshes of ``inputs.mesh_study`` beside the solve's own."""
+    if not inputs.mesh_study:
+        return []
+    rows = [_study_row(inputs, 1.0, solver, solver.solution, failure)]
+    if failure is not None:
+        return rows
+    from .solver import NotConverged, Stage
+
+    for factor in inputs.mesh_study:
+        P = dataclasses.replace(inputs, mesh_size=inputs.h_outlet * factor, mesh_study=())
+        t0 = time.perf_counter()
+        coarse = make_solver(P, comm, None, intr)
+        err = None
+        try:
+            sol = coarse.solve()
+        except NotConverged as exc:
+            sol, err = coarse.solution, exc
+        row = _study_row(P, factor, coarse, sol, err)
+        rows.append(row)
+        if progress is not None and comm.rank == 0:
+            progress(
+                Stage("mesh_study", factor, None, err is None, sum(
+                    s.newton_iterations for s in sol.stages), row["W"], row["C"],
+                    time.perf_counter() - t0)
+            )  # fmt: skip
+    return rows
+
+
+def _study_row(P, factor, solver, sol, failure) -> dict:
+    from .solver import extrapolate_eta_min
+
+    done = [s for s in sol.stages if s.converged and s.kind != "stokes"]
+    last = done[-1] if done else None
+    ok = failure is None and sol.eps_converged is not None
+    ex = extrapolate_eta_min(sol.stages) if failure is None else {"W": None, "C": None}
+    return {
+        "factor": float(factor),
+        "mesh_size": P.h_outlet,
+        "dofs": int(sol.dofs),
+        "cells": int(sol.cells),
+        "converged": bool(ok),
+        "eps": sol.eps_converged,
+        "W": finite_or_none(last.W) if last else None,
+        "C": finite_or_none(last.C) if last else None,
+        "W_eta_min_0": finite_or_none(ex.get("W")),
+        "C_eta_min_0": finite_or_none(ex.get("C")),
+    }
+
+
+def _status(P, sol, failure) -> tuple[bool, str, list]:
+    notes = []
+    converged = failure is None and sol.eps_converged is not None
+    if failure is None and sol.eps_converged is None:
+        notes.append(
+            f"W still changed by more than rtol = {P.rtol:g} at the last eps stage ({P.eps[-1]:g})"
+        )
+    status = (
+        "converged"
+        if converged
+        else ("unconverged: " + str(failure) if failure else "eps not converged")
+    )
+    return converged, status, notes
+
+
+def measure(solver, sol, failure, versions, study=()):
+    """The :class:`ContinuumResult` of a solve, and what the output directory draws."""
+    from . import comparisons
+    from .result import axis_profiles
+    from .solver import extrapolate_eta_min
+
+    P = solver.p
+    done = [s for s in sol.stages if s.converged and s.kind != "stokes"]
+    last = done[-1] if done else None
+    rates = solver.rates()
+    out, top, wall = rates["out"], rates["top"], rates["wall"]
+    converged, status, notes = _status(P, sol, failure)
+    fields = solver.fields() if last is not None else None
+    prof, grid, ill, rigid = {}, None, {}, None
+    if fields is not None:
+        tiny = 1e-7 * P.half  # just inside: points on the boundary may miss every cell
+        z = np.linspace(tiny, P.height - tiny, AXIS_POINTS)
+        s = fields.sample(np.stack([np.full_like(z, tiny), z], axis=1))
+        prof = axis_profiles(s, z, P)
+        grid = _grid(solver, fields)
+        ill = comparisons.ill_posed(grid, P)
+        rigid = solver.rigid_report() if P.model != "mu-i" else None
+    extrap = (
+        extrapolate_eta_min(sol.stages)
+        if failure is None
+        else {"W": None, "C": None, "method": "unconverged"}
+    )
+    W, C = (last.W, last.C) if last is not None else (None, None)
+    radial = comparisons.radial_models(P) if W is not None else {}
+    notes += comparisons.notes(P, W, radial)
+    res = ContinuumResult(
+        inputs=P,
+        W=finite_or_none(W),
+        C=finite_or_none(C),
+        converged=converged,
+        eta_min_extrapolated={
+            k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in extrap.items()
+        },
+        mass_balance_rel=finite_or_none((out - top) / out) if out else None,
+        wall_flux_rel=finite_or_none(wall / out) if out else None,
+        dofs=sol.dofs,
+        cells=sol.cells,
+        ranks=sol.ranks,
+        stages=[s.as_dict() for s in sol.stages],
+        axis_profiles=prof,
+        ill_posed_fraction=ill,
+        timings=sol.timings,
+        versions=versions,
+        status=status,
+        notes=notes,
+        rigid_fraction=rigid,
+        mesh_study=list(study),
+        radial_models={k: v["json"] for k, v in radial.items()},
+    )
+    return res, {"grid": grid, "fields": fields, "radial": radial}
+
+
+def _grid(solver, fields) -> dict:
+    P = solver.p
+    top = P.half + P.height * math.tan(P.alpha)
+    nz = max(2, round(GRID * P.height / top))
+    tiny = 1e-7 * P.half
+    X, Z = np.meshgrid(np.linspace(tiny, top - tiny, GRID), np.linspace(tiny, P.height - tiny, nz))
+    vals = fields.sample(np.stack([X.ravel(), Z.ravel()], axis=1), fields.GRID_NAMES)
+    grid = {k: v.reshape(X.shape) for k, v in vals.items()}
+    grid["x"], grid["z"] = X, Z
+    return grid
+
+
+def write(solver, result, extras: dict, claimed, fields: bool, dem=()) -> None:
+    """The output directory, built in scratch on rank 0 and installed whole."""
+    import json
+
+    from .._io import write_text_atomic
+    from ..plotting import save_figure
+    from .result import fields_figure, profiles_csv, profiles_figure
+
+    comm = solver.comm
+    tmp = rd.scratch(claimed) if comm.rank == 0 else None
+    tmp = Path(comm.bcast(str(tmp) if tmp else None, root=0))
+    try:
+        grid, radial = extras["grid"], extras["radial"]
+        if fields and extras["fields"] is not None:
+            extras["fields"].write_vtx(tmp)
+        solver.interrupts.check()
+        if comm.rank == 0:
+            text = json.dumps(result.to_json(), indent=2, allow_nan=False) + "\n"
+            write_text_atomic(tmp / "result.json", text)
+            if result.axis_profiles:
+                write_text_atomic(tmp / "axis_profiles.csv", profiles_csv(result.axis_profiles))
+            if grid is not None:
+                save_figure(fields_figure(grid, result.inputs), tmp / "fields", ("png",))
+                sols = {k: v["solution"] for k, v in radial.items()}
+                save_figure(profiles_figure(result, sols, dem), tmp / "axis_profiles", ("png",))
+            rd.install(claimed, tmp, complete=result.converged, status=result.status)
+    except BaseException:
+        if comm.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    comm.barrier()
+
+
+def _write_interrupted(solver, claimed, signum, versions) -> None:
+    """``result.json`` alone, with the stages done when the signal came."""
+    import json
+
+    from .._io import write_text_atomic
+
+    sol = solver.solution
+    done = [s for s in sol.stages if s.converged and s.kind != "stokes"]
+    last = done[-1] if done else None
+    name = signal.Signals(signum).name
+    where = f"during the {solver.phase}" if getattr(solver, "phase", None) else ""
+    result = ContinuumResult(
+        inputs=solver.p,
+        W=finite_or_none(last.W) if last else None,
+        C=finite_or_none(last.C) if last else None,
+        converged=False,
+        eta_min_extrapolated={"W": None, "C": None, "method": "interrupted"},
+        mass_balance_rel=None,
+        wall_flux_rel=None,
+        dofs=sol.dofs,
+        cells=sol.cells,
+        ranks=sol.ranks,
+        stages=[s.as_dict() for s in sol.stages],
+        axis_profiles={},
+        ill_posed_fraction={},
+        timings=sol.timings,
+        versions=versions,
+        status=f"interrupted ({name}) {where}".strip(),
+        notes=["interrupted: the stages done so far; no fields, figures or profiles"],
+    )
+    comm = solver.comm
+    tmp = rd.scratch(claimed) if comm.rank == 0 else None
+    tmp = Path(comm.bcast(str(tmp) if tmp else None, root=0))
+    try:
+        if comm.rank == 0:
+            text = json.dumps(result.to_json(), indent=2, allow_nan=False) + "\n"
+            write_text_atomic(tmp / "result.json", text)
+            rd.install(claimed, tmp, complete=False, status=result.status)
+    except BaseException:
+        if comm.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    comm.barrier()

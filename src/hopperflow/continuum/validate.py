@@ -1,0 +1,153 @@
+"""Checks of a stored continuum result before anything is read from it.
+
+A ``result.json`` that was damaged or edited is refused with one line naming the file
+and the field: every required key present with its type, numbers finite, the physical
+ones in range (W and C positive, fractions in [0, 1], counts non-negative), the inputs
+a valid :class:`~hopperflow.continuum.ContinuumInputs`, the profiles of equal length,
+and the summary consistent with the stages (a converged result has its W).
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+from ..errors import InputError
+from .inputs import ContinuumInputs
+
+STAGE_KINDS = ("stokes", "friction", "transport", "fabric", "eps", "eta_min")
+
+
+class _Bad(Exception):
+    def __init__(self, field, problem):
+        super().__init__(field, problem)
+        self.field, self.problem = field, problem
+
+
+def _number(field, v, *, none=False, positive=False, lo=None, hi=None):
+    if v is None and none:
+        return
+    if isinstance(v, bool) or not isinstance(v, Real):
+        raise _Bad(field, f"must be a number{' or null' if none else ''}, not {v!r:.40}")
+    if not math.isfinite(v):
+        raise _Bad(field, f"must be finite, not {v!r}")
+    if positive and v <= 0:
+        raise _Bad(field, f"must be > 0, not {v!r}")
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise _Bad(field, f"must lie in [{lo}, {hi}], not {v!r}")
+
+
+def _int(field, v, least=0):
+    if isinstance(v, bool) or not isinstance(v, int) or v < least:
+        raise _Bad(field, f"must be an integer >= {least}, not {v!r:.40}")
+
+
+def _typed(field, v, kind, name):
+    if not isinstance(v, kind):
+        raise _Bad(field, f"must be {name}, not {type(v).__name__}")
+
+
+def _columns(field, cols, *, need=()):
+    """A dict of equal-length lists of finite numbers."""
+    _typed(field, cols, dict, "an object of columns")
+    for k in need:
+        if k not in cols:
+            raise _Bad(f"{field}.{k}", "is missing")
+    sizes = set()
+    for k, v in cols.items():
+        if not isinstance(v, list):
+            if isinstance(v, Real) and not isinstance(v, bool):
+                _number(f"{field}.{k}", v)
+                continue
+            raise _Bad(f"{field}.{k}", "must be a list of numbers")
+        for i, x in enumerate(v):
+            _number(f"{field}.{k}[{i}]", x)
+        sizes.add(len(v))
+    if len(sizes) > 1:
+        raise _Bad(field, f"has columns of different lengths ({sorted(sizes)})")
+
+
+def _stages(stages):
+    _typed("stages", stages, list, "a list")
+    for i, st in enumerate(stages):
+        f = f"stages[{i}]"
+        _typed(f, st, dict, "an object")
+        if st.get("kind") not in STAGE_KINDS:
+            raise _Bad(f"{f}.kind", f"must be one of {', '.join(STAGE_KINDS)}")
+        _typed(f"{f}.converged", st.get("converged"), bool, "true or false")
+        for k in ("W", "C"):
+            _number(f"{f}.{k}", st.get(k), none=True, positive=True)
+        for k in ("eps", "eta_min"):
+            _number(f"{f}.{k}", st.get(k), none=True, positive=True)
+        _int(f"{f}.newton_iterations", st.get("newton_iterations"))
+
+
+def _summary(data):
+    for k in ("W", "C"):
+        _number(k, data.get(k), none=True, positive=True)
+    _typed("converged", data.get("converged"), bool, "true or false")
+    _typed("status", data.get("status"), str, "a string")
+    if data["converged"] and data.get("W") is None:
+        raise _Bad("W", "is null in a result marked converged")
+    if data["converged"] != (data["status"] == "converged"):
+        raise _Bad("status", f"{data['status']!r:.40} contradicts converged = {data['converged']}")
+    ex = data.get("eta_min_extrapolated")
+    _typed("eta_min_extrapolated", ex, dict, "an object")
+    for k in ("W", "C"):
+        _number(f"eta_min_extrapolated.{k}", ex.get(k), none=True, positive=True)
+    for k in ("mass_balance_rel", "wall_flux_rel"):
+        _number(k, data.get(k), none=True)
+    for k, least in (("dofs", 0), ("cells", 0), ("ranks", 1)):
+        _int(k, data.get(k), least)
+
+
+def _fabric_parts(data, model):
+    rigid = data.get("rigid_fraction")
+    if rigid is not None:
+        _typed("rigid_fraction", rigid, dict, "an object")
+        _number("rigid_fraction.fraction", rigid.get("fraction"), lo=0, hi=1)
+    study = data.get("mesh_study", [])
+    _typed("mesh_study", study, list, "a list")
+    for i, row in enumerate(study):
+        _typed(f"mesh_study[{i}]", row, dict, "an object")
+        _number(f"mesh_study[{i}].mesh_size", row.get("mesh_size"), positive=True)
+        _number(f"mesh_study[{i}].W", row.get("W"), none=True, positive=True)
+    radial = data.get("radial_models", {})
+    _typed("radial_models", radial, dict, "an object")
+    for name, m in radial.items():
+        _columns(f"radial_models.{name}", m, need=("r_hat", "K"))
+    if model != "mu-i" and data.get("axis_profiles") and "A_rr" not in data["axis_profiles"]:
+        raise _Bad("axis_profiles.A_rr", f"is missing from a {model} result")
+
+
+def check_result(data, path):
+    """The :class:`~.result.ContinuumResult` of a stored ``result.json`` (``data`` its
+    parsed JSON), or a one-line :class:`~hopperflow.errors.InputError`."""
+    from .result import ContinuumResult
+
+    try:
+        _typed("(top level)", data, dict, "an object")
+        for k in ("inputs", "W", "C", "converged", "status", "stages", "axis_profiles",
+                  "eta_min_extrapolated", "dofs", "cells", "ranks"):  # fmt: skip
+            if k not in data:
+                raise _Bad(k, "is missing")
+        _typed("inputs", data["inputs"], dict, "an object")
+        try:
+            inputs = ContinuumInputs.from_dict(data["inputs"])
+        except (InputError, TypeError, ValueError) as exc:
+            raise _Bad("inputs", f"are not valid ({' '.join(str(exc).split())})") from None
+        if data.get("model", inputs.model) != inputs.model:
+            raise _Bad("model", f"{data['model']!r} contradicts inputs.model {inputs.model!r}")
+        _summary(data)
+        _stages(data["stages"])
+        _columns("axis_profiles", data["axis_profiles"])
+        for k in ("ill_posed_fraction", "timings", "versions"):
+            _typed(k, data.get(k, {}), dict, "an object")
+        _typed("notes", data.get("notes", []), list, "a list")
+        _fabric_parts(data, inputs.model)
+    except _Bad as bad:
+        raise InputError(
+            f"{str(path)!r} is damaged or was edited: field {bad.field} {bad.problem}; "
+            "nothing was read from it (solve again to replace it)"
+        ) from None
+    return ContinuumResult.from_json(data)

@@ -1,0 +1,291 @@
+"""The microstructural model in the 2-D continuum hopper (the continuum extra; CI makes
+that environment so these run): the fabric transport alone against a manufactured
+solution and the closed-form radial fabric, the UFL model against
+hopperflow.constitutive, the reduction to constant-friction mu(I), W converged in eps and
+mesh, ranks, and the command line."""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hopperflow import continuum
+
+if not continuum.available():
+    if "continuum" in os.environ.get("HOPPERFLOW_REQUIRE_EXTRAS", "").split(","):
+        raise RuntimeError("HOPPERFLOW_REQUIRE_EXTRAS names continuum, but it is not installed")
+    pytest.skip("needs Python >= 3.12 and the continuum extra", allow_module_level=True)
+
+from hopperflow import constitutive, sun_sundaresan_parameters
+from hopperflow.cli import main
+from hopperflow.continuum import ContinuumInputs, fabric_in_radial_flow, solve
+from hopperflow.continuum._engine import modules
+from hopperflow.continuum.fabric import (
+    ModelConstants,
+    fabric_source,
+    fabric_tensor,
+    in_plane,
+    model_stress,
+    spin_tensor,
+    transport_residual,
+)
+
+dolfinx, ufl, basix_ufl, gmsh, MPI, PETSc = modules()
+fem = dolfinx.fem
+
+#: The coarse CI hopper: a 30-degree cone, D_o = 20 d, walls 50 mm high, h = R/8.
+COARSE = dict(alpha_deg=30.0, outlet=0.02, height=0.05, particle_diameter=0.001)
+H_COARSE = 0.01 / 8
+
+
+@pytest.fixture(autouse=True)
+def _floating_point_as_usual():
+    """PETSc and the JIT do their own floating point (see test_continuum_fem.py)."""
+    old = np.seterr(all="warn")
+    yield
+    np.seterr(**old)
+
+
+# ------------------------------------------------------------------ the transport alone
+def _manufactured_error(n: int, axisymmetric: bool) -> float:
+    """L2 error of the DG1 fabric on an n x n mesh of [0.5, 1.5] x [0, 1] (away from the
+    axis) for a smooth exact fabric, the source made from it, the exact fabric given on
+    the inflow boundary; the flow enters through z = 1 and x = 0.5 with a spin."""
+    msh = dolfinx.mesh.create_rectangle(MPI.COMM_WORLD, [[0.5, 0.0], [1.5, 1.0]], [n, n])
+    V = fem.functionspace(msh, basix_ufl.element("DG", msh.basix_cell(), 1, shape=(3,)))
+    a, psi = fem.Function(V), ufl.TestFunction(V)
+    x = ufl.SpatialCoordinate(msh)
+    u = ufl.as_vector([0.3 + 0.2 * x[1], -1.0 - 0.3 * x[0] ** 2])
+    e = ufl.sym(ufl.grad(u))
+    hoop = u[0] / x[0] if axisymmetric else 0
+    D = ufl.as_tensor([[e[0, 0], e[0, 1], 0], [e[1, 0], e[1, 1], 0], [0, 0, hoop]])
+    k = ModelConstants.of(sun_sundaresan_parameters(0.3), nsd=False)
+    exact = ufl.as_vector(
+        [
+            -0.04 * ufl.sin(2 * x[0]) * ufl.cos(x[1]),
+            0.02 * ufl.cos(3 * x[1] + x[0]),
+            0.05 * ufl.sin(x[0] + 2 * x[1]),
+        ]
+    )
+
+    def operator(f):
+        src = in_plane(ufl, fabric_source(ufl, fabric_tensor(ufl, f), D, spin_tensor(ufl, u), k))
+        return ufl.dot(ufl.grad(f), u) - src
+
+    r = x[0] if axisymmetric else 1.0
+    n_ = ufl.FacetNormal(msh)
+    source = in_plane(ufl, fabric_source(ufl, fabric_tensor(ufl, a), D, spin_tensor(ufl, u), k))
+    F = transport_residual(
+        ufl, a, psi, u, source + operator(exact), r, n_, ufl.dx, ufl.dS, ufl.ds, exact
+    )
+    from dolfinx.fem.petsc import NonlinearProblem
+
+    opts = {"snes_rtol": 1e-12, "snes_atol": 1e-14, "ksp_type": "preonly", "pc_type": "lu"}
+    prob = NonlinearProblem(F, a, petsc_options_prefix=f"mms{n}{int(axisymmetric)}_",
+                            petsc_options=opts)  # fmt: skip
+    prob.solve()
+    assert prob.solver.getConvergedReason() > 0
+    err = fem.form(ufl.inner(a - exact, a - exact) * ufl.dx(metadata={"quadrature_degree": 8}))
+    return math.sqrt(MPI.COMM_WORLD.allreduce(fem.assemble_scalar(err), op=MPI.SUM))
+
+
+@pytest.mark.parametrize("axisymmetric", [False, True], ids=["planar", "axisymmetric"])
+def test_the_transport_alone_converges_at_second_order(axisymmetric):
+    # upwind DG1 on a smooth solution: order 2 in L2 (k + 1 for k = 1; at least k + 1/2
+    # in general, Johnson & Pitkaranta 1986)
+    e = [_manufactured_error(n, axisymmetric) for n in (8, 16, 32)]
+    orders = [math.log2(e[i] / e[i + 1]) for i in range(2)]
+    assert orders[-1] == pytest.approx(2.0, abs=0.25), orders
+
+
+@pytest.mark.parametrize("geometry", ["cone", "wedge"])
+def test_the_transport_along_a_radial_flow_is_the_closed_form(geometry):
+    # Sun & Sundaresan (2012): from an isotropic top the fabric of the radial flow is
+    # A_rr(r) of the Riccati closed form, with A_33 = -A_rr/2 (cone) or 0 (wedge)
+    coarse = fabric_in_radial_flow(geometry, 30, 10.0, 0.3, mesh_size=0.1)
+    fine = fabric_in_radial_flow(geometry, 30, 10.0, 0.3, mesh_size=0.05)
+    assert fine.error_l2 < 0.6 * coarse.error_l2 and fine.error_l2 < 1e-2  # converging
+    assert math.log2(coarse.error_l2 / fine.error_l2) > 1.4
+    out = fine.r_hat < 5  # below the top's boundary layer: to the discretisation's accuracy
+    scale = np.max(np.abs(fine.A_rr_closed_form))
+    np.testing.assert_allclose(fine.A_rr[out], fine.A_rr_closed_form[out], atol=2e-3 * scale)
+    np.testing.assert_allclose(fine.A_33[out], fine.A_33_closed_form[out], atol=2e-3 * scale)
+    assert fine.r_hat[0] == 1.0 and fine.r_hat[-1] == 10.0
+
+
+def test_the_prescribed_flow_check_refuses_bad_input():
+    from hopperflow import InputError
+
+    with pytest.raises(InputError, match="geometry"):
+        fabric_in_radial_flow("sphere", 30, 10.0, 0.3)
+    for bad in (dict(r1=1.0), dict(r1=float("nan")), dict(mesh_size=2.0), dict(mu=-0.1)):
+        args = {"geometry": "cone", "alpha_deg": 30, "r1": 10.0, "mu": 0.3, **bad}
+        with pytest.raises(InputError):
+            fabric_in_radial_flow(**args)
+
+
+# ------------------------------------------------------------------ the model in UFL
+def _at_a_point(expr_of, *tensors):
+    """The 3x3 value of ``expr_of(*constants)`` at a point, the tensors as Constants."""
+    msh = dolfinx.mesh.create_unit_square(MPI.COMM_SELF, 1, 1)
+    consts = [fem.Constant(msh, np.asarray(t, dtype=float)) for t in tensors]
+    ex = fem.Expression(expr_of(*consts), np.array([[0.3, 0.3]]))
+    return ex.eval(msh, np.array([0], dtype=np.int32)).reshape(3, 3)
+
+
+def _random_state(rng, in_plane_only):
+    A = rng.normal(scale=0.05, size=(3, 3))
+    A = (A + A.T) / 2
+    L = rng.normal(size=(3, 3))
+    if in_plane_only:  # the solver's tensors: no xz-plane/out-of-plane coupling
+        A[0, 2] = A[2, 0] = A[1, 2] = A[2, 1] = 0
+        L[0, 2] = L[2, 0] = L[1, 2] = L[2, 1] = 0
+    A -= np.trace(A) / 3 * np.eye(3)
+    return A, L
+
+
+@pytest.mark.parametrize("nsd", [True, False])
+@pytest.mark.parametrize("mu", [0.1, 0.3, 1.0])
+def test_the_ufl_stress_is_hopperflows_general_stress(nsd, mu):
+    rng = np.random.default_rng(19)
+    params = sun_sundaresan_parameters(mu)
+    for trial in range(6):
+        A, L = _random_state(rng, in_plane_only=trial % 2 == 0)
+        D = (L + L.T) / 2
+        p = rng.uniform(0.5, 3.0)
+        k = ModelConstants.of(params, nsd)
+        got = _at_a_point(lambda A_, D_, p=p, k=k: model_stress(ufl, p, A_, D_, k), A, D)
+        want = constitutive.stress(p, A, D, params, nsd=nsd)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_the_ufl_fabric_law_is_hopperflows_fabric_rate():
+    rng = np.random.default_rng(23)
+    params = sun_sundaresan_parameters(0.3)
+    k = ModelConstants.of(params, nsd=True)
+    for _ in range(6):
+        A, L = _random_state(rng, in_plane_only=True)
+        D, W = (L + L.T) / 2, (L - L.T) / 2
+        got = _at_a_point(lambda A_, D_, W_: fabric_source(ufl, A_, D_, W_, k), A, D, W)
+        np.testing.assert_allclose(got, constitutive.fabric_rate(A, L, params), atol=1e-12)
+
+
+# ------------------------------------------------------------------ the hopper
+@pytest.fixture(scope="module")
+def coarse_nsd(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fabric") / "nsd"
+    res = solve(ContinuumInputs(**COARSE, model="nsd", mu=0.3, mesh_size=H_COARSE), out)
+    return res, out
+
+
+def test_the_coarse_cone_converges_and_reports_its_regularisations(coarse_nsd):
+    res, out = coarse_nsd
+    assert res.converged and res.status == "converged"
+    assert res.W > 0 and 0.5 < res.C < 2.0
+    data = json.loads((out / "result.json").read_text())
+    assert data["model"] == "nsd" and data["inputs"]["mu"] == 0.3
+    rf = data["rigid_fraction"]
+    assert 0 <= rf["fraction"] <= 1 and rf["eps"] in res.inputs.eps
+    # the mesh study: the solve's own mesh and one twice as coarse
+    study = data["mesh_study"]
+    assert [row["factor"] for row in study] == [1.0, 2.0] and study[0]["W"] == res.W
+    assert study[1]["dofs"] < study[0]["dofs"] / 2.5
+    assert abs(study[1]["W"] / study[0]["W"] - 1) < 0.05
+    prof = data["axis_profiles"]
+    for key in ("A_rr", "A_33", "eta", "K", "f", "sigma_rr_hat", "r_hat"):
+        assert len(prof[key]) == len(prof["r_hat"]) > 100
+    assert set(data["radial_models"]) == {"nsd", "no-nsd"}
+    for m in data["radial_models"].values():
+        assert m["r1"] == pytest.approx(prof["r_hat"][-1], rel=0.01)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["axis_profiles.csv", "axis_profiles.png", "fields.bp", "fields.png",
+                     "hopperflow.json", "result.json"]  # fmt: skip
+    assert continuum.load(out).to_json() == data
+
+
+def test_the_axis_fabric_is_the_radial_fabric_where_the_flow_is_radial(coarse_nsd):
+    # between the outlet's free fall and the top's layer the axis flow is close to
+    # radial: A_rr there relaxes to the same fixed point as the closed form (chi/sqrt3)
+    res, _ = coarse_nsd
+    prof = res.axis_profiles
+    mid = (prof["r_hat"] > 1.5) & (prof["r_hat"] < prof["r_hat"].max() - 0.5)
+    A_fixed = sun_sundaresan_parameters(0.3).chi / math.sqrt(3)
+    np.testing.assert_allclose(prof["A_rr"][mid], A_fixed, rtol=0.05)
+    np.testing.assert_allclose(prof["A_33"][mid], -A_fixed / 2, rtol=0.1)
+
+
+def test_without_b2_a3_a4_the_model_is_constant_friction_mu_i():
+    # sigma = p I - p b1 S_hat is the mu(I) solver's stress with mu_s = mu_2 = b1, the
+    # same regularisation (|D|_eps = |gamma|_eps / 2): the same W up to the discrete
+    # divergence in S = D - tr(D)/3 I
+    base = dict(COARSE, mesh_size=H_COARSE, eps=(1.0, 0.3, 0.1, 0.03), rtol=1e-9)
+    fab = solve(ContinuumInputs(**base, model="no-nsd", mu=0.3, params={"b1": 0.38, "b2": 0.0},
+                                mesh_study=()))  # fmt: skip
+    mui = solve(ContinuumInputs(**base, mu_s=0.38, mu_2=0.38))
+    assert fab.converged and mui.converged
+    for kind in ("eps", "eta_min"):
+        a = [s["W"] for s in fab.stages if s["kind"] == kind]
+        b = [s["W"] for s in mui.stages if s["kind"] == kind]
+        assert len(a) == len(b) > 0
+        np.testing.assert_allclose(a, b, rtol=1e-4)
+
+
+def test_W_is_converged_in_eps_below_the_converged_stage(coarse_nsd):
+    res, _ = coarse_nsd
+    eps = [s["eps"] for s in res.stages if s["kind"] == "eps"]
+    smaller = ContinuumInputs(**COARSE, model="nsd", mu=0.3, mesh_size=H_COARSE,
+                              eps=(1.0, *eps, eps[-1] / 2), rtol=1e-9, mesh_study=())  # fmt: skip
+    res2 = solve(smaller)
+    assert abs(res2.W / res.W - 1) < 2e-3
+
+
+def test_the_same_W_on_one_and_two_ranks(tmp_path, coarse_nsd):
+    mpiexec = shutil.which("mpiexec", path=str(Path(sys.executable).parent))
+    if mpiexec is None:
+        pytest.skip("no mpiexec beside this Python")
+    res, _ = coarse_nsd
+    cmd = [mpiexec, "-n", "2", sys.executable, "-m", "hopperflow", "continuum", "--model", "nsd"]
+    cmd += ["--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05"]
+    cmd += ["--particle-diameter", "0.001", "--mesh-size", str(H_COARSE), "--mesh-study", "none"]
+    cmd += ["--json", "--out", str(tmp_path / "mpi")]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["ranks"] == 2 and data["W"] == pytest.approx(res.W, rel=1e-7)
+    assert data["rigid_fraction"]["fraction"] == pytest.approx(
+        res.rigid_fraction["fraction"], abs=1e-9
+    )
+
+
+def test_the_wedge_converges_with_coulomb_walls():
+    res = solve(ContinuumInputs(**{**COARSE, "geometry": "wedge"}, model="no-nsd", mu=0.3,
+                                mesh_size=H_COARSE, wall="coulomb", wall_friction=0.3,
+                                mesh_study=()))  # fmt: skip
+    assert res.converged and res.W_per_length == res.W
+    assert abs(res.wall_flux_rel) < 0.02 and abs(res.mass_balance_rel) < 1e-10
+    assert set(res.radial_models) == {"nsd", "no-nsd"}
+
+
+# ------------------------------------------------------------------ the command line
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--mu", "0.3"], "--mu belongs to the microstructural model"),
+        (["--model", "nsd"], "needs --mu"),
+        (["--model", "visco"], "unknown model"),
+        (["--model", "nsd", "--mu", "0.3", "--mesh-study", "x"], "--mesh-study"),
+        (["--model", "nsd", "--mu", "-0.1"], "mu (particle friction coefficient)"),
+    ],
+)
+def test_the_command_refuses_what_the_model_does_not_take(extra, needle, capsys, tmp_path):
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05"]
+    code = main([*argv, "--particle-diameter", "0.001", "--out", str(tmp_path / "o"), *extra])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
