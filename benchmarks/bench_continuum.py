@@ -1,11 +1,14 @@
-"""Speed of the 2-D continuum solver: the coarse case, and a ~1e5-dof case on 1 and 2 ranks.
+"""Speed of the 2-D continuum solver, every model: coarse and default meshes on one rank,
+and the 2-rank speed-up.
 
     python benchmarks/bench_continuum.py [--fine-mesh-size 8e-5] [--ranks 1,2]
 
 Needs Python >= 3.12 and the continuum extra. Each case runs as
 ``mpiexec -n N python -m hopperflow continuum ... --json`` (a fresh process, the forms
-already compiled by a warm-up run), and the solver's own time (mesh excluded) and the
-dofs are printed side by side, with the speed-up of the fine case on N ranks over one.
+already compiled by a warm-up run of each model), and the solver's own time (mesh and the
+mesh study excluded) and the dofs are printed side by side, with the speed-up of a case
+on N ranks over the same case on one. The microstructural model's rows run without the
+mesh study (timed apart in its own row).
 """
 
 from __future__ import annotations
@@ -19,6 +22,12 @@ from pathlib import Path
 
 CASE = ["--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.1"]
 CASE += ["--particle-diameter", "0.001"]
+MODEL = {
+    "mu-i": [],
+    "nsd": ["--model", "nsd", "--mu", "0.3", "--mesh-study", "none"],
+    "no-nsd": ["--model", "no-nsd", "--mu", "0.3", "--mesh-study", "none"],
+}
+COARSE = {"mu-i": "0.00083", "nsd": "0.00125", "no-nsd": "0.00125"}  # R/12, R/8
 
 
 def run(ranks: int, extra) -> dict:
@@ -31,33 +40,46 @@ def run(ranks: int, extra) -> dict:
     return json.loads(done.stdout)
 
 
+def cases(fine: float, ranks) -> list:
+    rows = []
+    for model, opts in MODEL.items():
+        rows.append((model, "coarse", 1, [*opts, "--mesh-size", COARSE[model]]))
+        rows.append((model, "default", 1, opts))
+    for n in ranks:
+        rows.append(("mu-i", f"fine (h = {fine:g} m)", n, ["--mesh-size", str(fine)]))
+    for n in ranks:
+        if n > 1:
+            rows.append(("nsd", "default", n, MODEL["nsd"]))
+    rows.append(("nsd", "default + mesh study", 1, ["--model", "nsd", "--mu", "0.3"]))
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fine-mesh-size", type=float, default=8e-5)
     ap.add_argument("--ranks", default="1,2")
     a = ap.parse_args()
-    run(1, ["--mesh-size", "0.00083"])  # warm-up: compile the forms once
-    rows = [("coarse (h = R/12)", 1, run(1, ["--mesh-size", "0.00083"]))]
-    rows.append(("default (h = R/24)", 1, run(1, [])))
-    for n in (int(x) for x in a.ranks.split(",")):
-        rows.append(
-            (
-                f"fine (h = {a.fine_mesh_size:g} m)",
-                n,
-                run(n, ["--mesh-size", str(a.fine_mesh_size)]),
-            )
-        )
-    print("30-degree cone, D_o = 20 mm, H = 100 mm, d = 1 mm, no-slip walls")
-    print(f"{'case':<24}{'ranks':>6}{'dofs':>9}{'solve [s]':>11}", end="")
-    print(f"{'speed-up':>10}{'C':>9}{'C(eta->0)':>11}")
-    base = None
-    for name, n, res in rows:
+    ranks = [int(x) for x in a.ranks.split(",")]
+    for model, opts in MODEL.items():  # warm-up: compile each model's forms once
+        run(1, [*opts, "--mesh-size", COARSE[model]])
+    results = [(m, c, n, run(n, extra)) for m, c, n, extra in cases(a.fine_mesh_size, ranks)]
+    print(
+        "30-degree cone, D_o = 20 mm, H = 100 mm, d = 1 mm, no-slip walls; nsd, no-nsd at mu = 0.3"
+    )
+    head = f"{'model':<8}{'case':<24}{'ranks':>6}{'dofs':>9}{'solve [s]':>11}{'speed-up':>10}"
+    print(head + f"{'C':>9}{'C(eta->0)':>11}{'study [s]':>11}")
+    one = {}
+    for model, case, n, res in results:
         t = res["timings"]["solve_s"]
-        if name.startswith("fine") and base is None:
-            base = t
-        up = f"{base / t:.2f}" if name.startswith("fine") else "-"
+        if n == 1:
+            one.setdefault((model, case), t)
+        up = f"{one[(model, case)] / t:.2f}" if n > 1 and (model, case) in one else "-"
         ex = res["eta_min_extrapolated"].get("C")
-        print(f"{name:<24}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{res['C']:>9.4f}{ex:>11.4f}")
+        ex = f"{ex:.4f}" if ex is not None else "-"
+        study = res["timings"].get("mesh_study_s")
+        study = f"{study:.2f}" if study is not None else "-"
+        print(f"{model:<8}{case:<24}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{res['C']:>9.4f}"
+              f"{ex:>11}{study:>11}")  # fmt: skip
 
 
 if __name__ == "__main__":

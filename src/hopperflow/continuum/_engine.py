@@ -82,17 +82,18 @@ def modules():
         raise InputError(
             f"the continuum extra is installed but does not load ({exc}); {install_hint()}"
         ) from None
-    _python_signal_handlers(PETSc)
+    PETSc.Sys.popSignalHandler()
+    python_signal_handlers()
     return dolfinx, ufl, basix.ufl, gmsh, MPI, PETSc
 
 
-def _python_signal_handlers(PETSc) -> None:
-    """Remove PETSc's signal handlers and re-register Python's (PETSc replaced them at the
-    C level when it started; Python still believes its own are installed)."""
+def python_signal_handlers() -> None:
+    """Re-register Python's signal handlers at the C level, where PETSc (when it starts)
+    and gmsh (each time it is initialised) replace them while Python still believes its
+    own are installed."""
     import signal
     import threading
 
-    PETSc.Sys.popSignalHandler()
     if threading.current_thread() is not threading.main_thread():
         return
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGUSR1, signal.SIGUSR2):

@@ -128,38 +128,40 @@ def fabric_in_radial_flow(
 
 def _sector_mesh(gmsh, dolfinx, comm, alpha, r1, h):
     """The sector in gmsh, element size ``h * r``; returns (mesh, facet tags)."""
-    gmsh.initialize(interruptible=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    try:
+    from ._meshing import Session
+    from ._signals import IDLE
+
+    with Session(gmsh) as session:
         gmsh.model.add("sector")
         if comm.rank == 0:
-            g = gmsh.model.geo
-            c = g.addPoint(0, 0, 0)
-            s, co = math.sin(alpha), math.cos(alpha)
-            p = [g.addPoint(0, 1, 0), g.addPoint(s, co, 0)]
-            p += [g.addPoint(r1 * s, r1 * co, 0), g.addPoint(0, r1, 0)]
-            lines = [g.addCircleArc(p[1], c, p[0]), g.addLine(p[0], p[3])]
-            lines += [g.addCircleArc(p[3], c, p[2]), g.addLine(p[2], p[1])]
-            surface = g.addPlaneSurface([g.addCurveLoop(lines)])
-            g.synchronize()
-            for line, tag in zip(lines, (INNER, AXIS, OUTER, SIDE), strict=True):
-                gmsh.model.addPhysicalGroup(1, [line], tag)
-            gmsh.model.addPhysicalGroup(2, [surface], 1)
-            f = gmsh.model.mesh.field
-            f.add("MathEval", 1)
-            f.setString(1, "F", f"{h}*sqrt(x*x + y*y)")
-            f.setAsBackgroundMesh(1)
-            for name in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints"):
-                gmsh.option.setNumber(f"Mesh.{name}", 0)
-            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-            gmsh.option.setNumber("Mesh.Algorithm", 6)
-            gmsh.option.setNumber("Mesh.RandomSeed", 1)
-            gmsh.model.mesh.generate(2)
+            _sector_geometry(gmsh, alpha, r1, h)
+        session.generate(comm, IDLE)
         part = dolfinx.mesh.create_cell_partitioner(dolfinx.mesh.GhostMode.shared_facet, 2)
         data = dolfinx.io.gmsh.model_to_mesh(gmsh.model, comm, 0, gdim=2, partitioner=part)
-    finally:
-        gmsh.finalize()
     return data.mesh, data.facet_tags
+
+
+def _sector_geometry(gmsh, alpha, r1, h) -> None:
+    g = gmsh.model.geo
+    c = g.addPoint(0, 0, 0)
+    s, co = math.sin(alpha), math.cos(alpha)
+    p = [g.addPoint(0, 1, 0), g.addPoint(s, co, 0)]
+    p += [g.addPoint(r1 * s, r1 * co, 0), g.addPoint(0, r1, 0)]
+    lines = [g.addCircleArc(p[1], c, p[0]), g.addLine(p[0], p[3])]
+    lines += [g.addCircleArc(p[3], c, p[2]), g.addLine(p[2], p[1])]
+    surface = g.addPlaneSurface([g.addCurveLoop(lines)])
+    g.synchronize()
+    for line, tag in zip(lines, (INNER, AXIS, OUTER, SIDE), strict=True):
+        gmsh.model.addPhysicalGroup(1, [line], tag)
+    gmsh.model.addPhysicalGroup(2, [surface], 1)
+    f = gmsh.model.mesh.field
+    f.add("MathEval", 1)
+    f.setString(1, "F", f"{h}*sqrt(x*x + y*y)")
+    f.setAsBackgroundMesh(1)
+    for name in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
+        gmsh.option.setNumber(f"Mesh.{name}", 0)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.option.setNumber("Mesh.RandomSeed", 1)
 
 
 def _solve(geo, r1, params, h, comm) -> dict:

@@ -63,7 +63,10 @@ def run(inputs, claimed, *, progress=None, fields=True, comm=None, dem=()) -> Co
             except NotConverged as exc:
                 failure = exc
                 sol = solver.solution
+            t0 = time.perf_counter()
             study = _mesh_study(inputs, solver, failure, comm, progress, intr)
+            if study:
+                sol.timings["mesh_study_s"] = time.perf_counter() - t0
             result, extras = measure(solver, sol, failure, versions(), study)
             intr.check()
             if claimed is not None:

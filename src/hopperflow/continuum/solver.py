@@ -153,55 +153,56 @@ class HopperSolver:
         return 1.0 + self.H * math.tan(self.p.alpha)
 
     def _mesh(self) -> None:
+        from ._meshing import Session
+
+        with Session(self.gmsh) as session:
+            self.gmsh.model.add("hopper")
+            if self.comm.rank == 0:
+                self._geometry()
+            session.generate(self.comm, self.interrupts)
+            data = self.dolfinx.io.gmsh.model_to_mesh(
+                self.gmsh.model, self.comm, 0, gdim=2, partitioner=self._partitioner()
+            )
+        self.mesh, self.facets = data.mesh, data.facet_tags
+
+    def _geometry(self) -> None:
+        """The hopper's cross-section in gmsh (rank 0), the element size growing from the
+        outlet."""
         gmsh, p = self.gmsh, self.p
         h_out = p.h_outlet / p.half
         h_far = h_out * p.mesh_growth
-        # not interruptible: gmsh would set SIGINT to its default action (an instant death,
-        # no message, the scratch directory left behind) until finalize
-        gmsh.initialize(interruptible=False)
-        gmsh.option.setNumber("General.Terminal", 0)
-        try:
-            gmsh.model.add("hopper")
-            if self.comm.rank == 0:
-                g = gmsh.model.geo
-                if p.half_domain:
-                    corners = [(0, 0), (1.0, 0), (self.R_top, self.H), (0, self.H)]
-                    tags = (OUTLET, WALL, TOP, AXIS)
-                else:  # the whole cross-section of a wedge
-                    corners = [(-1.0, 0), (1.0, 0), (self.R_top, self.H), (-self.R_top, self.H)]
-                    tags = (OUTLET, WALL, TOP, WALL)
-                pts = [g.addPoint(x, z, 0) for x, z in corners]
-                lines = [g.addLine(pts[i], pts[(i + 1) % 4]) for i in range(4)]
-                surface = g.addPlaneSurface([g.addCurveLoop(lines)])
-                g.synchronize()
-                names = {OUTLET: "outlet", WALL: "wall", TOP: "top", AXIS: "axis"}
-                for tag in dict.fromkeys(tags):
-                    group = [line for line, t in zip(lines, tags, strict=True) if t == tag]
-                    gmsh.model.addPhysicalGroup(1, group, tag, names[tag])
-                gmsh.model.addPhysicalGroup(2, [surface], 1, "hopper")
-                f = gmsh.model.mesh.field
-                f.add("Distance", 1)
-                f.setNumbers(1, "CurvesList", [lines[0]])
-                f.setNumber(1, "Sampling", 200)
-                f.add("Threshold", 2)
-                f.setNumber(2, "InField", 1)
-                f.setNumber(2, "SizeMin", h_out)
-                f.setNumber(2, "SizeMax", h_far)
-                f.setNumber(2, "DistMin", 0.25)
-                f.setNumber(2, "DistMax", 0.25 + 4.0 * (h_far / h_out) * h_out)
-                f.setAsBackgroundMesh(2)
-                gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-                gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-                gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-                gmsh.option.setNumber("Mesh.Algorithm", 6)
-                gmsh.option.setNumber("Mesh.RandomSeed", 1)
-                gmsh.model.mesh.generate(2)
-            data = self.dolfinx.io.gmsh.model_to_mesh(
-                gmsh.model, self.comm, 0, gdim=2, partitioner=self._partitioner()
-            )
-        finally:
-            gmsh.finalize()
-        self.mesh, self.facets = data.mesh, data.facet_tags
+        g = gmsh.model.geo
+        if p.half_domain:
+            corners = [(0, 0), (1.0, 0), (self.R_top, self.H), (0, self.H)]
+            tags = (OUTLET, WALL, TOP, AXIS)
+        else:  # the whole cross-section of a wedge
+            corners = [(-1.0, 0), (1.0, 0), (self.R_top, self.H), (-self.R_top, self.H)]
+            tags = (OUTLET, WALL, TOP, WALL)
+        pts = [g.addPoint(x, z, 0) for x, z in corners]
+        lines = [g.addLine(pts[i], pts[(i + 1) % 4]) for i in range(4)]
+        surface = g.addPlaneSurface([g.addCurveLoop(lines)])
+        g.synchronize()
+        names = {OUTLET: "outlet", WALL: "wall", TOP: "top", AXIS: "axis"}
+        for tag in dict.fromkeys(tags):
+            group = [line for line, t in zip(lines, tags, strict=True) if t == tag]
+            gmsh.model.addPhysicalGroup(1, group, tag, names[tag])
+        gmsh.model.addPhysicalGroup(2, [surface], 1, "hopper")
+        f = gmsh.model.mesh.field
+        f.add("Distance", 1)
+        f.setNumbers(1, "CurvesList", [lines[0]])
+        f.setNumber(1, "Sampling", 200)
+        f.add("Threshold", 2)
+        f.setNumber(2, "InField", 1)
+        f.setNumber(2, "SizeMin", h_out)
+        f.setNumber(2, "SizeMax", h_far)
+        f.setNumber(2, "DistMin", 0.25)
+        f.setNumber(2, "DistMax", 0.25 + 4.0 * (h_far / h_out) * h_out)
+        f.setAsBackgroundMesh(2)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.option.setNumber("Mesh.Algorithm", 6)
+        gmsh.option.setNumber("Mesh.RandomSeed", 1)
 
     def _partitioner(self):
         """The cell partitioner of the mesh (None: DOLFINx's default, no ghosts)."""

@@ -1,0 +1,152 @@
+"""The findings of docs/validation/continuum_fabric.md: C of the 2-D continuum solve with
+the microstructural model (with and without NSD, mu = 0.1, 0.3, 1.0, no-slip and Coulomb
+walls at mu_w = mu) in the DEM runs' hopper and in a tall one near the paper's
+r_hat1 = 10, beside the radial models of the same hopper and the 2-D mu(I) solve.
+
+    python benchmarks/continuum_fabric_findings.py [--out docs/_static/continuum_fabric]
+        [--hoppers dem,tall] [--dem RUN ...]
+
+A campaign, not a test: about an hour on one core. Every case is solved in this process
+with :func:`hopperflow.continuum.solve` (default mesh and eps schedule, the mesh study at
+twice the mesh size); results go to ``OUT/findings.json`` as they come (a case already
+there is not solved again), the table to ``OUT/findings.md``, and the axis profiles of
+the DEM runs' hopper at mu = 0.3 (Coulomb walls, mu_w = 0.3, beside the DEM runs given
+with ``--dem``) to ``OUT/axis_mu0.3.png``. Nothing is tuned: the table is what comes out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+#: The hoppers: the DEM runs' (30-degree cone, D_o = 8 d = 32 mm, d = 4 mm, the
+#: 3000-particle fill of 36 mm, phi = 0.56 as measured there) and a tall one whose top
+#: lies at r_hat1 = 10 on the axis.
+HOPPERS = {
+    "dem": dict(alpha_deg=30.0, outlet=0.032, height=0.036, particle_diameter=0.004, phi=0.56),
+    "tall": dict(alpha_deg=30.0, outlet=0.032, height=0.2923, particle_diameter=0.004, phi=0.56),
+}
+MUS = (0.1, 0.3, 1.0)
+
+
+def cases(hoppers):
+    for hop in hoppers:
+        for model in ("nsd", "no-nsd"):
+            for mu in MUS:
+                for wall in ("no-slip", "coulomb"):
+                    yield f"{hop}/{model}/mu{mu:g}/{wall}", hop, model, mu, wall
+        for wall in ("no-slip", "coulomb"):
+            yield f"{hop}/mu-i/{wall}", hop, "mu-i", 0.3, wall
+
+
+def solve_case(hop, model, mu, wall, out_dir=None, dem=()):
+    from hopperflow.continuum import ContinuumInputs, solve
+
+    kw = dict(HOPPERS[hop])
+    if wall == "coulomb":
+        kw.update(wall="coulomb", wall_friction=mu)
+    if model != "mu-i":
+        kw.update(model=model, mu=mu)
+    return solve(ContinuumInputs(**kw), out_dir, dem=dem)
+
+
+def row_of(res) -> dict:
+    return {
+        "W": res.W,
+        "C": res.C,
+        "C_eta_min_0": res.eta_min_extrapolated.get("C"),
+        "converged": res.converged,
+        "status": res.status,
+        "dofs": res.dofs,
+        "eps": [s["eps"] for s in res.stages if s["kind"] == "eps" and s["converged"]][-1:],
+        "mesh_study": res.mesh_study,
+        "rigid_fraction": res.rigid_fraction,
+        "radial_C": {k: v["C"] for k, v in res.radial_models.items()},
+        "r1": next(iter(res.radial_models.values()))["r1"] if res.radial_models else None,
+        "solve_s": res.timings.get("solve_s"),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="docs/_static/continuum_fabric")
+    ap.add_argument("--hoppers", default="dem,tall")
+    ap.add_argument("--dem", nargs="*", default=[])
+    a = ap.parse_args()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = out / "findings.json"
+    done = json.loads(store.read_text()) if store.exists() else {}
+    for key, hop, model, mu, wall in cases(a.hoppers.split(",")):
+        if key in done:
+            continue
+        t0 = time.perf_counter()
+        try:
+            done[key] = row_of(solve_case(hop, model, mu, wall))
+        except Exception as exc:  # a case that does not converge is reported as such
+            done[key] = {"converged": False, "status": f"failed: {exc}", "C": None}
+        print(f"{key}: C = {done[key]['C']} ({done[key]['status'][:60]}), "
+              f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
+        store.write_text(json.dumps(done, indent=1) + "\n")
+    if "dem" in a.hoppers.split(","):
+        _axis_figure(out, a.dem)
+    (out / "findings.md").write_text(table(done))
+    print(table(done))
+
+
+def _axis_figure(out: Path, dem_dirs) -> None:
+    import shutil
+    import tempfile
+
+    from hopperflow.dem import load
+
+    runs = tuple(load(d) for d in dem_dirs)
+    with tempfile.TemporaryDirectory() as tmp:
+        solve_case("dem", "nsd", 0.3, "coulomb", Path(tmp) / "r", dem=runs)
+        shutil.copy(Path(tmp) / "r" / "axis_profiles.png", out / "axis_mu0.3.png")
+        shutil.copy(Path(tmp) / "r" / "fields.png", out / "fields_mu0.3.png")
+
+
+def _c(row, key="C"):
+    v = row.get(key) if row else None
+    return f"{v:.3f}" if isinstance(v, float) else "–"
+
+
+def table(done) -> str:
+    lines = [
+        "| hopper | mu | walls | nsd: continuum C (eta_min -> 0) | nsd: radial C "
+        "| no-nsd: continuum C (eta_min -> 0) | no-nsd: radial C | mesh 2h / h (nsd) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for hop in HOPPERS:
+        for mu in MUS:
+            for wall in ("no-slip", "coulomb"):
+                n = done.get(f"{hop}/nsd/mu{mu:g}/{wall}")
+                nn = done.get(f"{hop}/no-nsd/mu{mu:g}/{wall}")
+                if n is None and nn is None:
+                    continue
+                study = (n or {}).get("mesh_study") or []
+                ratio = (
+                    f"{study[1]['W'] / study[0]['W']:.4f}"
+                    if len(study) > 1 and study[1].get("W") and study[0].get("W")
+                    else "–"
+                )
+                w = "no-slip" if wall == "no-slip" else f"Coulomb, mu_w = {mu:g}"
+                lines.append(
+                    f"| {hop} | {mu:g} | {w} | {_c(n)} ({_c(n, 'C_eta_min_0')}) | "
+                    f"{_radial(n, 'nsd')} | {_c(nn)} ({_c(nn, 'C_eta_min_0')}) | "
+                    f"{_radial(nn, 'no-nsd')} | {ratio} |"
+                )
+    return "\n".join(lines) + "\n"
+
+
+def _radial(row, name):
+    v = ((row or {}).get("radial_C") or {}).get(name)
+    return f"{v:.3f}" if v is not None else "–"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

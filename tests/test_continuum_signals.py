@@ -1,0 +1,146 @@
+"""Real signals to a continuum solve (the continuum extra): SIGINT and SIGTERM end it
+within a couple of seconds in every phase, on one rank and under mpiexec, with exit 130
+or 143, one message (rank 0's), the stages done kept and marked, and no scratch left.
+Also the output directory's life: ``--out .`` updated in place, a user's files kept."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hopperflow import continuum
+
+if not continuum.available():
+    if "continuum" in os.environ.get("HOPPERFLOW_REQUIRE_EXTRAS", "").split(","):
+        raise RuntimeError("HOPPERFLOW_REQUIRE_EXTRAS names continuum, but it is not installed")
+    pytest.skip("needs Python >= 3.12 and the continuum extra", allow_module_level=True)
+
+#: A solve of ~20-40 s on one core (the default fabric mesh, walls 100 mm high).
+LONG = ["continuum", "--model", "nsd", "--mu", "0.3", "--alpha", "30", "--outlet-diameter",
+        "0.02", "--height", "0.1", "--particle-diameter", "0.001", "--mesh-study", "none"]  # fmt: skip
+#: A coarse solve of a few seconds.
+SHORT = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05",
+         "--particle-diameter", "0.001", "--mesh-size", "0.00083"]  # fmt: skip
+MESSAGE = {signal.SIGINT: "hopperflow: interrupted", signal.SIGTERM: "hopperflow: terminated"}
+CODE = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+@pytest.fixture(autouse=True)
+def _floating_point_as_usual():
+    old = np.seterr(all="warn")
+    yield
+    np.seterr(**old)
+
+
+def _command(ranks):
+    if ranks == 1:
+        return [sys.executable, "-m", "hopperflow"]
+    mpiexec = shutil.which("mpiexec", path=str(Path(sys.executable).parent))
+    if mpiexec is None:
+        pytest.skip("no mpiexec beside this Python")
+    return [mpiexec, "-n", str(ranks), sys.executable, "-m", "hopperflow"]
+
+
+def _signal_after(cmd, delay, sig, cwd):
+    """Start ``cmd``, send ``sig`` after ``delay`` s; (exit code, stderr lines, seconds
+    from the signal to the exit)."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=cwd, env=env)  # fmt: skip
+    time.sleep(delay)
+    if proc.poll() is not None:
+        pytest.fail(f"the solve ended before the signal: {proc.communicate()[1]}")
+    proc.send_signal(sig)
+    t0 = time.perf_counter()
+    _, err = proc.communicate(timeout=60)
+    latency = time.perf_counter() - t0
+    # MPICH's launcher reports forwarding a Ctrl-C itself; the rest is hopperflow's
+    lines = [x for x in err.strip().splitlines() if x and not x.startswith("[mpiexec@")]
+    return proc.returncode, lines, latency
+
+
+def _no_scratch(*dirs):
+    for d in dirs:
+        if d.is_dir():
+            left = [p.name for p in d.iterdir() if p.name.startswith(".hopperflow-")]
+            assert not left, left
+
+
+@pytest.mark.parametrize(
+    "ranks, sig, delay",
+    [
+        (1, signal.SIGINT, 9.0),  # Newton
+        (1, signal.SIGTERM, 9.0),
+        (1, signal.SIGINT, 2.5),  # imports, meshing, compiling and assembling the forms
+        (2, signal.SIGINT, 11.0),
+        (2, signal.SIGTERM, 11.0),
+    ],
+)
+def test_a_signal_ends_the_solve_promptly_keeping_the_stages_done(tmp_path, ranks, sig, delay):
+    out = tmp_path / "run"
+    code, lines, latency = _signal_after([*_command(ranks), *LONG, "--out", str(out)], delay,
+                                         sig, tmp_path)  # fmt: skip
+    assert code == CODE[sig], lines
+    assert lines == [MESSAGE[sig]]  # once: rank 0's
+    assert latency < 3.0
+    _no_scratch(tmp_path, out)
+    if not out.exists():  # interrupted before the first stage: nothing written
+        assert delay < 5
+        return
+    data = json.loads((out / "result.json").read_text())
+    assert data["converged"] is False
+    assert data["status"].startswith(f"interrupted ({signal.Signals(sig).name}) during the ")
+    manifest = json.loads((out / "hopperflow.json").read_text())
+    assert manifest["complete"] is False and manifest["entries"] == ["result.json"]
+    assert continuum.load(out).converged is False  # a valid result, marked
+
+
+def test_the_working_directory_is_updated_in_place_and_a_users_files_kept(tmp_path):
+    from hopperflow.cli import main
+
+    (tmp_path / "notes.txt").write_text("mine")
+    os.chdir(tmp_path)
+    try:
+        assert main([*SHORT, "--out", "."]) == 2  # a user's files are not a result
+        (tmp_path / "notes.txt").unlink()
+        assert main([*SHORT, "--out", ".", "--no-fields"]) == 0
+        (tmp_path / "notes.txt").write_text("mine")  # a user's file beside the result
+        assert main([*SHORT, "--out", "."]) == 0  # the result updated in place
+    finally:
+        os.chdir("/")
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["axis_profiles.csv", "axis_profiles.png", "fields.bp", "fields.png",
+                     "hopperflow.json", "notes.txt", "result.json"]  # fmt: skip
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    assert continuum.load(tmp_path).converged
+
+
+def test_a_failed_solve_writes_its_stages_and_says_where(tmp_path, capsys, monkeypatch):
+    from hopperflow.cli import main
+    from hopperflow.continuum import solver as S
+
+    real = S.HopperSolver._step
+
+    def failing(self, problem, kind, eps, eta_min):
+        st = real(self, problem, kind, eps, eta_min)
+        if kind == "eps" and eps < 0.1:
+            st.converged = False
+        return st
+
+    monkeypatch.setattr(S.HopperSolver, "_step", failing)
+    out = tmp_path / "bad"
+    code = main([*SHORT, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3 and len(err.strip().splitlines()) == 1
+    assert "eps stage 0.03" in err and "the residual is largest at" in err
+    assert str(out) in err and "partial results kept" not in err
+    data = json.loads((out / "result.json").read_text())
+    assert data["converged"] is False and data["status"].startswith("unconverged")
+    assert json.loads((out / "hopperflow.json").read_text())["complete"] is False
