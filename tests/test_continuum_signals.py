@@ -24,7 +24,8 @@ if not continuum.available():
 
 #: A solve of ~20-40 s on one core (the default fabric mesh, walls 100 mm high).
 LONG = ["continuum", "--model", "nsd", "--mu", "0.3", "--alpha", "30", "--outlet-diameter",
-        "0.02", "--height", "0.1", "--particle-diameter", "0.001", "--mesh-study", "none"]  # fmt: skip
+        "0.02", "--height", "0.1", "--particle-diameter", "0.001",
+        "--mesh-study", "none"]  # fmt: skip
 #: A coarse solve of a few seconds.
 SHORT = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05",
          "--particle-diameter", "0.001", "--mesh-size", "0.00083"]  # fmt: skip
