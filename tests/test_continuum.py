@@ -313,3 +313,37 @@ def test_inputs_from_a_geometry_object():
         ContinuumInputs(**{**BASE, "geometry": Cone(40)})
     with pytest.raises(InputError, match="half domain"):
         ContinuumInputs(**BASE, half_domain=False)
+
+
+def fake_dem_run(directory, outlet=0.02, d=0.001, mu=0.3, wall_friction=None):
+    """A DEM run directory of a 30-degree cone (written by hopperflow.dem's own writer)."""
+    from hopperflow.dem.inputs import DEMInputs
+    from hopperflow.dem.result import PROFILES, TIMESERIES, DEMResult, save
+
+    p = DEMInputs(mu=mu, alpha_deg=30.0, outlet=outlet, particle_diameter=d,
+                  wall_friction=wall_friction)  # fmt: skip
+    r = np.linspace(1.2, 3.0, 6)
+    prof = {"r_over_r0": r}
+    for k in PROFILES:
+        prof[k] = np.full_like(r, {"K": 2.2, "A_rr": -0.08, "f": 0.3}.get(k, 0.5))
+        prof[f"{k}_err"] = np.full_like(r, 0.01)
+    res = DEMResult(
+        inputs=p, W=0.4, W_err=0.004, C=0.85, C_err=0.008, C_no_annulus=0.51,
+        steady_window_s=(0.05, 0.5), steady=True, trend_sigma=0.5, phi_bulk=0.56,
+        bulk_density=1400.0, r1_hat=2.3, profiles=prof,
+        timeseries={k: np.linspace(0, 1, 5) for k in TIMESERIES}, timings={},
+        versions={}, complete=True, status="complete",
+    )  # fmt: skip
+    return save(res, directory)
+
+
+def test_dem_runs_of_another_hopper_are_refused_before_any_work(capsys, tmp_path):
+    run = fake_dem_run(tmp_path / "run", outlet=0.032, d=0.004)
+    code = main([*ARGV, "--dem", str(run), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "another hopper or material (outlet 0.032 against 0.02" in err
+    assert not (tmp_path / "o").exists()
+    code = main([*ARGV, "--model", "nsd", "--mu", "0.1", "--dem", str(fake_dem_run(
+        tmp_path / "run2")), "--out", str(tmp_path / "o")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "(mu 0.3 against 0.1 here)" in err and not (tmp_path / "o").exists()
