@@ -70,13 +70,13 @@ def test_the_microstructural_models_inputs():
     p = ContinuumInputs(**BASE, model="nsd", mu=0.3, params={"c3": 90})
     assert p.nsd and p.mesh_study == (2.0,) and p.eps == EPS_FABRIC
     assert p.h_outlet == pytest.approx(0.01 / 16)  # the fabric triples the unknowns
-    assert p.material() == sun_sundaresan_parameters(0.3, c3=90.0)
+    assert p.fabric_parameters() == sun_sundaresan_parameters(0.3, c3=90.0)
     d = p.to_dict()
     assert "mu_s" not in d and d["params"] == {"c3": 90.0} and d["model"] == "nsd"
     assert ContinuumInputs.from_dict(d).to_dict() == d
     mi = ContinuumInputs(**BASE)
     assert mi.model == "mu-i" and mi.mesh_study == () and mi.eps == EPS_MU_I
-    assert mi.material() is None and mi.h_outlet == pytest.approx(0.01 / 24)
+    assert mi.fabric_parameters() is None and mi.h_outlet == pytest.approx(0.01 / 24)
     with pytest.warns(ExtrapolationWarning, match="outside the fitted range"):
         ContinuumInputs(**BASE, model="no-nsd", mu=1.5)
 
@@ -138,7 +138,7 @@ def test_result_json_round_trip():
 def test_without_the_extra_the_command_says_what_it_needs(capsys):
     if available():
         pytest.skip("the continuum extra is installed here")
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.1"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.1"]
     code = main([*argv, "--particle-diameter", "0.001"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
@@ -175,7 +175,7 @@ def test_the_install_hint_works_from_a_checkout_and_from_a_package(monkeypatch, 
 
 
 # ------------------------------------------------------------------ output directories
-ARGV = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05",
+ARGV = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
         "--particle-diameter", "0.001"]  # fmt: skip
 
 
@@ -277,17 +277,18 @@ def test_a_missing_key_and_bad_json_are_refused(tmp_path):
 def test_compare_without_the_extra_leaves_every_continuum_row_out_with_the_reason():
     if available():
         pytest.skip("the continuum extra is installed here")
+    from hopperflow import Hopper, Material
     from hopperflow.compare import compare
 
-    c = compare(0.3, 30, 0.001, 2500, "cone", 0.02, None, None, None, 4.0, None, 45.0, 1.5,
-                9.80665, None, None, True)  # fmt: skip
+    material = Material(particle_diameter=0.001, particle_density=2500.0, particle_friction=0.3)
+    c = compare(Hopper.cone(30.0, outlet_diameter=0.02), material, continuum=True)
     for name in ("continuum", "continuum-nsd", "continuum-no-nsd"):
         assert name not in c.theories
         assert install_hint() in c.left_out[name] and "partial" not in c.left_out[name]
 
 
 def test_bad_input_is_refused_even_without_the_extra(capsys, tmp_path):
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.003", "--height", "0.1"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.003", "--fill-height", "0.1"]
     code = main([*argv, "--particle-diameter", "0.001", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2 and "grains wide" in err and not (tmp_path / "o").exists()

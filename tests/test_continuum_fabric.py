@@ -271,7 +271,7 @@ def test_the_same_W_on_one_and_two_ranks(tmp_path, coarse_nsd):
         pytest.skip("no mpiexec beside this Python")
     res, _ = coarse_nsd
     cmd = [mpiexec, "-n", "2", sys.executable, "-m", "hopperflow", "continuum", "--model", "nsd"]
-    cmd += ["--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05"]
+    cmd += ["--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05"]
     cmd += ["--particle-diameter", "0.001", "--mesh-size", str(H_COARSE), "--mesh-study", "none"]
     cmd += ["--json", "--out", str(tmp_path / "mpi")]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
@@ -304,7 +304,7 @@ def test_the_wedge_converges_with_coulomb_walls():
     ],
 )
 def test_the_command_refuses_what_the_model_does_not_take(extra, needle, capsys, tmp_path):
-    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--height", "0.05"]
+    argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05"]
     code = main([*argv, "--particle-diameter", "0.001", "--out", str(tmp_path / "o"), *extra])
     err = capsys.readouterr().err
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1

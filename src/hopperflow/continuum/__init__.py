@@ -32,7 +32,6 @@ from ._engine import EXTRA, available, install_hint
 from .inputs import MODELS, ContinuumInputs
 from .radial_fabric import RadialFabric, fabric_in_radial_flow
 from .result import ContinuumResult, load, well_posed_window
-from .rows import theory_row
 
 __all__ = [
     "EXTRA",
@@ -45,7 +44,6 @@ __all__ = [
     "install_hint",
     "load",
     "solve",
-    "theory_row",
     "well_posed_window",
 ]
 

@@ -92,7 +92,8 @@ def _radial(P, name):
     else:
         from .. import radial
 
-        sol = radial.solve(P.mu, name, r1=r1, phi=P.phi, params=P.material(), n=201, geometry=geo)
+        params = P.fabric_parameters()
+        sol = radial.solve(P.mu, name, r1=r1, phi=P.phi, params=params, n=201, geometry=geo)
     return sol, float(geo.beverloo_coefficient(sol.V_hat, "exact"))
 
 
@@ -109,13 +110,13 @@ def notes(P, W, radial) -> list[str]:
     r1 = top_radius(P)
     if "mu-i" in radial:
         out.append(
-            f"the radial mu(I) flow of this hopper (smooth walls, r1/r0 = {r1:.3g}, "
-            f"the same rheology): C = {radial['mu-i']['json']['C']:.4g}"
+            "the radial mu(I) flow of this hopper (smooth walls, its top at r1/r0 = "
+            f"{r1:.3g} on the axis, the same rheology): C = {radial['mu-i']['json']['C']:.4g}"
         )
     for name in ("nsd", "no-nsd"):
         if name in radial:
             out.append(
-                f"the radial {name} flow of this hopper (smooth walls, r1/r0 = {r1:.3g}, "
-                f"mu = {P.mu:g}): C = {radial[name]['json']['C']:.4g}"
+                f"the radial {name} flow of this hopper (smooth walls, its top at r1/r0 = "
+                f"{r1:.3g} on the axis, mu = {P.mu:g}): C = {radial[name]['json']['C']:.4g}"
             )
     return out

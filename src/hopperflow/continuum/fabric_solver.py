@@ -83,7 +83,7 @@ class FabricSolver(HopperSolver):
     )
 
     def __init__(self, inputs, comm=None, progress=None, interrupts=None):
-        self.material = inputs.material()
+        self.material = inputs.fabric_parameters()
         super().__init__(inputs, comm=comm, progress=progress, interrupts=interrupts)
 
     def _partitioner(self):

@@ -9,6 +9,7 @@ from dataclasses import dataclass, fields
 
 from .. import _validate
 from .._hopper import HopperShape
+from .._names import name, source
 from ..correlations import G_STANDARD
 from ..errors import InputError
 from ..materials.mu_i import JOP_2006_GLASS_BEADS
@@ -19,6 +20,9 @@ MIN_OUTLET_GRAINS = 5.0
 WARN_OUTLET_GRAINS = 10.0
 #: At least this many elements across the outlet's half-width.
 MIN_ELEMENTS_ACROSS = 4.0
+#: The grains' density [kg/m^3] and solids fraction [-] where the material gives none.
+DEFAULT_DENSITY = 2500.0
+DEFAULT_PHI = 0.6
 #: The eps stages of mu(I) (units of sqrt(g / R), on the shear rate |gamma| = 2|D|).
 EPS_MU_I = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 #: The eps stages of the microstructural model: halvings at the end, where a rate-
@@ -41,7 +45,9 @@ class ContinuumInputs(HopperShape):
     """One hopper for the steady continuum solver.
 
     ``outlet`` is the outlet diameter of a cone or the slot width of a wedge [m];
-    ``height`` the height of the walls above the outlet [m]; ``phi`` the (uniform) solids
+    ``height`` the fill height: the walls' and the flat top's height above the outlet [m]
+    (the top meets the walls at ``r1 = 1 + height / (r0 cos alpha)`` times the arch radius
+    ``r0``, and crosses the axis at ``(height + apex depth) / r0``); ``phi`` the (uniform) solids
     fraction, ``rho_b = phi * density``. ``wall`` is ``'no-slip'`` or ``'coulomb'`` (with
     ``wall_friction``); ``surcharge`` the normal stress on the top [Pa]. ``mesh_size``
     is the element size at the outlet [m] (default 1/24 of the outlet's half-width),
@@ -60,6 +66,8 @@ class ContinuumInputs(HopperShape):
     with ``params`` overrides (a mapping of constant names to values). ``mesh_study``
     lists coarsening factors of the mesh at which the solve is repeated to report W's mesh
     dependence (default ``(2,)`` for the microstructural model, none for mu(I)).
+    :meth:`from_domain` builds the inputs from a :class:`~hopperflow.domain.Hopper` and a
+    :class:`~hopperflow.domain.Material`; :attr:`hopper` and :attr:`material` give them back.
     """
 
     alpha_deg: float
@@ -67,8 +75,8 @@ class ContinuumInputs(HopperShape):
     height: float
     particle_diameter: float
     geometry: str = "cone"
-    density: float = 2500.0
-    phi: float = 0.6
+    density: float = DEFAULT_DENSITY
+    phi: float = DEFAULT_PHI
     wall: str = "no-slip"
     wall_friction: float | None = None
     surcharge: float = 0.0
@@ -90,38 +98,56 @@ class ContinuumInputs(HopperShape):
 
     def __post_init__(self):
         self._geometry_name()  # a Cone or Wedge: its name, the same angle
+        self._check_hopper()
+        self._check_material()
+        self._check_wall()
+        self._check_outlet_and_height()
+        self._check_mesh()
+        self._check_regularisation()
+        self._check_model()
+
+    def _check_hopper(self) -> None:
         if self.geometry not in ("cone", "wedge"):
             raise InputError(f"unknown geometry {self.geometry!r}; allowed: cone, wedge")
-        a = float(_validate.as_finite("alpha (half-angle)", self.alpha_deg))
+        a = float(_validate.as_finite(name("half_angle_deg"), self.alpha_deg))
         if not 0 < a < 90:
-            raise InputError(f"alpha (half-angle) must lie in (0, 90) deg; got {a:g}")
-        _pos("outlet size", self.outlet, " m")
-        _pos("height", self.height, " m")
-        _pos("particle diameter", self.particle_diameter, " m")
-        _pos("particle density", self.density, " kg/m^3")
-        _pos("g", self.g, " m/s^2")
-        phi = float(_validate.as_finite("phi (solids fraction)", self.phi))
+            raise InputError(f"{name('half_angle_deg')} must lie in (0, 90) deg; got {a:g}")
+        _pos(name(f"outlet_{'diameter' if self.geometry == 'cone' else 'width'}"), self.outlet,
+             " m")  # fmt: skip
+        _pos(name("fill_height"), self.height, " m")
+        _pos(name("g"), self.g, " m/s^2")
+        if not self.half_domain and self.geometry == "cone":
+            raise InputError("a cone is axisymmetric: it is solved on its half domain only")
+
+    def _check_material(self) -> None:
+        _pos(name("particle_diameter"), self.particle_diameter, " m")
+        _pos(name("particle_density"), self.density, " kg/m^3")
+        phi = float(_validate.as_finite(name("solids_fraction"), self.phi))
         if not 0 < phi < 1:
-            raise InputError(f"phi (solids fraction) must lie in (0, 1); got {phi:g}")
+            raise InputError(f"{name('solids_fraction')} must lie in (0, 1); got {phi:g}")
+        for key in ("mu_s", "mu_2", "I0"):
+            _pos(key, getattr(self, key))
+        if self.mu_2 < self.mu_s:
+            raise InputError(f"mu_2 ({self.mu_2:g}) must not be below mu_s ({self.mu_s:g})")
+
+    def _check_wall(self) -> None:
         if self.wall not in ("no-slip", "coulomb"):
             raise InputError(f"unknown wall condition {self.wall!r}; allowed: no-slip, coulomb")
         if self.wall == "coulomb":
             if self.wall_friction is None:
-                raise InputError("a Coulomb wall needs its friction (--wall-friction)")
-            mw = float(_validate.as_finite("wall friction", self.wall_friction))
+                raise InputError(f"a Coulomb wall needs its friction ({source('wall_friction')})")
+            mw = float(_validate.as_finite(name("wall_friction"), self.wall_friction))
             if mw < 0:
-                raise InputError(f"wall friction must be >= 0; got {mw:g}")
+                raise InputError(f"{name('wall_friction')} must be >= 0; got {mw:g}")
         elif self.wall_friction is not None:
-            raise InputError("--wall-friction applies to a Coulomb wall (--wall coulomb)")
-        if not self.half_domain and self.geometry == "cone":
-            raise InputError("a cone is axisymmetric: it is solved on its half domain only")
+            raise InputError(
+                f"{source('wall_friction')} applies to a Coulomb wall (--wall coulomb)"
+            )
         s = float(_validate.as_finite("surcharge", self.surcharge))
         if s < 0:
             raise InputError(f"surcharge must be >= 0 Pa (a normal stress on the top); got {s:g}")
-        for name in ("mu_s", "mu_2", "I0"):
-            _pos(name, getattr(self, name))
-        if self.mu_2 < self.mu_s:
-            raise InputError(f"mu_2 ({self.mu_2:g}) must not be below mu_s ({self.mu_s:g})")
+
+    def _check_outlet_and_height(self) -> None:
         grains = self.outlet / self.particle_diameter
         if grains < MIN_OUTLET_GRAINS:
             raise InputError(
@@ -133,15 +159,20 @@ class ContinuumInputs(HopperShape):
             warnings.warn(
                 f"the outlet is only {grains:.3g} grains wide: the continuum rate ignores the "
                 "grain-scale effects (Beverloo's empty annulus) that matter there",
-                stacklevel=3,
+                stacklevel=4,
             )
         if self.height < self.outlet / 2:
             raise InputError(
-                f"height {self.height:g} m is under half the outlet; allowed: >= "
-                f"{self.outlet / 2:g} m"
+                f"{name('fill_height')} {self.height:g} m is under half the outlet; allowed: "
+                f">= {self.outlet / 2:g} m"
             )
         if self.height > 200 * self.outlet:
-            raise InputError("height over 200 outlet sizes: the mesh would be enormous")
+            raise InputError(
+                f"{name('fill_height')} over 200 outlet sizes: the mesh would be enormous "
+                f"(allowed: up to {200 * self.outlet:g} m)"
+            )
+
+    def _check_mesh(self) -> None:
         h = self.h_outlet
         if h > self.half / MIN_ELEMENTS_ACROSS:
             raise InputError(
@@ -156,6 +187,8 @@ class ContinuumInputs(HopperShape):
             )
         if not 1 <= self.mesh_growth <= 50:
             raise InputError(f"mesh growth must lie in [1, 50]; got {self.mesh_growth:g}")
+
+    def _check_regularisation(self) -> None:
         eps = tuple(float(e) for e in (default_eps(self) if self.eps is None else self.eps))
         if not eps or any(not (math.isfinite(e) and e > 0) for e in eps):
             raise InputError("eps stages must be positive numbers")
@@ -167,7 +200,6 @@ class ContinuumInputs(HopperShape):
         e0, e1 = _pos("eta_min_start", self.eta_min_start), _pos("eta_min", self.eta_min)
         if e1 > e0:
             raise InputError("eta_min must not exceed eta_min_start")
-        self._check_model()
 
     def _check_model(self) -> None:
         """The rheology: ``model`` and its own inputs (``mu``, ``params`` for the
@@ -176,10 +208,10 @@ class ContinuumInputs(HopperShape):
             raise InputError(f"unknown model {self.model!r}; allowed: " + ", ".join(MODELS))
         defaults = {f.name: f.default for f in fields(self)}
         if self.model == "mu-i":
-            for name in ("mu", "params"):
-                if getattr(self, name) is not None:
+            for key in ("mu", "params"):
+                if getattr(self, key) is not None:
                     raise InputError(
-                        f"{name} is an input of the microstructural model (--model nsd or "
+                        f"{key} is an input of the microstructural model (--model nsd or "
                         "no-nsd); mu(I) takes its own constants (mu_s, mu_2, I0)"
                     )
         else:
@@ -192,7 +224,7 @@ class ContinuumInputs(HopperShape):
             if self.mu is None:
                 raise InputError(f"the {self.model} model needs mu (--mu), the particle friction")
             object.__setattr__(self, "mu", float(self.mu))
-            params = self.material()  # warns outside [0, 1], refuses bad overrides
+            params = self.fabric_parameters()  # warns outside [0, 1], refuses bad overrides
             object.__setattr__(self, "params", _overrides_of(self.params, params))
         study = self.mesh_study
         if study is None:
@@ -213,7 +245,7 @@ class ContinuumInputs(HopperShape):
                 )
         object.__setattr__(self, "mesh_study", study)
 
-    def material(self):
+    def fabric_parameters(self):
         """The constants of the microstructural model at ``mu`` with the ``params``
         overrides (:class:`~hopperflow.materials.sun_sundaresan.SunSundaresanParameters`);
         None for mu(I)."""
@@ -226,6 +258,67 @@ class ContinuumInputs(HopperShape):
     @property
     def nsd(self) -> bool:
         return self.model == "nsd"
+
+    # --- the domain objects ------------------------------------------------------------
+    @classmethod
+    def from_domain(cls, hopper, material, **numerics) -> ContinuumInputs:
+        """The inputs for a :class:`~hopperflow.domain.Hopper` (its outlet and fill height
+        needed; Coulomb walls with its wall friction, no-slip walls without, unless
+        ``wall`` says otherwise: no-slip walls then take no friction) and a
+        :class:`~hopperflow.domain.Material` (its particle diameter needed; density 2500
+        kg/m^3 and solids fraction 0.6 where not given; its mu(I) set for ``model='mu-i'``,
+        its particle friction as ``mu`` for the microstructural model unless ``mu`` is
+        given), with the solver's ``numerics`` (``model``, ``mu``, ``params``, ``mesh_size``,
+        ``surcharge``, ``eps``, ``eta_min``, ...)."""
+        for value, what in ((hopper.outlet, "the outlet"), (hopper.fill_height, "the fill "
+                            f"({source('fill_height')} or {source('r1')})"),
+                            (material.particle_diameter, "the particle diameter")):  # fmt: skip
+            if value is None:
+                raise InputError(f"the continuum solve needs {what}")
+        wall = numerics.pop("wall", None)
+        if wall is None:
+            wall = "no-slip" if hopper.wall_friction is None else "coulomb"
+        if numerics.get("model", "mu-i") == "mu-i":
+            mi = material.mu_i
+            rheology = {"mu_s": mi.mu_s, "mu_2": mi.mu_2, "I0": mi.I0}
+        else:
+            rheology = {"mu": numerics.pop("mu", None)}
+            if rheology["mu"] is None:
+                rheology["mu"] = material.particle_friction
+        return cls(
+            alpha_deg=hopper.half_angle_deg, outlet=hopper.outlet, height=hopper.fill_height,
+            particle_diameter=material.particle_diameter, geometry=hopper.name,
+            density=DEFAULT_DENSITY if material.particle_density is None
+            else material.particle_density,
+            phi=DEFAULT_PHI if material.solids_fraction is None else material.solids_fraction,
+            wall=wall, wall_friction=hopper.wall_friction if wall == "coulomb" else None,
+            g=hopper.g, **rheology, **numerics,
+        )  # fmt: skip
+
+    @property
+    def hopper(self):
+        """This solve's :class:`~hopperflow.domain.Hopper`."""
+        from ..domain import Hopper
+        from ..geometry import GEOMETRIES
+
+        friction = self.wall_friction if self.wall == "coulomb" else None
+        geometry = GEOMETRIES[self.geometry](self.alpha_deg)
+        return Hopper(geometry, self.outlet, fill_height=self.height, wall_friction=friction,
+                      g=self.g)  # fmt: skip
+
+    @property
+    def material(self):
+        """This solve's :class:`~hopperflow.domain.Material` (its mu(I) set; its particle
+        friction ``mu`` for the microstructural model)."""
+        from ..domain import Material
+        from ..materials.mu_i import MuIParameters
+
+        jop = JOP_2006_GLASS_BEADS
+        same = (self.mu_s, self.mu_2, self.I0) == (jop.mu_s, jop.mu_2, jop.I0)
+        mi = jop if same else MuIParameters(self.mu_s, self.mu_2, self.I0, "continuum inputs")
+        return Material(particle_diameter=self.particle_diameter, particle_density=self.density,
+                        solids_fraction=self.phi, mu_i=mi,
+                        particle_friction=self.mu)  # fmt: skip
 
     @property
     def h_outlet(self) -> float:
@@ -246,8 +339,8 @@ class ContinuumInputs(HopperShape):
         d["mesh_size"] = self.h_outlet
         d["mesh_study"] = list(self.mesh_study)
         if self.model != "mu-i":  # not this model's inputs
-            for name in ("mu_s", "mu_2", "I0"):
-                del d[name]
+            for key in ("mu_s", "mu_2", "I0"):
+                del d[key]
         return d
 
     @classmethod
@@ -257,9 +350,9 @@ class ContinuumInputs(HopperShape):
         if unknown:
             raise InputError("unknown continuum inputs: " + ", ".join(sorted(unknown)))
         d = dict(d)
-        for name in ("eps", "mesh_study"):
-            if isinstance(d.get(name), list):
-                d[name] = tuple(d[name])
+        for key in ("eps", "mesh_study"):
+            if isinstance(d.get(key), list):
+                d[key] = tuple(d[key])
         return cls(**d)
 
 

@@ -1,0 +1,98 @@
+"""The 2-D steady continuum solves as entries of the table (:mod:`hopperflow.continuum`,
+the continuum extra on Python >= 3.12): the same hopper, filled to its flat top; no-slip
+walls, Coulomb walls where the hopper has a wall friction. Three rheologies, three rows:
+``continuum`` (mu(I)), ``continuum-nsd`` and ``continuum-no-nsd`` (the microstructural
+model of Sun & Sundaresan 2011 at the material's particle friction, its fabric
+transported from an isotropic top, without the mesh study). A solve that does not
+converge leaves its row out with the reason."""
+
+from __future__ import annotations
+
+from functools import partial
+
+from ..errors import SolverError
+from ..materials.mu_i import JOP_2006_GLASS_BEADS
+from ._base import Basis, NotApplicable, Prediction
+
+OPT_IN = "a 2-D finite-element solve"
+#: The input that asks for these rows (``--continuum``; ``continuum=True`` from Python).
+ASKED_BY = "continuum"
+#: The rows, by the model each solves.
+ROWS = {"continuum": "mu-i", "continuum-nsd": "nsd", "continuum-no-nsd": "no-nsd"}
+
+
+def applies(hopper, material, **options):
+    from .. import continuum
+
+    if not continuum.available():
+        return f"needs Python >= 3.12 and the continuum extra: {continuum.install_hint()}"
+    return None
+
+
+def predictor(model: str):
+    """``predict(hopper, material, **numerics)`` of the row solving ``model``."""
+    return partial(predict, model=model)
+
+
+def predict(hopper, material, model="mu-i", **numerics):
+    from ..continuum import ContinuumInputs, solve
+
+    b = Basis.of(hopper, material)
+    h = b.hopper
+    if model != "mu-i":
+        numerics = {"model": model, "mesh_study": (), **numerics}
+    inputs = ContinuumInputs.from_domain(h, b.material, **numerics)
+    try:
+        res = solve(inputs)
+    except SolverError as exc:
+        raise NotApplicable(f"the 2-D solve did not converge: {exc}") from None
+    W = float(res.W * (h.slot_length if h.geometry.per_length else 1.0))
+    walls = "Coulomb" if inputs.wall == "coulomb" else "no-slip"
+    assumptions = (
+        f"2-D {_rheology(inputs, material)}, {walls} walls, flat top meeting the walls at "
+        f"r1 = {b.r1:g} ({h.r1_axis:.4g} on the axis), fill height {inputs.height:.4g} m",
+    )
+    return Prediction(W, W / b.scale, W / b.scale0, assumptions, _notes(res, inputs, b))
+
+
+def _rheology(inputs, material) -> str:
+    if inputs.model == "mu-i":
+        name = (
+            "Jop et al. 2006 glass beads" if material.mu_i == JOP_2006_GLASS_BEADS
+            else material.mu_i.name
+        )  # fmt: skip
+        return f"mu(I) ({name})"
+    nsd = "with" if inputs.model == "nsd" else "without"
+    return (
+        f"microstructural model {nsd} NSD (mu = {inputs.mu:g}), fabric transported from an "
+        "isotropic top"
+    )
+
+
+def _notes(res, inputs, b) -> tuple[str, ...]:
+    ex = res.eta_min_extrapolated
+    notes = [
+        f"eta_min = {inputs.eta_min:g}; extrapolated to 0: C (k = 0 form) "
+        f"{ex['C']:.4f} against {res.C:.4f}"
+        if ex.get("C") is not None
+        else "no extrapolation",
+        f"{res.dofs} dofs; {res.status}",
+    ]
+    if inputs.model != "mu-i" and getattr(res, "rigid_fraction", None) is not None:
+        notes.append(f"near-rigid (isotropic stand-in) fraction {res.rigid_fraction:.3g}")
+    notes.append(f"rho_b = phi rho_p; C with k = {b.k:g}")
+    return tuple(notes)
+
+
+def entry(name: str, label: str, color: str, linestyle: str, **kw):
+    """The table entry of the row ``name`` (one of :data:`ROWS`)."""
+    from ._base import Theory
+
+    return Theory(
+        name, label, color, linestyle,
+        predict=predictor(ROWS[name]),
+        applies=applies,
+        opt_in=OPT_IN,
+        asked_by=ASKED_BY,
+        **kw,
+    )  # fmt: skip
