@@ -33,13 +33,16 @@ MUS = (0.1, 0.3, 1.0)
 
 
 def cases(hoppers):
+    """Every case, mu = 0.3 (the DEM runs' grains) and mu(I) first, so that a campaign cut
+    short has the comparison with the DEM runs."""
     for hop in hoppers:
-        for model in ("nsd", "no-nsd"):
-            for mu in MUS:
+        for mu in (0.3, None, 1.0, 0.1):
+            for model in ("nsd", "no-nsd") if mu is not None else ("mu-i",):
                 for wall in ("no-slip", "coulomb"):
-                    yield f"{hop}/{model}/mu{mu:g}/{wall}", hop, model, mu, wall
-        for wall in ("no-slip", "coulomb"):
-            yield f"{hop}/mu-i/{wall}", hop, "mu-i", 0.3, wall
+                    if mu is None:
+                        yield f"{hop}/mu-i/{wall}", hop, "mu-i", 0.3, wall
+                    else:
+                        yield f"{hop}/{model}/mu{mu:g}/{wall}", hop, model, mu, wall
 
 
 def solve_case(hop, model, mu, wall, out_dir=None, dem=()):
@@ -75,11 +78,16 @@ def main() -> None:
     ap.add_argument("--out", default="docs/_static/continuum_fabric")
     ap.add_argument("--hoppers", default="dem,tall")
     ap.add_argument("--dem", nargs="*", default=[])
+    ap.add_argument("--table", action="store_true", help="only write the table of OUT")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     store = out / "findings.json"
     done = json.loads(store.read_text()) if store.exists() else {}
+    if a.table:
+        (out / "findings.md").write_text(table(done))
+        print(table(done))
+        return
     for key, hop, model, mu, wall in cases(a.hoppers.split(",")):
         if key in done:
             continue
@@ -115,32 +123,62 @@ def _c(row, key="C"):
     return f"{v:.3f}" if isinstance(v, float) else "–"
 
 
+def _ratio(row, name):
+    """The continuum's C over the radial model's of the same hopper (both k = 0)."""
+    v = ((row or {}).get("radial_C") or {}).get(name)
+    c = (row or {}).get("C")
+    return f"{c / v:.2f}" if isinstance(c, float) and v else "–"
+
+
+def _study(row):
+    study = (row or {}).get("mesh_study") or []
+    if len(study) > 1 and study[0].get("W") and study[1].get("W"):
+        return f"{study[1]['W'] / study[0]['W']:.3f}"
+    return "–"
+
+
+def _rigid(row):
+    rf = (row or {}).get("rigid_fraction") or {}
+    return f"{rf['fraction']:.3f}" if isinstance(rf.get("fraction"), float) else "–"
+
+
 def table(done) -> str:
+    """The findings: C (k = 0 forms) of the continuum solve (at the default eta_min, and
+    extrapolated to eta_min -> 0), the radial model of the same hopper at its own r_hat1,
+    their ratio, W at 2h over W at h, the near-rigid fraction; then mu(I)."""
     lines = [
-        "| hopper | mu | walls | nsd: continuum C (eta_min -> 0) | nsd: radial C "
-        "| no-nsd: continuum C (eta_min -> 0) | no-nsd: radial C | mesh 2h / h (nsd) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| hopper | mu | walls | model | continuum C (eta_min -> 0) | radial C | continuum / "
+        "radial | W(2h) / W(h) | near-rigid fraction | status |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for hop in HOPPERS:
         for mu in MUS:
             for wall in ("no-slip", "coulomb"):
-                n = done.get(f"{hop}/nsd/mu{mu:g}/{wall}")
-                nn = done.get(f"{hop}/no-nsd/mu{mu:g}/{wall}")
-                if n is None and nn is None:
-                    continue
-                study = (n or {}).get("mesh_study") or []
-                ratio = (
-                    f"{study[1]['W'] / study[0]['W']:.4f}"
-                    if len(study) > 1 and study[1].get("W") and study[0].get("W")
-                    else "–"
-                )
                 w = "no-slip" if wall == "no-slip" else f"Coulomb, mu_w = {mu:g}"
-                lines.append(
-                    f"| {hop} | {mu:g} | {w} | {_c(n)} ({_c(n, 'C_eta_min_0')}) | "
-                    f"{_radial(n, 'nsd')} | {_c(nn)} ({_c(nn, 'C_eta_min_0')}) | "
-                    f"{_radial(nn, 'no-nsd')} | {ratio} |"
-                )
+                for model in ("nsd", "no-nsd"):
+                    n = done.get(f"{hop}/{model}/mu{mu:g}/{wall}")
+                    if n is None:
+                        continue
+                    lines.append(
+                        f"| {hop} | {mu:g} | {w} | {model} | {_c(n)} ({_c(n, 'C_eta_min_0')}) | "
+                        f"{_radial(n, model)} | {_ratio(n, model)} | {_study(n)} | {_rigid(n)} "
+                        f"| {_status(n)} |"
+                    )
+        for wall in ("no-slip", "coulomb"):
+            n = done.get(f"{hop}/mu-i/{wall}")
+            if n is None:
+                continue
+            w = "no-slip" if wall == "no-slip" else "Coulomb, mu_w = 0.3"
+            lines.append(
+                f"| {hop} | – | {w} | mu(I) | {_c(n)} ({_c(n, 'C_eta_min_0')}) | "
+                f"{_radial(n, 'mu-i')} | {_ratio(n, 'mu-i')} | – | – | {_status(n)} |"
+            )
     return "\n".join(lines) + "\n"
+
+
+def _status(row) -> str:
+    s = (row or {}).get("status") or "–"
+    return s if len(s) < 60 else s[:57] + "..."
 
 
 def _radial(row, name):

@@ -120,6 +120,28 @@ def test_axis_profiles_are_the_radial_components():
     np.testing.assert_allclose(prof["f"], (K - 1) / (2 * np.sqrt(K)))
 
 
+def test_the_fields_figure_scales_I_by_the_well_posed_window_not_the_free_surface():
+    # issue #23: the I colour scale was set by the free-surface layer (I -> inf as p -> 0)
+    # and did not mark the window of Barker et al. (2015)
+    from matplotlib.colors import LogNorm
+
+    from hopperflow.continuum.result import fields_figure
+
+    p = ContinuumInputs(**BASE)
+    x, z = np.meshgrid(np.linspace(1e-6, 0.06, 30), np.linspace(1e-6, 0.1, 40))
+    inertial = 10.0 ** np.linspace(-4.0, 0.0, 40)[:, None] * np.ones_like(x)
+    inertial[-2:] = 1e6  # the top's free surface: p -> 0
+    grid = {"x": x, "z": z, "speed": np.abs(z - 0.05), "p": 1.0 + z, "I": inertial}
+    fig = fields_figure(grid, p)
+    lo, hi = well_posed_window(p.mu_s, p.mu_2, p.I0)
+    (norm,) = [im.norm for ax in fig.axes for im in ax.images if isinstance(im.norm, LogNorm)]
+    assert norm.vmin == pytest.approx(lo / 10) and norm.vmax == pytest.approx(hi * 10)
+    bar = [ax for ax in fig.axes if "well posed" in ax.get_xlabel()]
+    assert len(bar) == 1 and f"{lo:.2g} < I < {hi:.2g}" in bar[0].get_xlabel()
+    ends = sorted(line.get_xdata()[0] for line in bar[0].lines)
+    assert ends == pytest.approx([lo, hi])  # the window marked on the colour bar
+
+
 def test_result_json_round_trip():
     p = ContinuumInputs(**BASE)
     res = ContinuumResult(

@@ -152,6 +152,7 @@ def test_cone_converges_and_writes_what_it_says(cone):
         "axis_profiles.png",
         "fields.bp",
         "fields.png",
+        "hopperflow.json",  # the result directory's manifest (hopperflow._resultdir)
         "result.json",
     ]
     data = json.loads((out / "result.json").read_text())
