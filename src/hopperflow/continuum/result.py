@@ -259,6 +259,7 @@ def fields_figure(grid: dict, inputs: ContinuumInputs):
     direction on the pressure panel. Mirrored about the axis."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     from ..plotting import FIGURE_WIDTH, STYLE
 
@@ -280,6 +281,9 @@ def fields_figure(grid: dict, inputs: ContinuumInputs):
                 extend = "both"
             im = ax.imshow(full, origin="lower", extent=extent, aspect="equal", **kw)
             cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.02, extend=extend)
+            if name != "I":
+                cb.locator = MaxNLocator(3)
+                cb.update_ticks()
             cb.set_label(label)
             ax.set_xlabel("x [mm]")
             if name == "I" and window is not None:
@@ -360,6 +364,8 @@ def profiles_figure(result: ContinuumResult, radial=None, dem=()):
                 ax.plot(vals, sol.r, **{**style, "label": f"radial {style.get('label', name)}"})
             for i, run in enumerate(dem):
                 _dem_profile(ax, run, q, i)
+            if q in ("K", "f"):
+                _free_fall_off_scale(ax, prof[q], prof["r_hat"])
             ax.set_xlabel(QUANTITY_LABEL["sigma_rr" if q == "sigma_rr_hat" else q])
         for ax in axes[:: len(panels) // rows]:
             ax.set_ylabel(R_LABEL)
@@ -369,6 +375,26 @@ def profiles_figure(result: ContinuumResult, radial=None, dem=()):
 
 
 DEM_MARKERS = ("o", "s", "^", "v", "D")
+
+
+def _free_fall_off_scale(ax, values, r_hat):
+    """K and f grow without bound below the arch (r_hat < 1, the free fall: sigma_rr ->
+    0): the scale is set by the hopper above it and by the other curves, and the panel
+    says what is off it."""
+    values, r_hat = np.asarray(values, float), np.asarray(r_hat, float)
+    above = values[(r_hat >= 1.0) & np.isfinite(values)]
+    others = [np.asarray(line.get_xdata(), float) for line in ax.lines[1:]]
+    finite = [v[np.isfinite(v)] for v in (above, *others) if np.size(v)]
+    if not finite or not above.size:
+        return
+    lo = min(float(v.min()) for v in finite)
+    hi = max(float(v.max()) for v in finite)
+    if np.nanmax(values) <= hi:
+        return
+    pad = 0.1 * (hi - lo) or 0.1
+    ax.set_xlim(lo - pad, hi + pad)
+    ax.text(0.97, 0.03, "continuum off scale\nbelow r/r0 = 1\n(free fall)", ha="right",
+            va="bottom", transform=ax.transAxes, size=5, color="0.3")  # fmt: skip
 
 
 def _dem_profile(ax, run, q, i):
