@@ -78,8 +78,12 @@ def _notes(res, inputs, b) -> tuple[str, ...]:
         else "no extrapolation",
         f"{res.dofs} dofs; {res.status}",
     ]
-    if inputs.model != "mu-i" and getattr(res, "rigid_fraction", None) is not None:
-        notes.append(f"near-rigid (isotropic stand-in) fraction {res.rigid_fraction:.3g}")
+    rigid = res.rigid_fraction if inputs.model != "mu-i" else None
+    if rigid:
+        notes.append(
+            f"near-rigid (|D| < eps/2: the fabric's isotropic stand-in): "
+            f"{rigid['fraction']:.3g} of the hopper"
+        )
     notes.append(f"rho_b = phi rho_p; C with k = {b.k:g}")
     return tuple(notes)
 
