@@ -309,6 +309,17 @@ def test_compare_without_the_extra_leaves_every_continuum_row_out_with_the_reaso
         assert install_hint() in c.left_out[name] and "partial" not in c.left_out[name]
 
 
+def test_compare_leaves_the_three_continuum_rows_out_unless_asked_for():
+    from hopperflow import Hopper, Material
+    from hopperflow.compare import C_against_mu, compare
+
+    material = Material(particle_diameter=0.001, particle_density=2500.0, particle_friction=0.3)
+    c = compare(Hopper.cone(30.0, outlet_diameter=0.02), material)
+    for name in ("continuum", "continuum-nsd", "continuum-no-nsd"):
+        assert c.left_out[name] == "not asked for (continuum=True: a 2-D finite-element solve)"
+    assert not any(k.startswith("continuum") for k in C_against_mu(c))
+
+
 def test_bad_input_is_refused_even_without_the_extra(capsys, tmp_path):
     argv = ["continuum", "--alpha", "30", "--outlet-diameter", "0.003", "--fill-height", "0.1"]
     code = main([*argv, "--particle-diameter", "0.001", "--out", str(tmp_path / "o")])

@@ -310,3 +310,20 @@ def test_the_command_refuses_what_the_model_does_not_take(extra, needle, capsys,
     err = capsys.readouterr().err
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_the_compare_rows_are_entries_of_the_theory_table():
+    # compare --continuum: continuum-nsd and continuum-no-nsd are entries of THEORIES that
+    # solve the same ContinuumInputs (from_domain) as the continuum command
+    from hopperflow import Hopper, Material
+    from hopperflow.theories import THEORIES
+
+    hopper = Hopper.cone(30.0, outlet_diameter=0.02, fill_height=0.05)
+    material = Material(particle_diameter=0.001, particle_density=2500.0, solids_fraction=0.6,
+                        particle_friction=0.3)  # fmt: skip
+    row = THEORIES["continuum-nsd"].predict(hopper, material, mesh_size=H_COARSE)
+    direct = solve(ContinuumInputs(**COARSE, model="nsd", mu=0.3, mesh_size=H_COARSE,
+                                   mesh_study=()))  # fmt: skip
+    assert row.W == pytest.approx(direct.W, rel=1e-9)
+    assert "with NSD (mu = 0.3)" in row.assumptions[0] and THEORIES["continuum-nsd"].at_one_mu
+    assert THEORIES["continuum-no-nsd"].reason(hopper, material.replace(particle_friction=None))
