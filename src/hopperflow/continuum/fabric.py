@@ -47,7 +47,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: Smoothing of |u.n| in the upwind weight, in units of the solver's velocity scale.
+#: Smoothing of the absolute normal velocity in the upwind weight (units of the solver's
+#: velocity scale).
 UPWIND_SMOOTHING = 1e-8
 #: The fabric's unknowns in the plane: (A_xx, A_xz, A_zz).
 COMPONENTS = ("A_xx", "A_xz", "A_zz")
@@ -140,7 +141,7 @@ def spin_tensor(ufl, u):
 
 
 def transport_residual(ufl, a, psi, u, source, r, n, dx, dS, ds_in, a_in):
-    """The upwind DG residual of ``(u . grad) a = source`` (vectors of the unknowns),
+    """The upwind DG residual of ``(u.grad) a = source`` (vectors of the unknowns),
     weighted by ``r`` (the axisymmetric measure ``x``, or the number 1), fed with
     ``a_in`` through the inflow boundary ``ds_in``; ``n`` the facet normal."""
 

@@ -23,7 +23,7 @@ MIN_ELEMENTS_ACROSS = 4.0
 #: The grains' density [kg/m^3] and solids fraction [-] where the material gives none.
 DEFAULT_DENSITY = 2500.0
 DEFAULT_PHI = 0.6
-#: The eps stages of mu(I) (units of sqrt(g / R), on the shear rate |gamma| = 2|D|).
+#: The eps stages of mu(I) (units of ``sqrt(g / R)``, on the shear rate ``|gamma| = 2|D|``).
 EPS_MU_I = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 #: The eps stages of the microstructural model: halvings at the end, where a rate-
 #: independent stress makes Newton's steps short (shear layers thin as eps falls).
