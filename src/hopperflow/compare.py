@@ -70,7 +70,10 @@ def compare(
         Needs its particle diameter [m] (Beverloo's empty annulus, mu(I)'s ``d/r0``) and a
         density (``rho_b = phi rho_p``); the theories say what more they need.
     continuum : bool
-        Add the 2-D mu(I) finite-element solve (a few seconds; the continuum extra).
+        Add the 2-D finite-element solves of this hopper (the continuum extra on Python
+        >= 3.12): ``continuum`` (mu(I)), ``continuum-nsd`` and ``continuum-no-nsd`` (the
+        microstructural model at the particle friction, its fabric transported from an
+        isotropic top); each left out with its reason when its solve does not converge.
     dem : sequence of DEMResult, optional
         DEM runs of this hopper and material (:func:`hopperflow.dem.load`), each a row.
     theories : sequence of str, optional
@@ -96,8 +99,9 @@ def compare(
     dem_runs: dict = {}
     for n in names:
         entry = THEORIES[n]
-        if entry.opt_in and not (continuum and n == "continuum"):
-            left_out[n] = f"not asked for ({source(n)}: {entry.opt_in})"
+        asked_by = entry.asked_by or n
+        if entry.opt_in and not (continuum and asked_by == "continuum"):
+            left_out[n] = f"not asked for ({source(asked_by)}: {entry.opt_in})"
             continue
         runs = list(dem or ()) if "run" in entry.options else [None]
         for i, run in enumerate(runs or [None]):
@@ -205,7 +209,7 @@ def C_against_mu(cmp: Comparison, mu_grid=None) -> dict[str, np.ndarray]:
     out = {"mu": mu}
     for name, t in cmp.theories.items():
         entry = THEORIES.get(name)
-        if entry is None or name == "dem" or t.C is None:
+        if entry is None or name == "dem" or t.C is None or entry.at_one_mu:
             continue
         if entry.C_of_mu is not None:
             out[name] = np.asarray(entry.C_of_mu(cmp.hopper, cmp.material, mu), dtype=float)
@@ -323,6 +327,9 @@ def write_report(cmp: Comparison, out, formats=("png", "pdf")) -> list:
     out = output_dir(out)
     curves = C_against_mu(cmp)
     points, notes = dem_points(cmp)
+    for name, t in cmp.theories.items():  # the solves at the compared mu alone
+        if name in THEORIES and THEORIES[name].at_one_mu and t.C is not None:
+            points[THEORIES[name].label] = (cmp.inputs["mu"], t.C, 0.0)
     text = caption(cmp, notes)
     inp = cmp.inputs
     tpw = inp.get("tan_phi_w") or 0.0

@@ -64,11 +64,12 @@ def references(args) -> list[str]:
     hopper, material = resolve(*_domain(args))
     keys = []
     for name, entry in THEORIES.items():
-        if name == "continuum" and not args.continuum:
+        asked = entry.opt_in and (entry.asked_by or name) == "continuum"
+        if asked and not args.continuum:
             continue
         run = None if not args.dem else True
         options = {"run": run} if "run" in entry.options else {}
-        if name == "continuum" or entry.reason(hopper, material, **options) is None:
+        if asked or entry.reason(hopper, material, **options) is None:
             keys += [k for k in entry.references if k not in keys]
     return keys
 

@@ -80,13 +80,25 @@ _THEORIES = (
         description="Jenike's radial stress field: mass or funnel flow, flow factor, B_min "
         "(no rate)",
     ),
-    Theory(
+    continuum.entry(
         "continuum", r"2-D $\mu(I)$ continuum", "#009E73", "--",
-        predict=continuum.predict,
-        applies=continuum.applies,
-        opt_in=continuum.OPT_IN,
         references=("jop_2006", "staron_2012", "barker_2015", "dolfinx_2023"),
         description="the steady 2-D mu(I) hopper on FEniCSx (the continuum extra)",
+    ),
+    continuum.entry(
+        "continuum-nsd", "2-D continuum, with NSD", "#0072B2", "",
+        needs=("particle_friction",),
+        at_one_mu=True,
+        references=("sun_sundaresan_2011", "dolfinx_2023"),
+        description="the steady 2-D hopper with the microstructural model (fabric "
+        "transported, with NSD) on FEniCSx (the continuum extra)",
+    ),
+    continuum.entry(
+        "continuum-no-nsd", "2-D continuum, without NSD", "#D55E00", "",
+        needs=("particle_friction",),
+        at_one_mu=True,
+        references=("sun_sundaresan_2011", "dolfinx_2023"),
+        description="the same without the normal-stress differences (the continuum extra)",
     ),
     Theory(
         "dem", "DEM", "black", "",

@@ -68,7 +68,9 @@ class Theory:
     keyword options the two take (``run`` for a DEM run); an ``opt_in`` theory (expensive)
     is evaluated only when asked for, and its text says what it costs. ``C_of_mu(hopper,
     material, mu)`` gives C over an array of friction coefficients for the theories that
-    depend on mu (the comparison's figure); the others are drawn flat.
+    depend on mu (the comparison's figure); the others are drawn flat, except those marked
+    ``at_one_mu`` (they depend on mu but are solved at the compared mu only: a point).
+    ``asked_by`` names the input that asks for an ``opt_in`` theory (default its own name).
     """
 
     name: str
@@ -83,6 +85,8 @@ class Theory:
     C_of_mu: Callable | None = field(default=None, repr=False)
     references: tuple[str, ...] = ()
     description: str = ""
+    asked_by: str | None = None
+    at_one_mu: bool = False
 
     @property
     def style(self) -> dict:
