@@ -58,10 +58,23 @@ def write_text_atomic(target, text: str) -> Path:
 
 
 def output_dir(path) -> Path:
-    """Create the output directory if needed; refuse a path that is a file."""
+    """Create the output directory if needed; refuse a path that is a file, and a
+    directory that holds a DEM run, a campaign or a continuum result (its manifest, or a
+    ``result.json`` of a run written before manifests): figures and reports are not put
+    among a long run's files."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"output path {str(p)!r} exists and is not a directory")
+    if p.is_dir():
+        from ._resultdir import MANIFEST, read_manifest
+
+        held = read_manifest(p)
+        if held is not None or (p / "result.json").is_file() or (p / MANIFEST).is_file():
+            kind = held["kind"] if held else "run"
+            raise InputError(
+                f"output path {str(p)!r} holds a hopperflow {kind} result; give another "
+                "directory for the figures and reports (nothing was changed)"
+            )
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
