@@ -199,7 +199,7 @@ def read_case(path) -> CaseFields:
     """The fields of case file ``path``, type-checked, with their labels."""
     data = _read_toml(path)
     path = str(path)
-    tables, labels = {}, {}
+    tables, labels, missing = {}, {}, []
     subtables = {f"{t}.{s}" for t, subs in SUBTABLES.items() for s in subs}
     for name, value in data.items():
         if name not in TABLES or name in subtables:
@@ -212,8 +212,7 @@ def read_case(path) -> CaseFields:
         raw = data.get(head, {}) if not sub else data.get(head, {}).get(sub)
         if raw is None or (not sub and head not in data):
             if required:
-                _refuse(path, "", f"has no [{name}] table; a case file holds [hopper] and "
-                        "[material] (see `hopperflow case --template`)")  # fmt: skip
+                missing.append(name)
             continue
         if not isinstance(raw, dict):
             _refuse(path, f"[{head}] {sub} = {raw!r}: ", f"must be a table [{name}]")
@@ -222,6 +221,9 @@ def read_case(path) -> CaseFields:
         tables[name] = _table(path, name, raw)
         known = {k.field: k.key for k in keys}
         labels.update({f: f"{path}: [{name}] {known[f]}" for f in tables[name]})
+    if missing:  # said after the tables it has are checked: their errors come first
+        _refuse(path, "", f"has no [{missing[0]}] table; a case file holds [hopper] and "
+                "[material], each possibly empty (see `hopperflow case --template`)")  # fmt: skip
     _check_outlet(path, tables["hopper"])
     return CaseFields(path, tables, labels)
 
@@ -234,7 +236,8 @@ def _check_outlet(path, hopper: dict) -> None:
             _refuse(path, f"[hopper] {option}_m: ", f'is a {shape}\'s; geometry = "{geometry}" '
                     f"takes {other}")  # fmt: skip
     if "outlet_diameter" in hopper and "outlet_width" in hopper:
-        _refuse(path, "[hopper]: ", "give outlet_diameter_m (a cone) or outlet_width_m (a wedge)")
+        _refuse(path, "[hopper]: ", "gives both outlet_diameter_m and outlet_width_m; give "
+                "outlet_diameter_m (a cone) or outlet_width_m (a wedge), not both")  # fmt: skip
 
 
 def hopper_kwargs(fields: Mapping) -> dict:
@@ -365,7 +368,8 @@ def template() -> str:
     }  # fmt: skip
     lines = [
         "# hopperflow case file: one hopper and one material (SI units, in the key names).",
-        "# Every key is optional; a theory that needs a missing one says so. Command-line",
+        "# Every key is optional (the [hopper] and [material] tables are not, but may be empty);",
+        "# a theory that needs a missing key says so. Command-line",
         "# options override the file. Remove the leading '# ' of a key to set it.",
         "",
     ]

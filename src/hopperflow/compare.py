@@ -190,9 +190,11 @@ def format_text(cmp: Comparison) -> str:
         f"{'theory':<16}{'W [kg/s]':>14}{'C':>9}  assumptions",
     ]
     for name, t in cmp.theories.items():
+        # a DEM row keeps every note: the last says where its free surface is beside the
+        # r1 of the theories above it
+        notes = t.all_notes if name.split("-")[0] == "dem" else t.all_notes[:3]
         lines.append(
-            f"{name:<16}{_cell(t.W, '>14.5g'):>14}{_cell(t.C, '>9.4f'):>9}  "
-            + "; ".join(t.all_notes[:3])
+            f"{name:<16}{_cell(t.W, '>14.5g'):>14}{_cell(t.C, '>9.4f'):>9}  " + "; ".join(notes)
         )
     for name, why in cmp.left_out.items():
         lines.append(f"{name:<16}{'-':>14}{'-':>9}  left out: {why}")

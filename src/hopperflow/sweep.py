@@ -45,6 +45,7 @@ def parse_values(name: str, text: str) -> np.ndarray:
     >>> parse_values("r1", "2,5,10").tolist()
     [2.0, 5.0, 10.0]
     """
+    opt = name if name.startswith("--") else f"--{name}"  # "mu" or "--wall-friction"
     text = text.strip()
     allowed = "a number, a comma list like 2,5,10, or start:stop:count like 0:1:101"
     try:
@@ -57,18 +58,18 @@ def parse_values(name: str, text: str) -> np.ndarray:
         else:
             values = np.array([float(x) for x in text.split(",")])
     except ValueError:
-        raise InputError(f"--{name}: cannot read {text!r}; give {allowed}") from None
+        raise InputError(f"{opt}: cannot read {text!r}; give {allowed}") from None
     if ":" in text:
         if count < 1 or (count == 1 and start != stop):
-            raise InputError(f"--{name}: count in {text!r} must be >= 2 (or 1 with start = stop)")
+            raise InputError(f"{opt}: count in {text!r} must be >= 2 (or 1 with start = stop)")
         if count > MAX_VALUES:
             raise InputError(
-                f"--{name}: count {count} is more than the {MAX_VALUES} values a sweep axis "
+                f"{opt}: count {count} is more than the {MAX_VALUES} values a sweep axis "
                 "may have; split the sweep"
             )
         values = np.linspace(start, stop, count)
     if values.size == 0 or not np.all(np.isfinite(values)):
-        raise InputError(f"--{name}: {text!r} holds a non-finite value; give {allowed}")
+        raise InputError(f"{opt}: {text!r} holds a non-finite value; give {allowed}")
     return values
 
 

@@ -281,3 +281,17 @@ def _needed(field: str) -> tuple[str, str]:
     flag = next(f for f, o in OPTIONS.items() if o.field == field)
     key = next(k.key for k in (*HOPPER_KEYS, *MATERIAL_KEYS) if k.field == field)
     return flag, key
+
+
+def dem_runs(given) -> list:
+    """The run directories of ``--dem`` (repeated or not: ``--dem A --dem B`` is ``--dem
+    A B``), each once: a run given twice would be counted twice, so it is refused."""
+    from pathlib import Path
+
+    seen = {}
+    for d in given or ():
+        key = d if str(d).startswith("reference:") else str(Path(d).resolve())
+        if key in seen:
+            raise InputError(f"--dem {d} is given twice (as {seen[key]}); give each run once")
+        seen[key] = d
+    return list(seen.values())

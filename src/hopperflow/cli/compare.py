@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
         },
     )
     p.add_argument(
-        "--dem", metavar="DIR", nargs="+", default=None,
+        "--dem", metavar="DIR", nargs="+", action="extend", default=None,
         help="DEM run directories (dem run)",
     )  # fmt: skip
     p.add_argument(
@@ -91,7 +91,7 @@ def run(args) -> int:
     if args.dem:
         from ..dem import load
 
-        dem_runs = [load(d) for d in args.dem]
+        dem_runs = [load(d) for d in _options.dem_runs(args.dem)]
     c = cmp_mod.compare(hopper, material, continuum=args.continuum, dem=dem_runs)
     written = cmp_mod.write_report(c, args.out, fmts) if args.out is not None else []
     if args.json:

@@ -75,6 +75,7 @@ def _add_model_options(p) -> None:
         "--dem",
         metavar="DIR",
         nargs="+",
+        action="extend",
         default=None,
         help="DEM run directories (dem run) of the same hopper, drawn beside the profiles",
     )
@@ -149,8 +150,9 @@ def dem_runs(args, inputs) -> tuple:
         return ()
     from ..dem import load
 
-    runs = tuple(load(d) for d in args.dem)
-    for d, run in zip(args.dem, runs, strict=True):
+    given = _options.dem_runs(args.dem)
+    runs = tuple(load(d) for d in given)
+    for d, run in zip(given, runs, strict=True):
         p = run.inputs
         mine = {"geometry": inputs.geometry, "half-angle": inputs.alpha_deg,
                 "outlet": inputs.outlet, "d": inputs.particle_diameter}  # fmt: skip

@@ -191,6 +191,7 @@ def add_chart_parser(sub) -> None:
         "--dem",
         metavar="DIR",
         nargs="+",
+        action="extend",
         default=None,
         help="DEM run directories (dem run) of this mu, angle and geometry: their C is drawn",
     )
@@ -275,7 +276,7 @@ def _dem_points(args, geo, mu, r1_given):
     from ..dem import load
 
     runs = []
-    for d in args.dem:
+    for d in _options.dem_runs(args.dem):
         run = load(d)
         p = run.inputs
         if (
