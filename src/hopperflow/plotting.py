@@ -317,7 +317,7 @@ def rough_wall_figure(
     ``measured_label`` name the Beverloo form when every C is given in one form."""
     x = np.asarray(tan_phi_w, dtype=float)
     with rc_context(STYLE):
-        fig = Figure(figsize=(FIGURE_WIDTH, 2.8), layout="constrained")
+        fig = Figure(figsize=(FIGURE_WIDTH, 3.4), layout="constrained")
         ax = fig.subplots()
         for name, C in curves.items():
             model, method = name.split()
@@ -349,11 +349,11 @@ def rough_wall_figure(
         ax.set_xlabel(r"wall friction $\tan\phi_w$ [-]")
         ax.set_ylabel(ylabel or r"Beverloo coefficient $C$ (exact form) [-]")
         ax.set_ylim(0, None)
-        ax.legend(loc="upper right")
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=6)
         if title:
             import textwrap
 
-            ax.set_title("\n".join(textwrap.wrap(title, 95)), loc="left", fontsize=6)
+            ax.set_title("\n".join(textwrap.wrap(title, 80)), loc="left", fontsize=6)
     return fig
 
 

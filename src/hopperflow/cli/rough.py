@@ -173,7 +173,12 @@ CHART_HELP = "rough-wall figures: C against the wall friction, velocity and stre
 
 
 def add_chart_parser(sub) -> None:
-    p = sub.add_parser("rough-chart", help=CHART_HELP, description=CHART_HELP + ".")
+    p = sub.add_parser(
+        "rough-chart", help=CHART_HELP,
+        description=CHART_HELP + ". rough_C: C against tan(phi_w) up to 0.9 of the models' "
+        "cap at --mu and --alpha; rough_field: the NSD field at half the cap for half-angles "
+        "of 15, 30 and 45 degrees, whatever --alpha is.",
+    )  # fmt: skip
     _options.add_case(p)
     _options.add(
         p, "--mu", "--alpha", "--geometry", "--r1",
