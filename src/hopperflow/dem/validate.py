@@ -60,6 +60,24 @@ def _number(path, data, key, *, low=None, high=None, strict=True, optional=True)
     return v
 
 
+#: The measured quantities that come together: a rate (and its error), and the bulk
+#: density with every C made from it. A finished run has all of them; an unfinished one
+#: may lack a whole group, never part of one.
+MEASURED_GROUPS = (("W", "W_err"), ("phi_bulk", "bulk_density", "C", "C_err", "C_no_annulus"))
+
+
+def _check_measured(path: Path, data: dict) -> None:
+    """Every measured quantity a finite number of the right sign; a finished run (and any
+    run for a group it holds part of) has all of each group, else refused naming it."""
+    limits = {"W_err": (0, False), "C_err": (0, False), "phi_bulk": (0, True)}
+    for group in MEASURED_GROUPS:
+        some = data["complete"] or any(data.get(k) is not None for k in group)
+        for key in group:
+            low, strict = limits.get(key, (0, True))
+            high = 1 if key == "phi_bulk" else None
+            _number(path, data, key, low=low, high=high, strict=strict, optional=not some)
+
+
 def check_result_json(path: Path) -> dict:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -75,13 +93,7 @@ def check_result_json(path: Path) -> dict:
         DEMInputs.from_dict(data["inputs"])
     except (InputError, TypeError) as exc:
         raise _bad(path, f"inputs: {' '.join(str(exc).split())}") from None
-    need = data["complete"]
-    W = _number(path, data, "W", low=0, optional=not need)
-    _number(path, data, "W_err", low=0, strict=False, optional=W is None)
-    for key in ("C", "C_no_annulus", "bulk_density"):
-        _number(path, data, key, low=0)
-    _number(path, data, "C_err", low=0, strict=False)
-    _number(path, data, "phi_bulk", low=0, high=1)
+    _check_measured(path, data)
     _number(path, data, "r1_hat", low=1)
     _number(path, data, "trend_sigma", low=0, strict=False)
     for key in ("steady",):
