@@ -325,6 +325,8 @@ def compare(args) -> int:
     for row in rows:
         err = row["C_dem_err"]
         print(f"{row['run']}: r1/r0 = {row['r1_hat']:.3f}")
+        if row["incomplete"]:
+            print(f"  {row['incomplete']}: the numbers are of the part that ran")
         print(
             f"  DEM C (k = 0) = {row['C_dem']:.4f} +- {err:.2g}; with Beverloo's empty annulus "
             f"(k = {row['beverloo_k']:g}) {row['C_dem_beverloo']:.4f}"

@@ -243,12 +243,15 @@ def _inputs_of_source(source: str):
 def fields(args) -> int:
     from ..dem import load
     from ..dem.plots import fields_figure
+    from ..dem.result import incomplete_note
 
     target = figure_target(args.out)
     names = [q.strip() for q in args.quantities.split(",")]
     res = load(args.dir)
     fig = fields_figure(res, names)
     save_figure_to(fig, target)
+    if not res.complete:
+        print(f"{incomplete_note(res)}: the maps are of the part that ran")
     print(f"wrote {target}")
     return 0
 

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .result import DEMResult
+from .result import DEMResult, incomplete_note, not_finished
 
 PROFILE_PANELS = ("K", "f", "sigma_rr_hat", "A_rr")
 #: Models' attribute for each DEM profile.
@@ -50,6 +50,8 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
     geometry, half-angle, outlet, particle diameter, friction and, when given, the
     particle density and the wall friction (tan phi_w); and a run without a measured
     rate."""
+    if not run.complete:
+        raise not_finished(run)
     p = run.inputs
     mine = {"geometry": geometry, "half-angle": alpha_deg, "outlet": outlet,
             "particle diameter": particle_diameter, "mu": mu}  # fmt: skip
@@ -79,6 +81,8 @@ def predictions(result: DEMResult, models=None, rough: bool = True) -> dict:
     from .. import radial
 
     models = all_models() if models is None else tuple(models)
+    if (result.r1_hat is None or result.phi_bulk is None) and not result.complete:
+        raise not_finished(result)
     if result.r1_hat is None or result.phi_bulk is None:
         reason = next((n for n in result.notes if "free surface" in n), result.status)
         raise InputError(
@@ -154,6 +158,9 @@ def _title(results) -> str:
             f"tan φw = {p.mu_wall:g}, {p.alpha_deg:g}° {p.geometry}, N = {p.particles}, "
             f"models at the run's r1/r0 = {r.r1_hat:.2f} (the paper's is 10)"
         )
+        if not r.complete:
+            lines.append(f"{'run ' + str(j + 1) + ' ' if len(results) > 1 else ''}"
+                         f"{incomplete_note(r)}")  # fmt: skip
     lines.append("(C): every C in Beverloo's form with k = 0 (DEM and models alike)")
     return "\n".join(lines)
 
@@ -241,7 +248,8 @@ def _C_panel(ax, results, preds) -> None:
 
 def _run_label(res: DEMResult) -> str:
     p = res.inputs
-    return f"DEM μ={p.mu:g}, μw={p.mu_wall:g}, N={p.particles}, {p.protocol}"
+    mark = "" if res.complete else ", incomplete"
+    return f"DEM μ={p.mu:g}, μw={p.mu_wall:g}, N={p.particles}, {p.protocol}{mark}"
 
 
 def table(results, models=None, rough: bool = True) -> list[dict]:
@@ -259,6 +267,7 @@ def table(results, models=None, rough: bool = True) -> list[dict]:
             "beverloo_k": res.inputs.beverloo_k,
             "C_models": pr["C"],
             "notes": pr["notes"],
+            "incomplete": incomplete_note(res),
         }
         if res.inputs.geometry == "wedge":
             row["Kz"] = _kz_row(res, pr)

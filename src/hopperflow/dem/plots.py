@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import fields as F
-from .result import DEMResult
+from .result import DEMResult, incomplete_note, not_finished
 
 #: Labels of the field-map quantities.
 LABELS = {
@@ -41,9 +41,10 @@ def describe(res: DEMResult) -> str:
     """One line naming a run: material, walls, hopper, size, r1 and the protocol."""
     p = res.inputs
     r1 = "r1/r0 not measured" if res.r1_hat is None else f"r1/r0 = {res.r1_hat:.2f}"
+    mark = "" if res.complete else f", {incomplete_note(res)}"
     return (
         f"DEM, {p.alpha_deg:g}° {p.geometry}, μ = {p.mu:g}, tan φw = {p.mu_wall:g}, "
-        f"N = {p.particles}, {r1}, {p.protocol}"
+        f"N = {p.particles}, {r1}, {p.protocol}{mark}"
     )
 
 
@@ -89,6 +90,8 @@ def fields_figure(res: DEMResult, quantities=("speed", "phi", "p", "K", "A_rr", 
     from ..plotting import FIGURE_WIDTH, STYLE
 
     names = _check_quantities(quantities)
+    if not res.fields and not res.complete:
+        raise not_finished(res, "the run")
     if not res.fields:
         raise InputError(
             f"the run has no field maps ({res.status}); runs made before field maps existed "
@@ -146,6 +149,8 @@ def continuum_figure(res: DEMResult, cres):
     from ..plotting import FIGURE_WIDTH, R_LABEL, STYLE
 
     _same_hopper(res, cres)
+    if not res.fields and not res.complete:
+        raise not_finished(res, "the run")
     if not res.fields:
         raise InputError(f"the DEM run has no field maps ({res.status}): run it again")
     prof = cres.axis_profiles

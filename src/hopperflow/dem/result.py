@@ -329,6 +329,25 @@ def save(result: DEMResult, directory) -> Path:
     return rundir.install(rundir.claim(directory), result)
 
 
+def incomplete_note(res: DEMResult) -> str | None:
+    """``incomplete (interrupted at t = ... s of ... s; status)`` for a run that did not
+    finish (t counted from the opening of the outlet, 0 while still settling); None for
+    a finished one."""
+    if res.complete:
+        return None
+    t = res.timeseries.get("t", ())
+    reached = float(t[-1]) if len(t) else 0.0
+    return f"incomplete (interrupted at t = {reached:.3g} s of {res.inputs.time:g} s; {res.status})"
+
+
+def not_finished(res: DEMResult, what: str = "the DEM run") -> InputError:
+    """The one-line refusal of an unfinished run, saying how to continue it."""
+    return InputError(
+        f"{what} is not finished ({res.status}); the same `hopperflow dem run` command "
+        "(or the same command with --resume) continues it"
+    )
+
+
 def is_run_directory(directory) -> bool:
     from .._resultdir import read_manifest
     from . import rundir

@@ -1,0 +1,81 @@
+"""The DEM readers on unfinished runs and on the refusals before a run starts (no LAMMPS:
+the run directories are copies of a stored reference run, edited to be unfinished)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from hopperflow.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN = ROOT / "src/hopperflow/validation/dem/cone-n3000-mu0.3-w0-s1"
+HOPPER = ["--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032",
+          "--particle-diameter", "0.004", "--particle-density", "2500"]  # fmt: skip
+INTERRUPTED = "interrupted (SIGINT) in the discharge phase"
+
+
+def _unfinished(tmp_path, status=INTERRUPTED, settling=False) -> Path:
+    run = tmp_path / "run"
+    shutil.copytree(RUN, run)
+    data = json.loads((run / "result.json").read_text())
+    data["complete"], data["status"] = False, status
+    if settling:  # stopped before the outlet opened: nothing measured
+        for k in ("W", "W_err", "C", "C_err", "C_no_annulus", "phi_bulk", "bulk_density",
+                  "r1_hat", "steady_window_s", "steady", "trend_sigma"):  # fmt: skip
+            data[k] = None
+        (run / "profiles.csv").write_text("\n")  # as `dem run` writes no profile
+        (run / "fields.csv").unlink()
+    (run / "result.json").write_text(json.dumps(data))
+    return run
+
+
+def _run(argv, capsys):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("status", [INTERRUPTED, "running"])
+def test_compare_refuses_an_unfinished_run_saying_how_to_continue_it(status, tmp_path, capsys):
+    run = _unfinished(tmp_path, status)
+    code, _out, err = _run(["compare", *HOPPER, "--dem", run], capsys)
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "not finished" in err and status in err and "--resume" in err, err
+
+
+def test_dem_compare_and_fields_mark_an_unfinished_run(tmp_path, capsys):
+    run = _unfinished(tmp_path)
+    code, out, err = _run(["dem", "compare", run], capsys)
+    assert code == 0, err
+    # the record of the stored run ends at 0.5 s of its 0.5 s
+    assert "incomplete (interrupted at t = 0.5 s of 0.5 s" in out, out
+    code, out, err = _run(["dem", "compare", run, "--json"], capsys)
+    assert json.loads(out)["runs"][0]["incomplete"].startswith("incomplete"), out
+    code, out, err = _run(["dem", "fields", run, "--out", tmp_path / "f.png"], capsys)
+    assert code == 0 and "incomplete (interrupted at t" in out, (out, err)
+
+
+def test_the_figures_of_an_unfinished_run_say_so(tmp_path):
+    from hopperflow.dem import load
+    from hopperflow.dem.compare import _title
+    from hopperflow.dem.plots import describe
+
+    res = load(_unfinished(tmp_path))
+    assert "incomplete (interrupted at t" in _title([res])
+    assert "incomplete (interrupted at t" in describe(res)
+
+
+@pytest.mark.parametrize("argv", [["dem", "compare", "RUN"],
+                                  ["dem", "fields", "RUN", "--out", "OUT/f.png"]])  # fmt: skip
+def test_a_run_stopped_while_settling_is_called_unfinished(argv, tmp_path, capsys):
+    run = _unfinished(tmp_path, "interrupted (SIGINT) in the settle phase", settling=True)
+    argv = [str(run) if a == "RUN" else a.replace("OUT", str(tmp_path / "out")) for a in argv]
+    code, _out, err = _run(argv, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert "not finished" in err and "settle phase" in err and "--resume" in err, err
+    assert "free surface" not in err and "field maps existed" not in err, err
+    assert not (tmp_path / "out").exists()
