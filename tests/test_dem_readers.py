@@ -79,3 +79,48 @@ def test_a_run_stopped_while_settling_is_called_unfinished(argv, tmp_path, capsy
     assert "not finished" in err and "settle phase" in err and "--resume" in err, err
     assert "free surface" not in err and "field maps existed" not in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_too_few_particles_are_refused_before_lammps_with_the_rule(tmp_path, capsys):
+    from hopperflow.dem import DEMInputs
+
+    p = DEMInputs(mu=0.3, alpha_deg=30, outlet=0.032, particle_diameter=0.004)
+    n = p.min_particles()
+    # the rule as a closed form: the truncated cone from the outlet to 3 d above it,
+    # apex 0.016/tan 30 deg below the outlet, at a solids fraction 0.6
+    import math
+
+    t, a, h = math.tan(math.radians(30)), 0.016 / math.tan(math.radians(30)), 0.012
+    vol = math.pi / 3 * t * t * ((a + h) ** 3 - a**3)
+    assert n == math.ceil(vol * 0.6 / (math.pi / 6 * 0.004**3))
+    run = ["dem", "run", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032",
+           "--particle-diameter", "0.004", "--time", "0.25"]  # fmt: skip
+    code, _out, err = _run([*run, "--particles", n - 1, "--out", tmp_path / "r"], capsys)
+    assert code == 2 and f"at least {n}" in err and "3 particle diameters" in err, err
+    assert not (tmp_path / "r").exists()
+    camp = ["dem", "campaign", "--mu", "0.3", "--particles", "10", "--dry-run"]
+    code, _out, err = _run([*camp, "--out", tmp_path / "c"], capsys)
+    assert code == 2 and "too few" in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize("argv", [
+    ["dem", "run", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.032",
+     "--particle-diameter", "0.004", "--out", "reference:cone-n3000-mu0.3-w0-s1"],
+    ["dem", "rerun", "reference:cone-n3000-mu0.3-w0-s1", "--out", "reference:x"],
+    ["dem", "campaign", "--mu", "0.3", "--dry-run", "--out", "reference:c"],
+    ["dem", "fields", "reference:cone-n3000-mu0.3-w0-s1", "--out", "reference:f.png"],
+    ["dem", "compare", "reference:cone-n3000-mu0.3-w0-s1", "--out", "reference:f.png"],
+])  # fmt: skip
+def test_an_out_named_reference_is_refused(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _out, err = _run(argv, capsys)
+    assert code == 2 and "reference:" in err and len(err.strip().splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_dry_run_of_one_case_says_case(tmp_path, capsys):
+    argv = ["dem", "campaign", "--mu", "0.3", "--particles", "800", "--time", "0.4",
+            "--out", tmp_path / "c", "--dry-run"]  # fmt: skip
+    code, out, err = _run(argv, capsys)
+    assert code == 0, err
+    assert "to run: 1 case (0 finished)" in out, out

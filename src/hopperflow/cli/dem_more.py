@@ -193,7 +193,8 @@ def _dry_run(args, cases, claimed) -> int:
         print(f"  {r['case']:<32} {r['state']:<8} {r['particle_steps']:.3g} particle-steps  {wall}")
     done = len(rows) - len(todo)
     wall = "unknown" if total_wall is None else f"{total_wall / 3600:.2f} h"
-    print(f"to run: {len(todo)} cases ({done} finished), {total_ps:.3g} particle-steps, {wall}")
+    cases = f"{len(todo)} case{'' if len(todo) == 1 else 's'}"
+    print(f"to run: {cases} ({done} finished), {total_ps:.3g} particle-steps, {wall}")
     bases = sorted({r["basis"] for r in todo})
     for b in bases:
         print(f"  estimate: {b}")
@@ -260,8 +261,10 @@ def figure_target(out: str) -> Path:
     """A figure file to write: its format checked and its directory writable (created,
     with its parents, only when the figure is written)."""
     from .. import _resultdir as rd
+    from ..dem.reference import refuse_as_output
     from ..plotting import FORMATS
 
+    refuse_as_output(out)
     suffix = out.rsplit(".", 1)[-1].lower() if "." in Path(out).name else ""
     if suffix not in FORMATS:
         raise InputError(

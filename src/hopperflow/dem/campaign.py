@@ -93,6 +93,9 @@ def claim(out, case_list) -> rd.Claim:
     """Check the campaign directory before any work: new, empty, or a campaign whose
     cases are all in this one with the same inputs (this one may add cases: more seeds,
     another friction)."""
+    from .reference import refuse_as_output
+
+    refuse_as_output(out)
     claimed = rd.claim(out, KIND, what="campaign directory")
     if claimed.holds is not None:
         a = {c["name"]: c["inputs"] for c in _plan(claimed.path).get("cases", [])}

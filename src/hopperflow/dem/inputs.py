@@ -39,6 +39,11 @@ FILLS = {
     "(random sequential addition), at a solids fraction of 0.3 from the floor up to the "
     "height that holds them",
 }
+#: The smallest fill (:meth:`DEMInputs.min_particles`): a bed this many particle diameters
+#: deep over the outlet, at this solids fraction (a poured bed's; the reference runs
+#: measure 0.58-0.59).
+MIN_BED_DEPTH = 3.0
+MIN_BED_FRACTION = 0.6
 #: ``fill='auto'`` is ``'random'`` up to this many particles (the runs it fills in a few
 #: seconds, which stay reproducible as before) and ``'pack'`` above.
 AUTO_RANDOM_FILL_MAX = 4000
@@ -133,6 +138,7 @@ class DEMInputs(HopperShape):
         self._check_contact_and_numerics()
         self._check_outlet()
         self._check_depth_and_height()
+        self._check_enough_particles()
         self._check_time_step()
         self._check_fill_and_checkpoints()
         object.__setattr__(self, "_checked", True)
@@ -234,6 +240,23 @@ class DEMInputs(HopperShape):
                     f"(at most {fits} at the filling solids fraction 0.3); allowed: fewer "
                     "particles or a taller hopper"
                 )
+
+    def min_particles(self) -> int:
+        """The fewest particles that form a flow: enough to bury the outlet under a bed
+        :data:`MIN_BED_DEPTH` particle diameters deep at the solids fraction
+        :data:`MIN_BED_FRACTION` of a poured bed (fewer fall through as a dilute spray,
+        and the fill never settles)."""
+        h = MIN_BED_DEPTH * self.particle_diameter
+        return math.ceil(self.volume_below(h) * MIN_BED_FRACTION / self.mean_particle_volume())
+
+    def _check_enough_particles(self) -> None:
+        need = self.min_particles()
+        if self.particles < need:
+            raise InputError(
+                f"particles = {self.particles} is too few to form a flow out of this hopper; "
+                f"allowed: at least {need} (a bed {MIN_BED_DEPTH:g} particle diameters deep "
+                f"over the outlet at a solids fraction of {MIN_BED_FRACTION:g})"
+            )
 
     def _check_time_step(self) -> None:
         dt = self.dt

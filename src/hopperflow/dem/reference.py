@@ -40,6 +40,16 @@ def names() -> list[str]:
     return sorted(p.name for p in root().iterdir() if (p / "result.json").is_file())
 
 
+def refuse_as_output(out) -> None:
+    """Refuse an output path spelt ``reference:...``: a directory of that name would shadow
+    the stored reference run when read back."""
+    if str(out).startswith(PREFIX):
+        raise InputError(
+            f"--out {str(out)!r}: names beginning with {PREFIX!r} are the stored reference "
+            "runs, read only; give another path"
+        )
+
+
 def resolve(name_or_path) -> Path:
     """The directory of ``reference:NAME``, or ``name_or_path`` itself as a path."""
     text = str(name_or_path)

@@ -45,6 +45,9 @@ def legacy(directory) -> dict | None:
 
 def claim(out) -> rd.Claim:
     """Check ``out`` before any work (a new path, an empty directory or a dem-run)."""
+    from .reference import refuse_as_output
+
+    refuse_as_output(out)
     return rd.claim(out, KIND, what="run directory", legacy=legacy)
 
 
