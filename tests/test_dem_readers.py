@@ -124,3 +124,33 @@ def test_a_dry_run_of_one_case_says_case(tmp_path, capsys):
     code, out, err = _run(argv, capsys)
     assert code == 0, err
     assert "to run: 1 case (0 finished)" in out, out
+
+
+def test_rerun_reads_only_the_inputs_of_its_source(tmp_path):
+    from hopperflow.cli.dem_more import _inputs_of_source
+    from hopperflow.dem import load
+
+    src = tmp_path / "src"
+    shutil.copytree(RUN, src)
+    data = json.loads((src / "result.json").read_text())
+    data["W"] = float("nan")  # a damaged result: dem compare refuses it, rerun needs no W
+    (src / "result.json").write_text(json.dumps(data))
+    assert _inputs_of_source(str(src)) == load(RUN).inputs
+    data["inputs"]["mu"] = -1.0  # damaged inputs are still refused
+    (src / "result.json").write_text(json.dumps(data))
+    from hopperflow.errors import InputError
+
+    with pytest.raises(InputError, match="inputs"):
+        _inputs_of_source(str(src))
+
+
+def test_dem_reference_says_a_wedge_rate_is_over_the_periodic_depth(capsys):
+    from hopperflow.dem import load, reference
+
+    code, out, _err = _run(["dem", "reference"], capsys)
+    assert code == 0
+    for line in out.splitlines():
+        name = line.split(":")[1]
+        p = load(reference.PREFIX + name).inputs
+        said = f"kg/s over the {p.slot:g} m periodic depth" in line
+        assert said == (p.geometry == "wedge"), line

@@ -229,16 +229,21 @@ def rerun(args) -> int:
 def _inputs_of_source(source: str):
     import json
 
-    from ..dem import DEMInputs, load
+    from ..dem import DEMInputs
+    from ..dem.reference import resolve
 
-    path = Path(source)
-    if path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            return DEMInputs.from_dict(data["inputs"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise InputError(f"{source!r} holds no DEM inputs ({exc})") from None
-    return load(source).inputs
+    path = resolve(source)  # only the inputs are needed: the results are not read
+    if path.is_dir():
+        if not (path / "result.json").is_file():
+            raise InputError(f"{source!r} holds no result.json; give a run directory")
+        path = path / "result.json"
+    if not path.is_file():
+        raise InputError(f"{source!r} is neither a run directory nor a case file")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return DEMInputs.from_dict(data["inputs"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{source!r} holds no DEM inputs ({exc})") from None
 
 
 def fields(args) -> int:
@@ -302,10 +307,12 @@ def reference(args) -> int:
     for r in rows:
         kz = "" if r["Kz_bulk"] is None else f", Kz = {r['Kz_bulk']:.3f}"
         r1 = "-" if r["r1_hat"] is None else f"{r['r1_hat']:.2f}"
+        depth = r["periodic_depth"]  # a wedge's rate is over its periodic depth, as dem run says
+        unit = "kg/s" + ("" if depth is None else f" over the {depth:g} m periodic depth")
         print(
             f"reference:{r['name']}: {r['geometry']} N = {r['particles']}, mu = {r['mu']:g}, "
             f"wall {r['wall_friction']:g}, seed {r['seed']}: W = {r['W']:.4g} +- "
-            f"{r['W_err']:.2g} kg/s, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
+            f"{r['W_err']:.2g} {unit}, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
             f"(k = 0), r1/r0 = {r1}, phi = {r['phi_bulk']:.3f}{kz}"
         )
     return 0

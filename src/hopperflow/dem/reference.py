@@ -88,6 +88,7 @@ def summary(name: str) -> dict:
         "protocol": p.protocol,
         "W": res.W,
         "W_err": res.W_err,
+        "periodic_depth": p.slot if p.geometry == "wedge" else None,
         "C": res.C,
         "C_err": res.C_err,
         "C_no_annulus": res.C_no_annulus,
