@@ -154,3 +154,21 @@ def test_dem_reference_says_a_wedge_rate_is_over_the_periodic_depth(capsys):
         p = load(reference.PREFIX + name).inputs
         said = f"kg/s over the {p.slot:g} m periodic depth" in line
         assert said == (p.geometry == "wedge"), line
+
+
+def test_campaign_spells_the_outlets_as_the_rest_of_the_cli(tmp_path):
+    from hopperflow.cli import build_parser
+    from hopperflow.cli.dem_more import campaign_cases
+    from hopperflow.errors import InputError
+
+    def cases(*extra):
+        argv = ["dem", "campaign", "--mu", "0.3", "--geometry", "cone,wedge", "--out", tmp_path]
+        args = build_parser().parse_args([str(a) for a in (*argv, *extra)])
+        return {c.inputs.geometry: c.inputs.outlet for c in campaign_cases(args)}
+
+    assert cases() == {"cone": 0.032, "wedge": 0.032}
+    assert cases("--outlet-diameter", "0.04") == {"cone": 0.04, "wedge": 0.032}
+    assert cases("--outlet-width", "0.02") == {"cone": 0.032, "wedge": 0.02}
+    assert cases("--outlet", "0.036") == {"cone": 0.036, "wedge": 0.036}
+    with pytest.raises(InputError, match="not both"):
+        cases("--outlet", "0.036", "--outlet-width", "0.02")

@@ -71,9 +71,14 @@ def _add_campaign(dsub) -> None:
     c.add_argument("--geometry", default="cone", help="comma list of cone, wedge (default cone)")
     c.add_argument("--particles", default="3000", help="comma list of counts (default 3000)")
     c.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
+    c.add_argument("--outlet-diameter", type=number, default=None,
+                   help="a cone's outlet diameter [m] (default 0.032)")  # fmt: skip
+    c.add_argument("--outlet-width", type=number, default=None,
+                   help="a wedge's outlet slot width [m] (default 0.032)")  # fmt: skip
     c.add_argument(
-        "--outlet", type=number, default=0.032, help="cone diameter / wedge slot [m] (0.032)"
-    )
+        "--outlet", type=number, default=None,
+        help="both at once, for a campaign of cones and wedges with one outlet size [m]",
+    )  # fmt: skip
     c.add_argument("--particle-diameter", type=number, default=0.004, help="d [m] (0.004)")
     c.add_argument("--time", type=number, default=0.5, help="discharge time [s] (default 0.5)")
     c.add_argument("--fill", default="auto", metavar="{auto,random,pack}", help="(default auto)")
@@ -108,12 +113,29 @@ def campaign_cases(args):
         K.parse_list(args.geometry, "--geometry", str),
         K.parse_list(args.particles, "--particles", int),
         alpha_deg=args.alpha,
-        outlet=args.outlet,
+        outlet=_campaign_outlets(args),
         particle_diameter=args.particle_diameter,
         time=args.time,
         fill=args.fill,
         checkpoint_interval=args.checkpoint_interval,
     )
+
+
+def _campaign_outlets(args) -> dict:
+    """``{geometry: outlet}``: --outlet-diameter for the cones, --outlet-width for the
+    wedges, or --outlet for both (0.032 m unless given)."""
+    from ..dem import campaign as K
+
+    own = {"cone": ("--outlet-diameter", args.outlet_diameter),
+           "wedge": ("--outlet-width", args.outlet_width)}  # fmt: skip
+    geos = set(K.parse_list(args.geometry, "--geometry", str))
+    for geo, (flag, v) in own.items():
+        if v is not None and args.outlet is not None:
+            raise InputError(f"give {flag} or --outlet (both geometries), not both")
+        if v is not None and geo not in geos:
+            raise InputError(f"{flag} is a {geo}'s outlet; --geometry has no {geo}")
+    both = 0.032 if args.outlet is None else args.outlet
+    return {geo: both if v is None else v for geo, (_, v) in own.items()}
 
 
 def campaign(args) -> int:

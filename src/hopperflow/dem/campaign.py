@@ -69,7 +69,8 @@ def wall_value(s: str):
 
 def cases(mu, walls, seeds: int, geometries, particles, **common) -> list[Case]:
     """The product, in the order geometry, particles, mu, wall friction, seed; ``common``
-    are the other DEMInputs fields (``outlet`` is a cone's diameter and a wedge's slot)."""
+    are the other DEMInputs fields (``outlet`` is a cone's diameter and a wedge's slot, or
+    a mapping ``{geometry: outlet}``)."""
     if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 100:
         raise InputError(f"--seeds must be a whole number in [1, 100]; got {seeds!r}")
     out = []
@@ -77,7 +78,10 @@ def cases(mu, walls, seeds: int, geometries, particles, **common) -> list[Case]:
         if geo not in ("cone", "wedge"):
             raise InputError(f"unknown geometry {geo!r}; allowed: cone, wedge")
         wall = None if w == "same" else float(w)
-        p = DEMInputs(mu=m, geometry=geo, particles=n, seed=s, wall_friction=wall, **common)
+        kw = dict(common)
+        if isinstance(kw.get("outlet"), dict):
+            kw["outlet"] = kw["outlet"][geo]
+        p = DEMInputs(mu=m, geometry=geo, particles=n, seed=s, wall_friction=wall, **kw)
         tag = "same" if w == "same" else f"{w:g}"
         out.append(Case(f"{geo}-n{n}-mu{m:g}-w{tag}-s{s}", p, "same" if w == "same" else tag))
     return out
