@@ -172,3 +172,30 @@ def test_campaign_spells_the_outlets_as_the_rest_of_the_cli(tmp_path):
     assert cases("--outlet", "0.036") == {"cone": 0.036, "wedge": 0.036}
     with pytest.raises(InputError, match="not both"):
         cases("--outlet", "0.036", "--outlet-width", "0.02")
+
+
+def test_a_run_that_fails_before_measuring_leaves_no_directory_it_made(tmp_path, monkeypatch):
+    from hopperflow import dem
+    from hopperflow.dem import _engine, simulation
+    from hopperflow.errors import SolverError
+
+    class Unsettled:  # the simulation as it fails in the fill: a scratch checkpoint begun
+        rank = 0
+
+        def __init__(self, inputs, store=None, **kw):
+            self.store = store
+
+        def run(self):
+            self.store.begin()
+            raise simulation.RunFailed("the fill did not settle")
+
+    monkeypatch.setattr(_engine, "lammps_module", lambda: None)
+    monkeypatch.setattr(simulation, "HopperSimulation", Unsettled)
+    p = dem.DEMInputs(mu=0.3, alpha_deg=30, outlet=0.032, particle_diameter=0.004)
+    with pytest.raises(SolverError, match="did not settle"):
+        dem.run(p, tmp_path / "new" / "run")
+    assert not (tmp_path / "new" / "run").exists()
+    (tmp_path / "mine").mkdir()  # a directory the user made is left as it was
+    with pytest.raises(SolverError):
+        dem.run(p, tmp_path / "mine")
+    assert (tmp_path / "mine").is_dir() and list((tmp_path / "mine").iterdir()) == []

@@ -78,6 +78,7 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
         raise InputError("resume needs the run directory of the run to go on with (--out)")
     _engine.lammps_module()  # the missing extra is named before the run directory is touched
     sim_args = {"progress": progress}
+    created = claimed is not None and not claimed.path.exists()
     if claimed is not None:
         store = _store(claimed, checkpoint)
         sim_args.update(store=store, resume=checkpoint, on_checkpoint=_partial(claimed))
@@ -87,6 +88,8 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
     except RunFailed as exc:
         if claimed is not None and sim.rank == 0 and exc.partial is not None:
             rundir.install(claimed, analyse(exc.partial, _engine.versions()))
+        elif claimed is not None and sim.rank == 0:
+            _discard_unfinished(claimed.path, store, created)
         raise
     except BaseException as exc:  # a signal, after the simulation's checkpoint
         if claimed is None or store is None or not store.exists() or str(exc):
@@ -99,6 +102,20 @@ def run(inputs: DEMInputs, out=None, *, reuse: bool = True, progress=None,
     if claimed is not None and sim.rank == 0:
         rundir.install(claimed, result)  # the checkpoints go with it
     return result
+
+
+def _discard_unfinished(path, store, created: bool) -> None:
+    """Where a failure left nothing to go on from (no valid checkpoint, no results): the
+    checkpoint scratch removed, and the run directory too where this run created it (a
+    failed run leaves no empty --out)."""
+    if store is None or store.exists():
+        return
+    store.remove()
+    if created:
+        try:
+            path.rmdir()  # only if empty: anything else in it stays
+        except OSError:
+            pass
 
 
 def _store(claimed, checkpoint):
