@@ -71,9 +71,14 @@ def _add_campaign(dsub) -> None:
     c.add_argument("--geometry", default="cone", help="comma list of cone, wedge (default cone)")
     c.add_argument("--particles", default="3000", help="comma list of counts (default 3000)")
     c.add_argument("--alpha", type=number, default=30.0, help="half-angle [deg] (default 30)")
+    c.add_argument("--outlet-diameter", type=number, default=None,
+                   help="a cone's outlet diameter [m] (default 0.032)")  # fmt: skip
+    c.add_argument("--outlet-width", type=number, default=None,
+                   help="a wedge's outlet slot width [m] (default 0.032)")  # fmt: skip
     c.add_argument(
-        "--outlet", type=number, default=0.032, help="cone diameter / wedge slot [m] (0.032)"
-    )
+        "--outlet", type=number, default=None,
+        help="both at once, for a campaign of cones and wedges with one outlet size [m]",
+    )  # fmt: skip
     c.add_argument("--particle-diameter", type=number, default=0.004, help="d [m] (0.004)")
     c.add_argument("--time", type=number, default=0.5, help="discharge time [s] (default 0.5)")
     c.add_argument("--fill", default="auto", metavar="{auto,random,pack}", help="(default auto)")
@@ -108,12 +113,29 @@ def campaign_cases(args):
         K.parse_list(args.geometry, "--geometry", str),
         K.parse_list(args.particles, "--particles", int),
         alpha_deg=args.alpha,
-        outlet=args.outlet,
+        outlet=_campaign_outlets(args),
         particle_diameter=args.particle_diameter,
         time=args.time,
         fill=args.fill,
         checkpoint_interval=args.checkpoint_interval,
     )
+
+
+def _campaign_outlets(args) -> dict:
+    """``{geometry: outlet}``: --outlet-diameter for the cones, --outlet-width for the
+    wedges, or --outlet for both (0.032 m unless given)."""
+    from ..dem import campaign as K
+
+    own = {"cone": ("--outlet-diameter", args.outlet_diameter),
+           "wedge": ("--outlet-width", args.outlet_width)}  # fmt: skip
+    geos = set(K.parse_list(args.geometry, "--geometry", str))
+    for geo, (flag, v) in own.items():
+        if v is not None and args.outlet is not None:
+            raise InputError(f"give {flag} or --outlet (both geometries), not both")
+        if v is not None and geo not in geos:
+            raise InputError(f"{flag} is a {geo}'s outlet; --geometry has no {geo}")
+    both = 0.032 if args.outlet is None else args.outlet
+    return {geo: both if v is None else v for geo, (_, v) in own.items()}
 
 
 def campaign(args) -> int:
@@ -193,7 +215,8 @@ def _dry_run(args, cases, claimed) -> int:
         print(f"  {r['case']:<32} {r['state']:<8} {r['particle_steps']:.3g} particle-steps  {wall}")
     done = len(rows) - len(todo)
     wall = "unknown" if total_wall is None else f"{total_wall / 3600:.2f} h"
-    print(f"to run: {len(todo)} cases ({done} finished), {total_ps:.3g} particle-steps, {wall}")
+    cases = f"{len(todo)} case{'' if len(todo) == 1 else 's'}"
+    print(f"to run: {cases} ({done} finished), {total_ps:.3g} particle-steps, {wall}")
     bases = sorted({r["basis"] for r in todo})
     for b in bases:
         print(f"  estimate: {b}")
@@ -228,27 +251,35 @@ def rerun(args) -> int:
 def _inputs_of_source(source: str):
     import json
 
-    from ..dem import DEMInputs, load
+    from ..dem import DEMInputs
+    from ..dem.reference import resolve
 
-    path = Path(source)
-    if path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            return DEMInputs.from_dict(data["inputs"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise InputError(f"{source!r} holds no DEM inputs ({exc})") from None
-    return load(source).inputs
+    path = resolve(source)  # only the inputs are needed: the results are not read
+    if path.is_dir():
+        if not (path / "result.json").is_file():
+            raise InputError(f"{source!r} holds no result.json; give a run directory")
+        path = path / "result.json"
+    if not path.is_file():
+        raise InputError(f"{source!r} is neither a run directory nor a case file")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return DEMInputs.from_dict(data["inputs"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{source!r} holds no DEM inputs ({exc})") from None
 
 
 def fields(args) -> int:
     from ..dem import load
     from ..dem.plots import fields_figure
+    from ..dem.result import incomplete_note
 
     target = figure_target(args.out)
     names = [q.strip() for q in args.quantities.split(",")]
     res = load(args.dir)
     fig = fields_figure(res, names)
     save_figure_to(fig, target)
+    if not res.complete:
+        print(f"{incomplete_note(res)}: the maps are of the part that ran")
     print(f"wrote {target}")
     return 0
 
@@ -257,8 +288,10 @@ def figure_target(out: str) -> Path:
     """A figure file to write: its format checked and its directory writable (created,
     with its parents, only when the figure is written)."""
     from .. import _resultdir as rd
+    from ..dem.reference import refuse_as_output
     from ..plotting import FORMATS
 
+    refuse_as_output(out)
     suffix = out.rsplit(".", 1)[-1].lower() if "." in Path(out).name else ""
     if suffix not in FORMATS:
         raise InputError(
@@ -296,10 +329,12 @@ def reference(args) -> int:
     for r in rows:
         kz = "" if r["Kz_bulk"] is None else f", Kz = {r['Kz_bulk']:.3f}"
         r1 = "-" if r["r1_hat"] is None else f"{r['r1_hat']:.2f}"
+        depth = r["periodic_depth"]  # a wedge's rate is over its periodic depth, as dem run says
+        unit = "kg/s" + ("" if depth is None else f" over the {depth:g} m periodic depth")
         print(
             f"reference:{r['name']}: {r['geometry']} N = {r['particles']}, mu = {r['mu']:g}, "
             f"wall {r['wall_friction']:g}, seed {r['seed']}: W = {r['W']:.4g} +- "
-            f"{r['W_err']:.2g} kg/s, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
+            f"{r['W_err']:.2g} {unit}, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
             f"(k = 0), r1/r0 = {r1}, phi = {r['phi_bulk']:.3f}{kz}"
         )
     return 0
