@@ -47,6 +47,13 @@ def test_compare_refuses_an_unfinished_run_saying_how_to_continue_it(status, tmp
     assert "not finished" in err and status in err and "--resume" in err, err
 
 
+def test_rough_chart_refuses_an_unfinished_run_too(tmp_path, capsys):
+    run = _unfinished(tmp_path)
+    code, _out, err = _run(["rough-chart", "--mu", "0.3", "--dem", run, "--out",
+                            tmp_path / "o"], capsys)  # fmt: skip
+    assert code == 2 and "not finished" in err and not (tmp_path / "o").exists(), err
+
+
 def test_dem_compare_and_fields_mark_an_unfinished_run(tmp_path, capsys):
     run = _unfinished(tmp_path)
     code, out, err = _run(["dem", "compare", run], capsys)

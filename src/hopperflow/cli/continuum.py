@@ -153,6 +153,11 @@ def dem_runs(args, inputs) -> tuple:
     given = _options.dem_runs(args.dem)
     runs = tuple(load(d) for d in given)
     for d, run in zip(given, runs, strict=True):
+        if not run.complete:
+            from ..dem.result import not_finished
+
+            raise not_finished(run, f"--dem {d!r}")
+    for d, run in zip(given, runs, strict=True):
         p = run.inputs
         mine = {"geometry": inputs.geometry, "half-angle": inputs.alpha_deg,
                 "outlet": inputs.outlet, "d": inputs.particle_diameter}  # fmt: skip

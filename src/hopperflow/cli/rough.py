@@ -283,6 +283,10 @@ def _dem_points(args, geo, mu, r1_given):
     runs = []
     for d in _options.dem_runs(args.dem):
         run = load(d)
+        if not run.complete:
+            from ..dem.result import not_finished
+
+            raise not_finished(run, f"--dem {d!r}")
         p = run.inputs
         if (
             p.geometry != geo.name
