@@ -330,9 +330,10 @@ def save(result: DEMResult, directory) -> Path:
 
 
 def incomplete_note(res: DEMResult) -> str | None:
-    """``incomplete (interrupted at t = ... s of ... s; status)`` for a run that did not
-    finish (t counted from the opening of the outlet, 0 while still settling); None for
-    a finished one."""
+    """The mark of a run that did not finish, None for a finished one.
+
+    It reads ``incomplete (interrupted at t = T s of TOTAL s; STATUS)``, with t counted
+    from the opening of the outlet (0 while still settling)."""
     if res.complete:
         return None
     t = res.timeseries.get("t", ())
