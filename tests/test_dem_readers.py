@@ -206,3 +206,24 @@ def test_a_run_that_fails_before_measuring_leaves_no_directory_it_made(tmp_path,
     with pytest.raises(SolverError):
         dem.run(p, tmp_path / "mine")
     assert (tmp_path / "mine").is_dir() and list((tmp_path / "mine").iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "option, value, spelled",
+    [("--particles", "5000000", "--particles (particle count)"),
+     ("--time", "-1", "--time (simulated discharge time)"),
+     ("--restitution", "2", "--restitution (coefficient of restitution)"),
+     ("--seed", "0", "--seed (random seed)")],
+)  # fmt: skip
+def test_dem_run_messages_name_the_option_typed(option, value, spelled, tmp_path, capsys):
+    code, _out, err = _run(["dem", "run", *HOPPER, option, value, "--out", tmp_path / "r"], capsys)
+    assert code == 2 and err.startswith(f"hopperflow: error: {spelled} must"), err
+    assert not (tmp_path / "r").exists()
+
+
+def test_fit_and_discharge_messages_name_the_option_typed(capsys):
+    code, _out, err = _run(["fit", "--C", "-1"], capsys)
+    assert code == 2 and "--C (measured Beverloo C) must be > 0" in err, err
+    code, _out, err = _run(["discharge", *HOPPER[:6], "--particle-diameter", "0.2",
+                            "--particle-density", "2500"], capsys)  # fmt: skip
+    assert code == 2 and "--outlet-diameter (outlet diameter) must exceed k" in err, err

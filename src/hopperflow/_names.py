@@ -42,6 +42,14 @@ DESCRIPTION = {
     "mu_i": "mu(I) parameters",
     "hgt_K": "HGT's constant stress ratio",
     "hgt_delta": "HGT's internal friction angle",
+    "particles": "particle count",
+    "time": "simulated discharge time",
+    "seed": "random seed",
+    "youngs_modulus": "Young's modulus",
+    "poisson_ratio": "Poisson ratio",
+    "restitution": "coefficient of restitution",
+    "size_spread": "size spread, the relative half-width",
+    "measured_C": "measured Beverloo C",
 }
 
 #: How messages from the Python API name the inputs they start with (the symbol of the
@@ -56,6 +64,13 @@ PYTHON = {
     "solids_fraction": "phi",
     "hgt_K": "hgt_K",
     "hgt_delta": "hgt_delta",
+    "particles": "particles",
+    "time": "time",
+    "seed": "seed",
+    "youngs_modulus": "youngs_modulus",
+    "poisson_ratio": "poisson_ratio",
+    "restitution": "restitution",
+    "size_spread": "size_spread",
 }
 
 #: The bare spelling, from Python, of inputs that are not fields of the domain objects.

@@ -48,7 +48,7 @@ def _effective(size, particle_diameter, k, name):
     eff = size - k * d
     if np.any(eff <= 0):
         raise InputError(
-            f"{name} must exceed k * particle diameter; got {name} - k d = {float(np.min(eff)):g} m"
+            f"{name} must exceed k * particle diameter (size - k d = {float(np.min(eff)):g} m here)"
         )
     return eff
 
@@ -106,7 +106,7 @@ def beverloo(
     8.6155
     """
     W = beverloo_core(
-        bulk_density, outlet_diameter, particle_diameter, C, k, g, 2.5, "outlet diameter"
+        bulk_density, outlet_diameter, particle_diameter, C, k, g, 2.5, Label("outlet_diameter")
     )
     return _finite(W, "outlet_diameter", outlet_diameter, 2.5, bulk_density, g, C)
 
@@ -133,7 +133,9 @@ def beverloo_slot(
     86.1548
     """
     L = _validate.positive(Label("slot_length"), length, " m")
-    W = beverloo_core(bulk_density, outlet_width, particle_diameter, C, k, g, 1.5, "outlet width")
+    W = beverloo_core(
+        bulk_density, outlet_width, particle_diameter, C, k, g, 1.5, Label("outlet_width")
+    )
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         return _finite(L * W, "outlet_width", outlet_width, 1.5, bulk_density, g, C * L)
 

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from . import _validate
-from ._names import name
+from ._names import Label, name
 from .errors import InputError
 from .geometry import BEVERLOO_C, BEVERLOO_FORMS, resolve
 
@@ -202,7 +202,7 @@ def beverloo_rate(
     phi = _validate.in_open_interval(name("solids_fraction"), phi, 0, 1)
     D = outlet_size(geometry, outlet_diameter, outlet_width)
     W = beverloo_core(
-        rho * phi, D, particle_diameter, C, k, g, geometry.m + 0.5, geometry.outlet_name
+        rho * phi, D, particle_diameter, C, k, g, geometry.m + 0.5, Label(geometry.outlet_option)
     )
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         W = W * _extent(geometry, per_length)

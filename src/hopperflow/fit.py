@@ -46,7 +46,7 @@ def _measured(C, W, form, measurement, geometry):
     if C is not None:
         _validate.choice("Beverloo form", form, ("small-angle", "exact"))
         return "C_small_angle" if form == "small-angle" else "C_exact", float(
-            _validate.positive("measured C", C)
+            _validate.positive(_names.Label("measured_C"), C)
         )
     names = {"density": "particle_density", geometry.outlet_option: geometry.outlet_option}
     missing = [k for k in names if measurement.get(k) is None]

@@ -48,7 +48,9 @@ def add_parser(sub) -> None:
     r.add_argument("--force", action="store_true", help="simulate again even if DIR holds this run")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _add_run_controls(r)
-    r.set_defaults(run=run, references=references, command_path=["dem", "run"])
+    numerics = {flag[2:].replace("-", "_"): flag for flag, _, _ in NUMERIC_OPTIONS}
+    r.set_defaults(run=run, references=references, command_path=["dem", "run"],
+                   spellings=numerics)  # fmt: skip
     _add_compare_parser(dsub)
     from . import dem_more
 

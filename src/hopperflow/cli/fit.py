@@ -42,7 +42,7 @@ def add_parser(sub) -> None:
         },
     )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(run=run, references=references)
+    p.set_defaults(run=run, references=references, spellings={"measured_C": "--C"})
 
 
 FLAGS = ("--mu", "--r1", "--geometry", "--alpha", "--outlet-diameter", "--outlet-width",

@@ -151,11 +151,13 @@ class DEMInputs(HopperShape):
                 f"unknown protocol {self.protocol!r}; allowed: " + ", ".join(PROTOCOLS)
             )
         if not isinstance(self.particles, int) or isinstance(self.particles, bool):
-            raise InputError(f"particles must be a whole number; got {self.particles!r}")
+            raise InputError(f"{name('particles')} must be a whole number; got {self.particles!r}")
         if not 10 <= self.particles <= 2_000_000:
-            raise InputError(f"particles must lie in [10, 2000000]; got {self.particles}")
+            raise InputError(f"{name('particles')} must lie in [10, 2000000]; got {self.particles}")
         if not isinstance(self.seed, int) or not 1 <= self.seed < 2**31 - 1:
-            raise InputError(f"seed must be a whole number in [1, 2^31 - 2]; got {self.seed!r}")
+            raise InputError(
+                f"{name('seed')} must be a whole number in [1, 2^31 - 2]; got {self.seed!r}"
+            )
 
     def _check_hopper_and_material(self) -> None:
         v = _Checks
@@ -175,16 +177,18 @@ class DEMInputs(HopperShape):
 
     def _check_contact_and_numerics(self) -> None:
         v = _Checks
-        v.positive("Young's modulus", self.youngs_modulus, " Pa")
+        v.positive(name("youngs_modulus"), self.youngs_modulus, " Pa")
         if not 0 <= self.poisson_ratio < 0.5:
-            raise InputError(f"Poisson ratio must lie in [0, 0.5); got {self.poisson_ratio:g}")
+            raise InputError(
+                f"{name('poisson_ratio')} must lie in [0, 0.5); got {self.poisson_ratio:g}"
+            )
         if not 0 < self.restitution <= 1:
-            raise InputError(f"restitution must lie in (0, 1]; got {self.restitution:g}")
+            raise InputError(f"{name('restitution')} must lie in (0, 1]; got {self.restitution:g}")
         if not 0 <= self.size_spread < 0.5:
             raise InputError(
-                f"size spread (relative half-width) must lie in [0, 0.5); got {self.size_spread:g}"
+                f"{name('size_spread')} must lie in [0, 0.5); got {self.size_spread:g}"
             )
-        v.positive("simulated time", self.time, " s")
+        v.positive(name("time"), self.time, " s")
         v.positive("recycle interval", self.recycle_interval, " s")
         v.positive("sample interval", self.sample_interval, " s")
         if not 0.25 <= self.bin_width <= 20:
