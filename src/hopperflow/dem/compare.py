@@ -71,8 +71,13 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
                 if not isinstance(a, str)
                 else f"the DEM run is a {b}, not a {a}; give runs of the compared hopper"
             )
-    if run.W is None or run.bulk_density is None:
+    if run.W is None:
         raise InputError(f"the DEM run has no measured rate ({run.status}); run it again")
+    if run.bulk_density is None:
+        raise InputError(
+            "the DEM run has no bulk region to measure its solids fraction in, so no bulk "
+            "density for C; a run with more particles has one"
+        )
 
 
 def predictions(result: DEMResult, models=None, rough: bool = True) -> dict:

@@ -61,8 +61,9 @@ def _number(path, data, key, *, low=None, high=None, strict=True, optional=True)
 
 
 #: The measured quantities that come together: a rate (and its error), and the bulk
-#: density with every C made from it. A finished run has all of them; an unfinished one
-#: may lack a whole group, never part of one.
+#: density with every C made from it. A finished run has its rate, and the second group
+#: unless it had no bulk region (a small fill); any run may lack a whole group, never
+#: part of one.
 MEASURED_GROUPS = (("W", "W_err"), ("phi_bulk", "bulk_density", "C", "C_err", "C_no_annulus"))
 
 
@@ -70,8 +71,10 @@ def _check_measured(path: Path, data: dict) -> None:
     """Every measured quantity a finite number of the right sign; a finished run (and any
     run for a group it holds part of) has all of each group, else refused naming it."""
     limits = {"W_err": (0, False), "C_err": (0, False), "phi_bulk": (0, True)}
-    for group in MEASURED_GROUPS:
-        some = data["complete"] or any(data.get(k) is not None for k in group)
+    for i, group in enumerate(MEASURED_GROUPS):
+        # a finished run has its rate; the density group too unless its fill had no bulk
+        # region to measure phi in (then none of that group: a small run)
+        some = (data["complete"] and i == 0) or any(data.get(k) is not None for k in group)
         for key in group:
             low, strict = limits.get(key, (0, True))
             high = 1 if key == "phi_bulk" else None

@@ -38,7 +38,9 @@ def predict(hopper, material, run=None):
     C0 = W / (run.bulk_density * b.scale0 / b.rho_b)
     notes = (
         f"measured: W = {W:.4g} +- {err:.2g} kg/s, C +- {C * err / W:.2g}",
-        f"rho_b = {run.bulk_density:.5g} kg/m^3 measured (phi = {run.phi_bulk:.4f})",
+        f"rho_b = {run.bulk_density:.5g} kg/m^3 measured ("
+        + ("no bulk region for phi" if run.phi_bulk is None else f"phi = {run.phi_bulk:.4f}")
+        + ")",
         f"{p.particles} particles, {p.protocol} protocol, wall friction {p.mu_wall:g}",
         _surface_note(run, b.r1),
     )
