@@ -86,8 +86,10 @@ def _no_scratch(*dirs):
 )
 def test_a_signal_ends_the_solve_promptly_keeping_the_stages_done(tmp_path, ranks, sig, delay):
     out = tmp_path / "run"
-    code, lines, latency = _signal_after([*_command(ranks), *LONG, "--out", str(out)], delay,
-                                         sig, tmp_path)  # fmt: skip
+    # on two ranks a finer mesh: the solve must outlast the delay on a quiet machine too
+    finer = ["--mesh-size", "0.0003"] if ranks > 1 else []
+    code, lines, latency = _signal_after([*_command(ranks), *LONG, *finer, "--out", str(out)],
+                                         delay, sig, tmp_path)  # fmt: skip
     assert code == CODE[sig], lines
     assert lines == [MESSAGE[sig]]  # once: rank 0's
     assert latency < 3.0

@@ -34,10 +34,14 @@ class Interrupts:
                 self.previous[sig] = signal.signal(sig, self._record)
         return self
 
-    def __exit__(self, *exc) -> None:
-        for sig, handler in self.previous.items():
-            signal.signal(sig, handler)
-        self.previous = {}
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            if exc_type is None:  # a signal recorded after the last check is not dropped:
+                self.check()  # every rank leaves the solve here together (collective)
+        finally:
+            for sig, handler in self.previous.items():
+                signal.signal(sig, handler)
+            self.previous = {}
 
     def _record(self, signum, frame) -> None:
         self.pending = self.pending or signum
