@@ -295,3 +295,10 @@ def dem_runs(given) -> list:
             raise InputError(f"--dem {d} is given twice (as {seen[key]}); give each run once")
         seen[key] = d
     return list(seen.values())
+
+
+def add_dem_runs(parser, help: str) -> None:
+    """``--dem DIR ...``: DEM run directories (or ``reference:NAME``), repeatable; read
+    with :func:`dem_runs`."""
+    parser.add_argument("--dem", metavar="DIR", nargs="+", action="extend", default=None,
+                        help=help)  # fmt: skip

@@ -29,10 +29,7 @@ def add_parser(sub) -> None:
             "--flow-function": "Jenike's critical outlet from a flow function (TOML file)",
         },
     )
-    p.add_argument(
-        "--dem", metavar="DIR", nargs="+", action="extend", default=None,
-        help="DEM run directories (dem run)",
-    )  # fmt: skip
+    _options.add_dem_runs(p, "DEM run directories (dem run)")
     p.add_argument(
         "--continuum",
         action="store_true",

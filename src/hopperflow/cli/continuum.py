@@ -71,13 +71,8 @@ def _add_model_options(p) -> None:
         help="coarsening factors at which the solve is repeated to report W's mesh "
         "dependence, e.g. 2 or 2,4, or none (default: 2 for nsd and no-nsd, none for mu(I))",
     )
-    p.add_argument(
-        "--dem",
-        metavar="DIR",
-        nargs="+",
-        action="extend",
-        default=None,
-        help="DEM run directories (dem run) of the same hopper, drawn beside the profiles",
+    _options.add_dem_runs(
+        p, "DEM run directories (dem run) of the same hopper, drawn beside the profiles"
     )
 
 

@@ -192,13 +192,8 @@ def add_chart_parser(sub) -> None:
     p.add_argument("--out", metavar="DIR", default="figures",
                    help="output directory (figures)")  # fmt: skip
     p.add_argument("--format", default="png,pdf", help="comma list of png, pdf, svg (png,pdf)")
-    p.add_argument(
-        "--dem",
-        metavar="DIR",
-        nargs="+",
-        action="extend",
-        default=None,
-        help="DEM run directories (dem run) of this mu, angle and geometry: their C is drawn",
+    _options.add_dem_runs(
+        p, "DEM run directories (dem run) of this mu, angle and geometry: their C is drawn"
     )
     _options.add(
         p, "--beverloo-k",
