@@ -314,6 +314,11 @@ def test_default_inputs_and_their_derived_numerics():
     old = {**w.to_dict(), "slot_length": 0.04}
     del old["periodic_depth"]
     assert DEMInputs.from_dict(old).slot == 0.04
+    # an edited result.json without a required input: named, not the dataclass's words
+    lacking = p.to_dict()
+    del lacking["mu"], lacking["outlet"]
+    with pytest.raises(InputError, match=r"^the DEM inputs lack mu, outlet$"):
+        DEMInputs.from_dict(lacking)
 
 
 def test_inputs_from_and_to_the_domain_objects():

@@ -33,7 +33,7 @@ def test_the_product_in_order_with_names():
     "text, convert, said",
     [("0.1,,0.3", float, "empty value"), ("0.3,0.3", float, "repeats 0.3"),
      ("", float, "empty value"), ("x", float, "'x' is not a valid value"),
-     ("same,-1", K.wall_value, "'-1' is not a valid value")],
+     ("same,-1", K.wall_value, "'-1' is not a valid value; allowed: a comma list of 'same'")],
 )  # fmt: skip
 def test_a_bad_list_is_refused(text, convert, said):
     with pytest.raises(InputError, match=said):

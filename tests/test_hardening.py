@@ -71,6 +71,22 @@ def test_overflowing_results_are_refused(capsys):
         assert "overflows" in err
 
 
+@pytest.mark.parametrize(
+    "outlet",
+    [["--outlet-diameter", "1e-300"], ["--outlet-width", "1e-300", "--slot-length", "1"]],
+)
+def test_underflowing_rates_are_refused_not_zero(capsys, outlet):
+    # D_o^2.5 = 1e-750 is 0 in floats: a W of 0 kg/s from positive inputs is no answer
+    argv = ["discharge", "--mu", "0.3", "--alpha", "30", *outlet, "--particle-density", "2500"]
+    code, out, err = run(capsys, *argv)
+    _one_line_error(code, out, err)
+    assert "underflows" in err and "allowed: --outlet-" in err
+    from hopperflow.correlations import beverloo
+
+    with pytest.raises(InputError, match="underflows"):
+        beverloo(1500.0, 1e-300)
+
+
 # 4. pipes and interrupts
 def _command():
     script = Path(sys.executable).parent / "hopperflow"

@@ -78,22 +78,34 @@ def finite_float(name: str, value: float) -> None:
 
 
 def rate_or_refuse(quantity: str, value, parts, unit: str = "kg/s") -> None:
-    """Refuse a rate beyond the largest float, naming the input that drives it and how far
-    it may go. ``parts`` are ``(input key or None, value, power)`` with ``value`` the
-    product of ``value ** power``; the named input is the keyed part with the largest
-    share of the magnitude, and its allowed range holds the others fixed."""
-    if np.all(np.isfinite(value)):
+    """Refuse a rate beyond the largest float, or below the smallest normal one (a rate
+    of positive inputs that underflows to 0 is not a prediction), naming the input that
+    drives it and how far it may go. ``parts`` are ``(input key or None, value, power)``
+    with ``value`` the product of ``value ** power``; the named input is the keyed part
+    with the largest share of the magnitude, and its allowed range holds the others fixed."""
+    value = np.asarray(value)
+    over = not np.all(np.isfinite(value))
+    tiny = np.finfo(float).tiny
+    if not over and np.all(np.abs(value) >= tiny):
         return
     from ._names import name, source
 
-    top = math.log10(np.finfo(float).max)
-    logs = [(k, float(np.max(v)), p, p * math.log10(float(np.max(v)))) for k, v, p in parts]
+    pick = np.max if over else np.min
+    bound = math.log10(np.finfo(float).max if over else tiny)
+    logs = [(k, float(pick(v)), p, p * math.log10(float(pick(v)))) for k, v, p in parts]
     total = sum(lg for *_, lg in logs)
-    key, v, p, lg = max((x for x in logs if x[0] is not None), key=lambda x: x[3])
-    allowed = 10 ** ((top - (total - lg)) / p)
+    keyed = [x for x in logs if x[0] is not None]
+    key, v, p, lg = (max if over else min)(keyed, key=lambda x: x[3])
+    allowed = 10 ** ((bound - (total - lg)) / p)
+    if over:
+        raise InputError(
+            f"{quantity} overflows at these inputs (about 1e{total:.0f} {unit}, beyond the "
+            f"largest number, 1.8e308): {name(key)} = {v:g}; allowed: {source(key)} below "
+            f"{allowed:.3g} with the others as given"
+        )
     raise InputError(
-        f"{quantity} overflows at these inputs (about 1e{total:.0f} {unit}, beyond the "
-        f"largest number, 1.8e308): {name(key)} = {v:g}; allowed: {source(key)} below "
+        f"{quantity} underflows at these inputs (about 1e{total:.0f} {unit}, below the "
+        f"smallest number, 2.2e-308): {name(key)} = {v:g}; allowed: {source(key)} above "
         f"{allowed:.3g} with the others as given"
     )
 

@@ -40,8 +40,12 @@ class Case:
     wall: str  # "same" (the wall friction is mu) or the number given
 
 
+ALLOWED = {float: "numbers", int: "whole numbers", str: "names"}
+
+
 def parse_list(text: str, option: str, convert=float) -> list:
-    """A comma list of an option; an empty or repeated value is refused."""
+    """A comma list of an option; an empty, invalid or repeated value is refused (the
+    message says what is allowed: ``convert.allowed`` or the kind of ``convert``)."""
     items = [s.strip() for s in str(text).split(",")]
     if any(s == "" for s in items):
         raise InputError(f"{option} {text!r} has an empty value; give a comma list like 0.1,0.3")
@@ -50,7 +54,10 @@ def parse_list(text: str, option: str, convert=float) -> list:
         try:
             v = convert(s)
         except ValueError:
-            raise InputError(f"{option}: {s!r} is not a valid value") from None
+            allowed = getattr(convert, "allowed", ALLOWED.get(convert, "values"))
+            raise InputError(
+                f"{option}: {s!r} is not a valid value; allowed: a comma list of {allowed}"
+            ) from None
         if v in values:
             raise InputError(f"{option} {text!r} repeats {s}; give each value once")
         values.append(v)
@@ -65,6 +72,9 @@ def wall_value(s: str):
     if not (math.isfinite(v) and v >= 0):
         raise ValueError(s)
     return v
+
+
+wall_value.allowed = "'same' (the wall friction is mu) and numbers >= 0"
 
 
 def cases(mu, walls, seeds: int, geometries, particles, **common) -> list[Case]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 from .. import _validate
 from .._hopper import HopperShape
@@ -412,6 +412,13 @@ class DEMInputs(HopperShape):
         unknown = set(d) - names
         if unknown:
             raise InputError("unknown DEM inputs: " + ", ".join(sorted(unknown)))
+        required = [
+            f.name for f in fields(cls)
+            if f.default is MISSING and f.default_factory is MISSING and f.init
+        ]  # fmt: skip
+        missing = [k for k in required if k not in d]
+        if missing:
+            raise InputError("the DEM inputs lack " + ", ".join(missing))
         # a run recorded before the fill was an input used LAMMPS' random fill
         return cls(**{"fill": "random", **d})
 
