@@ -104,6 +104,37 @@ def test_another_campaign_in_the_directory_is_refused_a_larger_one_extends_it(tm
     assert [r["status"] for r in rows] == ["done", "done", "done", "pending"]
 
 
+def test_a_damaged_case_is_a_row_that_says_why_and_is_never_run_over(tmp_path, capsys):
+    cs, d = fake_campaign(tmp_path)
+    res = d / "cases" / cs[1].name / "result.json"
+    damaged = res.read_text()[:200]
+    res.write_text(damaged)  # truncated by hand or by a full disk
+    data = K.write_summary(d, cs)
+    rows = data["cases"]
+    assert [r["status"] for r in rows] == ["done", "damaged", "done"]
+    assert "result.json" in rows[1]["problem"] and rows[1]["W"] is None
+    (g,) = data["groups"]
+    assert g["finished"] == 2 and g["W"] == pytest.approx(np.mean([rows[0]["W"], rows[2]["W"]]))
+    assert K.checked_state(d / "cases" / cs[1].name) == "damaged"
+    argv = ["dem", "campaign", "--mu", "0.3", "--seeds", "3", "--particles", "800",
+            "--time", "0.4", "--out", str(d), "--dry-run"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"{cs[1].name:<32} damaged" in out and "to run: 0 cases (2 finished, 1 damaged (kept" in out
+    assert res.read_text() == damaged  # nothing written over it
+
+
+def test_a_damaged_plan_is_refused_with_what_is_safe(tmp_path, capsys):
+    cs, d = fake_campaign(tmp_path)
+    (d / "plan.json").write_text("{")
+    argv = ["dem", "campaign", "--mu", "0.3", "--seeds", "3", "--particles", "800",
+            "--time", "0.4", "--out", str(d), "--dry-run"]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "plan.json is missing or damaged" in err and "untouched" in err
+    assert len(err.splitlines()) == 1
+
+
 def test_a_dry_run_prints_the_plan_and_its_cost_from_the_measured_runs(tmp_path, capsys):
     cs, d = fake_campaign(tmp_path)
     for c in cs[1:]:  # two cases not done yet

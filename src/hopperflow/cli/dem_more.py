@@ -184,7 +184,12 @@ def _known(claimed):
     known = []
     if claimed.holds is not None:
         done = [p for p in (claimed.path / "cases").glob("*/") if (p / "result.json").is_file()]
-        runs = [load(p) for p in done]
+        runs = []
+        for p in done:  # a damaged or unfinished case tells nothing of the cost
+            try:
+                runs.append(load(p))
+            except InputError:
+                continue
         known += cost.measured(runs, "this campaign's finished cases")
     refs = [load(reference.PREFIX + n) for n in reference.names()]
     known += cost.measured(refs, "the reference set")
@@ -198,10 +203,10 @@ def _dry_run(args, cases, claimed) -> int:
     known = _known(claimed)
     rows = []
     for c in cases:
-        state = K.case_state(claimed.path / "cases" / c.name) if claimed.holds else "pending"
+        state = K.checked_state(claimed.path / "cases" / c.name) if claimed.holds else "pending"
         est = cost.estimate(c.inputs, args.ranks, known)
         rows.append({"case": c.name, "state": state, **est})
-    todo = [r for r in rows if r["state"] != "done"]
+    todo = [r for r in rows if r["state"] not in ("done", "damaged")]  # damaged: kept
     total_ps = sum(r["particle_steps"] for r in todo)
     walls = [r["wall_s"] for r in todo]
     total_wall = sum(walls) if all(w is not None for w in walls) else None
@@ -213,10 +218,12 @@ def _dry_run(args, cases, claimed) -> int:
     for r in rows:
         wall = "?" if r["wall_s"] is None else f"{r['wall_s'] / 60:.1f} min"
         print(f"  {r['case']:<32} {r['state']:<8} {r['particle_steps']:.3g} particle-steps  {wall}")
-    done = len(rows) - len(todo)
+    damaged = sum(r["state"] == "damaged" for r in rows)
+    done = len(rows) - len(todo) - damaged
     wall = "unknown" if total_wall is None else f"{total_wall / 3600:.2f} h"
     cases = f"{len(todo)} case{'' if len(todo) == 1 else 's'}"
-    print(f"to run: {cases} ({done} finished), {total_ps:.3g} particle-steps, {wall}")
+    kept = f", {damaged} damaged (kept as they are, not rerun)" if damaged else ""
+    print(f"to run: {cases} ({done} finished{kept}), {total_ps:.3g} particle-steps, {wall}")
     bases = sorted({r["basis"] for r in todo})
     for b in bases:
         print(f"  estimate: {b}")
@@ -230,6 +237,8 @@ def _report(args, summary, d: Path) -> int:
     for r in summary["cases"]:
         W = "-" if r["W"] is None else f"{r['W']:.4g} +- {r['W_err']:.2g} kg/s"
         print(f"{r['case']:<32} {r['status']:<8} W = {W}")
+        if r["problem"]:
+            print(f"  {r['problem']}")
     for g in summary["groups"]:
         if g["W"] is None:
             continue

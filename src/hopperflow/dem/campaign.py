@@ -127,7 +127,10 @@ def _plan(d: Path) -> dict:
     try:
         return json.loads((d / "plan.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        raise InputError(f"{str(d)!r}: plan.json is missing or damaged") from None
+        raise InputError(
+            f"{str(d)!r}: plan.json is missing or damaged (the cases under cases/ are "
+            "untouched); restore it, or give another --out"
+        ) from None
 
 
 def prepare(claimed: rd.Claim, case_list, command: list[str]) -> Path:
@@ -156,7 +159,8 @@ def _manifest(d: Path, complete: bool) -> None:
 
 
 def case_state(run_dir: Path) -> str:
-    """``'done'``, ``'partial'`` (something to resume), ``'failed'`` or ``'pending'``."""
+    """``'done'``, ``'partial'`` (something to resume), ``'failed'`` or ``'pending'`` (the
+    summary's row of a ``'done'`` case whose results do not load says ``'damaged'``)."""
     m = rd.read_manifest(run_dir)
     if m is None:
         return "pending"
@@ -165,6 +169,20 @@ def case_state(run_dir: Path) -> str:
     if (run_dir / "checkpoints").is_dir():
         return "partial"
     return "failed"
+
+
+def checked_state(run_dir: Path) -> str:
+    """:func:`case_state`, with ``'damaged'`` for a finished case whose results do not
+    load (it is never rerun over: what it measured may be mended by hand)."""
+    from .result import load
+
+    state = case_state(run_dir)
+    if state == "done":
+        try:
+            load(run_dir)
+        except InputError:
+            return "damaged"
+    return state
 
 
 # --- running ---------------------------------------------------------------------------
@@ -222,7 +240,7 @@ def _terminated(why: str):
 ROW = ("case", "geometry", "particles", "mu", "wall", "wall_friction", "seed", "status",
        "W", "W_err", "C", "C_err", "C_no_annulus", "r1_hat", "phi_bulk", "K_bulk",
        "K_bulk_err", "A_rr_bulk", "A_rr_bulk_err", "Kz_bulk", "Kz_bulk_err", "steady",
-       "wall_s", "ranks")  # fmt: skip
+       "wall_s", "ranks", "problem")  # fmt: skip
 GROUPED = ("W", "C", "C_no_annulus", "r1_hat", "phi_bulk", "K_bulk", "A_rr_bulk", "Kz_bulk")
 
 
@@ -236,7 +254,11 @@ def row(case: Case, run_dir: Path) -> dict:
                status=case_state(run_dir))  # fmt: skip
     if out["status"] != "done":
         return out
-    res = load(run_dir)
+    try:
+        res = load(run_dir)
+    except InputError as exc:  # kept as it is, never rerun over: the row says why
+        out.update(status="damaged", problem=str(exc))
+        return out
     b = res.to_json()["bulk"] or {}
     out.update(W=res.W, W_err=res.W_err, C=res.C, C_err=res.C_err, C_no_annulus=res.C_no_annulus,
                r1_hat=res.r1_hat, phi_bulk=res.phi_bulk, K_bulk=b.get("K"),
