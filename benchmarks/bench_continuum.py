@@ -1,14 +1,18 @@
 """Speed of the 2-D continuum solver, every model: coarse and default meshes on one rank,
 and the 2-rank speed-up.
 
-    python benchmarks/bench_continuum.py [--fine-mesh-size 8e-5] [--ranks 1,2]
+    python benchmarks/bench_continuum.py [--fine-mesh-size 8e-5] [--fabric-fine-mesh-size 2.5e-4]
+                                         [--ranks 1,2]
 
 Needs Python >= 3.12 and the continuum extra. Each case runs as
 ``mpiexec -n N python -m hopperflow continuum ... --json`` (a fresh process, the forms
 already compiled by a warm-up run of each model), and the solver's own time (mesh and the
 mesh study excluded) and the dofs are printed side by side, with the speed-up of a case
 on N ranks over the same case on one. The microstructural model's rows run without the
-mesh study (timed apart in its own row).
+mesh study (timed apart in its own row). The hopper is the coarse CI case's (a 30-degree
+cone, D_o = 20 mm, H = 50 mm, d = 1 mm, no-slip walls); its coarse rows are the meshes
+the CI solves. A case that does not converge is a row that says so (with its time), not
+the end of the benchmark.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-CASE = ["--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.1"]
+CASE = ["--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05"]
 CASE += ["--particle-diameter", "0.001"]
 MODEL = {
     "mu-i": [],
@@ -35,12 +39,12 @@ def run(ranks: int, extra) -> dict:
     cmd = [mpiexec, "-n", str(ranks)] if ranks > 1 else []
     cmd += [sys.executable, "-m", "hopperflow", "continuum", *CASE, *extra, "--json"]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
+    if done.returncode not in (0, 3):  # 3: not converged, the partial result printed
         sys.exit(f"bench_continuum: {' '.join(cmd)} failed: {done.stderr.strip()}")
     return json.loads(done.stdout)
 
 
-def cases(fine: float, ranks) -> list:
+def cases(fine: float, fabric_fine: float, ranks) -> list:
     rows = []
     for model, opts in MODEL.items():
         rows.append((model, "coarse", 1, [*opts, "--mesh-size", COARSE[model]]))
@@ -50,6 +54,9 @@ def cases(fine: float, ranks) -> list:
     for n in ranks:
         if n > 1:
             rows.append(("nsd", "default", n, MODEL["nsd"]))
+    for n in ranks:
+        mesh = ["--mesh-size", str(fabric_fine)]
+        rows.append(("nsd", f"fine (h = {fabric_fine:g} m)", n, [*MODEL["nsd"], *mesh]))
     rows.append(("nsd", "default + mesh study", 1, ["--model", "nsd", "--mu", "0.3"]))
     return rows
 
@@ -57,14 +64,16 @@ def cases(fine: float, ranks) -> list:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fine-mesh-size", type=float, default=8e-5)
+    ap.add_argument("--fabric-fine-mesh-size", type=float, default=2.5e-4)
     ap.add_argument("--ranks", default="1,2")
     a = ap.parse_args()
     ranks = [int(x) for x in a.ranks.split(",")]
     for model, opts in MODEL.items():  # warm-up: compile each model's forms once
         run(1, [*opts, "--mesh-size", COARSE[model]])
-    results = [(m, c, n, run(n, extra)) for m, c, n, extra in cases(a.fine_mesh_size, ranks)]
+    plan = cases(a.fine_mesh_size, a.fabric_fine_mesh_size, ranks)
+    results = [(m, c, n, run(n, extra)) for m, c, n, extra in plan]
     print(
-        "30-degree cone, D_o = 20 mm, H = 100 mm, d = 1 mm, no-slip walls; nsd, no-nsd at mu = 0.3"
+        "30-degree cone, D_o = 20 mm, H = 50 mm, d = 1 mm, no-slip walls; nsd, no-nsd at mu = 0.3"
     )
     head = f"{'model':<8}{'case':<24}{'ranks':>6}{'dofs':>9}{'solve [s]':>11}{'speed-up':>10}"
     print(head + f"{'C':>9}{'C(eta->0)':>11}{'study [s]':>11}")
@@ -78,8 +87,10 @@ def main() -> None:
         ex = f"{ex:.4f}" if ex is not None else "-"
         study = res["timings"].get("mesh_study_s")
         study = f"{study:.2f}" if study is not None else "-"
-        print(f"{model:<8}{case:<24}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{res['C']:>9.4f}"
-              f"{ex:>11}{study:>11}")  # fmt: skip
+        C = f"{res['C']:.4f}" if res.get("C") is not None else "-"
+        note = "" if res.get("converged") else f"  ({res.get('status')})"
+        print(f"{model:<8}{case:<24}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{C:>9}"
+              f"{ex:>11}{study:>11}{note}")  # fmt: skip
 
 
 if __name__ == "__main__":
