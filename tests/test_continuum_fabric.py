@@ -239,21 +239,37 @@ def test_the_axis_fabric_is_the_radial_fabric_where_the_flow_is_radial(coarse_ns
     np.testing.assert_allclose(prof["A_33"][mid], -A_fixed / 2, rtol=0.1)
 
 
-def test_without_b2_a3_a4_the_model_is_constant_friction_mu_i():
-    # sigma = p I - p b1 S_hat is the mu(I) solver's stress with mu_s = mu_2 = b1, the
-    # same regularisation (|D|_eps = |gamma|_eps / 2): the same W stage by stage (the
-    # microstructural model's first eps stage is the one that switches the fabric on).
-    # Measured: the two differ by at most 7e-4 at h = R/8 and at R/16 alike (S = D -
-    # tr(D)/3 I against D, the Picard/Newton paths): agreement to 1e-3, not to round-off.
+def _reduction_pair():
     base = dict(COARSE, mesh_size=H_COARSE, eps=(1.0, 0.3, 0.1, 0.03), rtol=1e-9)
     fab = solve(ContinuumInputs(**base, model="no-nsd", mu=0.3, params={"b1": 0.38, "b2": 0.0},
                                 mesh_study=()))  # fmt: skip
     mui = solve(ContinuumInputs(**base, mu_s=0.38, mu_2=0.38))
     assert fab.status == mui.status == "eps not converged"  # rtol 1e-9: every eps stage run
+    pairs = []
     for kinds in (("fabric", "eps"), ("eta_min",)):
         a = [s["W"] for s in fab.stages if s["kind"] in kinds]
         b = [s["W"] for s in mui.stages if s["kind"] in kinds[-1:]]
         assert len(a) == len(b) > 0
+        pairs.append((a, b))
+    return pairs
+
+
+def test_without_b2_a3_a4_the_model_is_constant_friction_mu_i(monkeypatch):
+    # sigma = p I - p b1 S_hat is the mu(I) solver's stress with mu_s = mu_2 = b1, the
+    # same regularisation (|D|_eps = |gamma|_eps / 2): the same W stage by stage (the
+    # microstructural model's first eps stage is the one that switches the fabric on).
+    # The one difference is S = D - tr(D)/3 I against the mu(I) solver's D: Taylor-Hood's
+    # velocity is divergence-free only weakly, so tr D is a discretisation error at a
+    # point. With the rate direction taken as D / |D|_eps the two solvers agree to
+    # round-off (measured 1e-13): every other term is the same.
+    from hopperflow.continuum import fabric_solver
+
+    monkeypatch.setattr(fabric_solver, "rate_direction", lambda ufl, D, mag: D / mag)
+    for a, b in _reduction_pair():
+        np.testing.assert_allclose(a, b, rtol=1e-10)
+    # with the deviator (the model): within 7e-4, measured alike at h = R/8 and R/16
+    monkeypatch.undo()
+    for a, b in _reduction_pair():
         np.testing.assert_allclose(a, b, rtol=1e-3)
 
 

@@ -32,6 +32,7 @@ import time
 
 from .fabric import (
     ModelConstants,
+    deviator,
     fabric_source,
     fabric_tensor,
     half_norm,
@@ -72,6 +73,15 @@ def strain_rate_3d(ufl, u, mesh, axisymmetric: bool, on_axis: bool = False):
         return strain_rate(ufl, u, mesh, True, on_axis)
     e = ufl.sym(ufl.grad(u))
     return ufl.as_tensor([[e[0, 0], e[0, 1], 0], [e[1, 0], e[1, 1], 0], [0, 0, 0]])
+
+
+def rate_direction(ufl, D, mag):
+    """``S_hat = S / |D|_eps``, ``S = D - tr(D)/3 I``: the model's rate direction from the
+    discrete rate. Taylor-Hood's velocity is divergence-free only weakly, so ``tr D`` is
+    not 0 at a point and ``S`` differs from ``D`` by a discretisation error: the one
+    difference between this solver's stress at ``b2 = a3 = a4 = 0`` and the mu(I)
+    solver's at ``mu_s = mu_2 = b1`` (which uses ``D``)."""
+    return deviator(ufl, D) / mag
 
 
 class FabricSolver(HopperSolver):
@@ -142,7 +152,7 @@ class FabricSolver(HopperSolver):
         pp = 0.5 * (p + ufl.sqrt(p * p + PRESSURE_SMOOTHING**2))
         D = self.D3(u, on_axis)
         mag = half_norm(ufl, D, self.eps / 2)
-        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        S_hat = rate_direction(ufl, D, mag)
         Sigma = stress_over_p(ufl, fabric_tensor(ufl, a), S_hat, self.flow_constants())
         return pp, mag, Sigma - ufl.Identity(3)
 
@@ -152,7 +162,7 @@ class FabricSolver(HopperSolver):
         ufl = self.ufl
         pp, mag, _ = self.stress_parts(u, p, a)
         D = self.D3(u)
-        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        S_hat = rate_direction(ufl, D, mag)
         k = self.flow_constants()
         eta = k.b1 + k.b2 * ufl.inner(fabric_tensor(ufl, a), S_hat)
         return self.eta_min + pp * eta / (2 * mag)
@@ -216,7 +226,7 @@ class FabricSolver(HopperSolver):
         frozen = uc is not u
         if frozen:  # linear in u: the rate direction at the iterate, the magnitude frozen
             D = self.D3(u)
-            S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+            S_hat = rate_direction(ufl, D, mag)
             Sigma = stress_over_p(ufl, fabric_tensor(ufl, ac), S_hat, self.flow_constants())
             Sigma -= ufl.Identity(3)
         g = ufl.as_vector([0.0, -1.0])
@@ -502,7 +512,7 @@ class FabricFields(Fields):
         D = solver.D3(u, on_axis=True)
         sig = p * ufl.Identity(3) + pp * Sigma - 2 * solver.eta_min * D
         A = fabric_tensor(ufl, a)
-        S_hat = (D - ufl.tr(D) / 3 * ufl.Identity(3)) / mag
+        S_hat = rate_direction(ufl, D, mag)
         AS = ufl.inner(A, S_hat)
         k = solver.flow_constants()
         gam = 2 * half_norm(ufl, D)
