@@ -120,12 +120,13 @@ def test_a_damaged_case_is_a_row_that_says_why_and_is_never_run_over(tmp_path, c
             "--time", "0.4", "--out", str(d), "--dry-run"]  # fmt: skip
     assert main(argv) == 0
     out = capsys.readouterr().out
-    assert f"{cs[1].name:<32} damaged" in out and "to run: 0 cases (2 finished, 1 damaged (kept" in out
+    assert f"{cs[1].name:<32} damaged" in out
+    assert "to run: 0 cases (2 finished, 1 damaged (kept" in out
     assert res.read_text() == damaged  # nothing written over it
 
 
 def test_a_damaged_plan_is_refused_with_what_is_safe(tmp_path, capsys):
-    cs, d = fake_campaign(tmp_path)
+    _, d = fake_campaign(tmp_path)
     (d / "plan.json").write_text("{")
     argv = ["dem", "campaign", "--mu", "0.3", "--seeds", "3", "--particles", "800",
             "--time", "0.4", "--out", str(d), "--dry-run"]  # fmt: skip

@@ -69,8 +69,9 @@ def test_figure3_layout(sols):
 def test_flow_rate_figure_secondary_axis():
     mu = np.linspace(0, 1, 11)
     V = {m: hf.flow_rate(mu, m) for m in hf.MODELS}
-    fig = plotting.flow_rate_figure(mu, V, 30.0)
+    fig = plotting.flow_rate_figure(mu, V, 30.0, r1=10.0)
     ax = fig.axes[0]
+    assert ax.get_title() == r"30-degree cone, $\hat r_1$ = 10"  # the curves' r1
     labels = _labels(ax)
     assert labels[:3] == ["with NSD", "without NSD", "HGT"]
     assert any("0.58" in lab for lab in labels)

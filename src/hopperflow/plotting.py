@@ -137,11 +137,13 @@ def flow_rate_figure(
     alpha_deg=None,
     measured_C: float | None = None,
     geometry=None,
+    r1: float | None = None,
 ) -> Figure:
     """V_hat against mu per model, with the Beverloo C (small-angle form) as a second axis.
 
     ``measured_C`` is drawn as a line; by default Beverloo's 0.58 for a cone (a circular
-    orifice) and none for a wedge, for which no slot value is built in."""
+    orifice) and none for a wedge, for which no slot value is built in. ``r1``, the top
+    radius ``r_1/r_0`` the curves were solved at, goes in the title."""
     geometry = resolve_geometry(geometry, alpha_deg)
     alpha_deg = geometry.half_angle_deg
     if measured_C is None:
@@ -168,6 +170,8 @@ def flow_rate_figure(
         ax.set_ylim(0, 1.08 * top)
         sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda c: c / factor))
         sec.set_ylabel(rf"$C = {geometry.small_angle_latex}$, $\alpha$ = {alpha_deg:g}° [-]")
+        if r1 is not None:
+            ax.set_title(rf"{geometry.describe()}, $\hat r_1$ = {r1:g}", fontsize=7)
         ax.legend(loc="upper right")
     return fig
 

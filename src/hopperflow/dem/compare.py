@@ -242,13 +242,16 @@ def _C_panel(ax, results, preds) -> None:
             ax.errorbar([res.C_no_annulus], [y[0] + off], xerr=[err], fmt=mk, ms=2.5,
                         color=colour, capsize=1.0, elinewidth=0.6)  # fmt: skip
     ax.set_yticks(y, ["DEM", *names])
-    shape = r"L B^{3/2}" if results[0].inputs.geometry == "wedge" else r"D_o^{5/2}"
-    ax.set_xlabel(
-        rf"$C = W/(\rho_b\sqrt{{g}}\,{shape})$: Beverloo's form with $k = 0$, DEM and "
-        "theories alike [-]"
+    shapes = {"cone": r"D_o^{5/2}", "wedge": r"L B^{3/2}"}
+    geos = [g for g in shapes if any(r.inputs.geometry == g for r in results)]
+    form = ", ".join(
+        rf"$W/(\rho_b\sqrt{{g}}\,{shapes[g]})$" + (f" ({g})" if len(geos) > 1 else "")
+        for g in geos
     )
+    sep = ",\n" if len(geos) > 1 else ": "
+    ax.set_xlabel(f"$C$ = {form}{sep}Beverloo's form with $k = 0$, DEM and theories alike [-]")
     ax.set_title("(C) every model at each run's own r1/r0; filled: DEM, open: models", loc="left")
-    ax.invert_yaxis()
+    ax.set_ylim(len(names) + 0.4 + 0.15 * (len(results) - 1), -0.4)  # downwards, in frame
 
 
 def _run_label(res: DEMResult) -> str:

@@ -108,6 +108,8 @@ def fields_figure(res: DEMResult, quantities=("speed", "phi", "p", "K", "A_rr", 
             ax.set_visible(False)
         for ax in axes[::cols]:
             ax.set_ylabel("z above the outlet [mm]")
+        for ax in axes[: len(names)]:  # each map has its own x label and colour bar below
+            ax.tick_params(labelbottom=True)
         a, b = res.steady_window_s or (0.0, 0.0)
         fig.suptitle(
             f"{describe(res)}; time averages over [{a:.2f}, {b:.2f}] s (blank: no data)",

@@ -46,7 +46,7 @@ def build_figures(by_mu, overrides=None, mu_grid=None) -> dict:
     return {
         "figure2": paper_figures.figure2(main),
         "figure3": paper_figures.figure3(by_mu),
-        "flow_rate": plotting.flow_rate_figure(mu, V, geometry=geometry),
+        "flow_rate": plotting.flow_rate_figure(mu, V, geometry=geometry, r1=r1),
     }
 
 
