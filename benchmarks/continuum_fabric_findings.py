@@ -45,15 +45,42 @@ def cases(hoppers):
                         yield f"{hop}/{model}/mu{mu:g}/{wall}", hop, model, mu, wall
 
 
-def solve_case(hop, model, mu, wall, out_dir=None, dem=()):
-    from hopperflow.continuum import ContinuumInputs, solve
+def inputs_of(hop, model, mu, wall):
+    from hopperflow.continuum import ContinuumInputs
 
     kw = dict(HOPPERS[hop])
     if wall == "coulomb":
         kw.update(wall="coulomb", wall_friction=mu)
     if model != "mu-i":
         kw.update(model=model, mu=mu)
-    return solve(ContinuumInputs(**kw), out_dir, dem=dem)
+    return ContinuumInputs(**kw)
+
+
+def solve_case(hop, model, mu, wall, out_dir=None, dem=()):
+    from hopperflow.continuum import solve
+
+    return solve(inputs_of(hop, model, mu, wall), out_dir, dem=dem)
+
+
+def failed_row(exc, P) -> dict:
+    """A solve that did not converge: what failed, and the last converged stage's W and C
+    (the eps or eta_min stage it reached), beside the radial models of the same hopper."""
+    from hopperflow.continuum import comparisons
+
+    done = [s for s in getattr(exc, "stages", []) if s.converged and s.kind != "stokes"]
+    last = done[-1] if done else None
+    radial = comparisons.radial_models(P)
+    return {
+        "converged": False,
+        "status": f"failed: {exc}",
+        "C": None,
+        "W_last": last.W if last else None,
+        "C_last": last.C if last else None,
+        "stage_last": {"kind": last.kind, "eps": last.eps, "eta_min": last.eta_min}
+        if last
+        else None,
+        "radial_C": {k: v["json"]["C"] for k, v in radial.items()},
+    }
 
 
 def row_of(res) -> dict:
@@ -79,11 +106,18 @@ def main() -> None:
     ap.add_argument("--hoppers", default="dem,tall")
     ap.add_argument("--dem", nargs="*", default=[])
     ap.add_argument("--table", action="store_true", help="only write the table of OUT")
+    ap.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="solve the cases that failed again (to record their last stage)",
+    )
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     store = out / "findings.json"
     done = json.loads(store.read_text()) if store.exists() else {}
+    if a.retry_failed:  # solved again with this script, which keeps their last stage
+        done = {k: v for k, v in done.items() if v.get("converged") or v.get("C") is not None}
     if a.table:
         (out / "findings.md").write_text(table(done))
         print(table(done))
@@ -95,7 +129,7 @@ def main() -> None:
         try:
             done[key] = row_of(solve_case(hop, model, mu, wall))
         except Exception as exc:  # a case that does not converge is reported as such
-            done[key] = {"converged": False, "status": f"failed: {exc}", "C": None}
+            done[key] = failed_row(exc, inputs_of(hop, model, mu, wall))
         print(f"{key}: C = {done[key]['C']} ({done[key]['status'][:60]}), "
               f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
         store.write_text(json.dumps(done, indent=1) + "\n")
@@ -120,6 +154,8 @@ def _axis_figure(out: Path, dem_dirs) -> None:
 
 def _c(row, key="C"):
     v = row.get(key) if row else None
+    if key == "C" and v is None and isinstance((row or {}).get("C_last"), float):
+        return f"[{row['C_last']:.3f}]"  # a solve that did not converge: its last stage
     return f"{v:.3f}" if isinstance(v, float) else "–"
 
 
@@ -127,6 +163,8 @@ def _ratio(row, name):
     """The continuum's C over the radial model's of the same hopper (both k = 0)."""
     v = ((row or {}).get("radial_C") or {}).get(name)
     c = (row or {}).get("C")
+    if c is None and isinstance((row or {}).get("C_last"), float) and v:
+        return f"[{row['C_last'] / v:.2f}]"
     return f"{c / v:.2f}" if isinstance(c, float) and v else "–"
 
 
@@ -173,6 +211,11 @@ def table(done) -> str:
                 f"| {hop} | – | {w} | mu(I) | {_c(n)} ({_c(n, 'C_eta_min_0')}) | "
                 f"{_radial(n, 'mu-i')} | {_ratio(n, 'mu-i')} | – | – | {_status(n)} |"
             )
+    lines.append("")
+    lines.append(
+        "[C]: a solve that did not converge, its last converged stage's C (the status says "
+        "which stage failed); C (eta_min -> 0) only where the halvings all converged."
+    )
     return "\n".join(lines) + "\n"
 
 

@@ -110,9 +110,7 @@ def _print(hopper, inp, models, bev, phi) -> None:
             f"{m['C_exact']:>10.4f}"
         )
     d = bev["particle_diameter"]
-    annulus = (
-        f"k = {bev['k']:g}, d = {d:g} m" if d else "no particle diameter: no empty annulus"
-    )
+    annulus = f"k = {bev['k']:g}, d = {d:g} m" if d else "no particle diameter: no empty annulus"
     print(
         f"{'Beverloo':<10}{'':>10}{bev['W']:>14.5g}{bev['C']:>15.4f}{'':>10}"
         f"   (C = {bev['C']:g}, {annulus})"

@@ -245,8 +245,7 @@ def _C_panel(ax, results, preds) -> None:
     shapes = {"cone": r"D_o^{5/2}", "wedge": r"L B^{3/2}"}
     geos = [g for g in shapes if any(r.inputs.geometry == g for r in results)]
     form = ", ".join(
-        rf"$W/(\rho_b\sqrt{{g}}\,{shapes[g]})$" + (f" ({g})" if len(geos) > 1 else "")
-        for g in geos
+        rf"$W/(\rho_b\sqrt{{g}}\,{shapes[g]})$" + (f" ({g})" if len(geos) > 1 else "") for g in geos
     )
     sep = ",\n" if len(geos) > 1 else ": "
     ax.set_xlabel(f"$C$ = {form}{sep}Beverloo's form with $k = 0$, DEM and theories alike [-]")
