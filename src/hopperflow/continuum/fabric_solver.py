@@ -43,7 +43,6 @@ from .fabric import (
 )
 from .solver import (
     AXIS,
-    NITSCHE_PENALTY,
     OUTLET,
     PRESSURE_SMOOTHING,
     QUADRATURE_DEGREE,
@@ -229,22 +228,9 @@ class FabricSolver(HopperSolver):
             S_hat = rate_direction(ufl, D, mag)
             Sigma = stress_over_p(ufl, fabric_tensor(ufl, ac), S_hat, self.flow_constants())
             Sigma -= ufl.Identity(3)
-        g = ufl.as_vector([0.0, -1.0])
-        F = (
-            (
-                ufl.inner(ufl.grad(u) * u, v)
-                - pp * ufl.inner(Sigma, self.D3(v))
-                + 2 * self.eta_min * ufl.inner(self.D3(u), self.D3(v))
-                - p * self.div(v)
-                - q * self.div(u)
-                - ufl.inner(g, v)
-            )
-            * r
-            * dx
-        )
-        s_hat = P.surcharge / (P.rho_b * P.g * P.half)
-        if s_hat:
-            F += s_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
+        work = -pp * ufl.inner(Sigma, self.D3(v))
+        work += 2 * self.eta_min * ufl.inner(self.D3(u), self.D3(v))
+        F = self._balance(u, p, v, q, work, r, dx)
         if P.wall == "coulomb":
             F += self._coulomb_fabric(u, p, a, v, q, coef)
         F += self._fabric_residual(a, psi, uc if frozen else u)
@@ -268,29 +254,14 @@ class FabricSolver(HopperSolver):
         scale of the symmetric and penalty terms."""
         ufl = self.ufl
         uc, pc, ac = coef
-        n3 = ufl.as_vector([ufl.FacetNormal(self.mesh)[0], ufl.FacetNormal(self.mesh)[1], 0])
         n = ufl.FacetNormal(self.mesh)
-        h = ufl.CellDiameter(self.mesh)
+        n3 = ufl.as_vector([n[0], n[1], 0])
         pp, _, Sigma = self.stress_parts(u, p, a) if uc is u else self.stress_parts(uc, pc, ac)
         eta = self.secant_viscosity(uc, pc, ac)
         tau = -p * ufl.Identity(3) - pp * Sigma + 2 * self.eta_min * self.D3(u)
         tau_nn = ufl.dot(n3, ufl.dot(tau, n3))
         sym_nn = -q + 2 * eta * ufl.dot(n, ufl.dot(ufl.sym(ufl.grad(v)), n))
-        un, vn = ufl.dot(u, n), ufl.dot(v, n)
-        ut, vt = u - un * n, v - vn * n
-        wdir = ut if uc is u else uc - ufl.dot(uc, n) * n
-        slip = ut / ufl.sqrt(ufl.dot(wdir, wdir) + self.eps**2)
-        mu_w = float(self.p.wall_friction)
-        return (
-            (
-                -tau_nn * vn
-                - sym_nn * un
-                + NITSCHE_PENALTY * eta / h * un * vn
-                + mu_w * pp * ufl.dot(slip, vt)
-            )
-            * self.r
-            * self.ds(WALL)
-        )
+        return self._nitsche(u, v, tau_nn, sym_nn, eta, pp, None if uc is u else uc)
 
     # --- solving ---------------------------------------------------------------------------
     def _problem(self, prefix: str, **changes):

@@ -293,12 +293,21 @@ class HopperSolver:
     def _residual(self, u, p, v, q, eta, pp, r, dx, uf=None):
         """The weak momentum and mass balance; ``uf`` (a frozen velocity) makes the wall's
         slip direction frozen too (for the Picard Jacobian)."""
+        F = self._balance(u, p, v, q, 2 * eta * self.ufl.inner(self.D(u), self.D(v)), r, dx)
+        if self.p.wall == "coulomb":
+            F += self._coulomb_terms(u, p, v, q, eta, pp, r, uf)
+        return F
+
+    def _balance(self, u, p, v, q, stress_work, r, dx):
+        """The weak momentum and mass balance of steady incompressible flow under gravity
+        (units of rho_b g R) with the deviatoric stress's work ``stress_work`` (its
+        ``tau : D(v)``), and the top's surcharge: shared by every rheology."""
         ufl, P = self.ufl, self.p
         g = ufl.as_vector([0.0, -1.0])
         F = (
             (
                 ufl.inner(ufl.grad(u) * u, v)
-                + 2 * eta * ufl.inner(self.D(u), self.D(v))
+                + stress_work
                 - p * self.div(v)
                 - q * self.div(u)
                 - ufl.inner(g, v)
@@ -309,21 +318,26 @@ class HopperSolver:
         s_hat = P.surcharge / (P.rho_b * P.g * P.half)
         if s_hat:
             F += s_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
-        if P.wall == "coulomb":
-            F += self._coulomb_terms(u, p, v, q, eta, pp, r, uf)
         return F
 
     def _coulomb_terms(self, u, p, v, q, eta, pp, r, uf=None):
         ufl = self.ufl
-        msh = self.mesh
-        n = ufl.FacetNormal(msh)
-        h = ufl.CellDiameter(msh)
-        ds = self.ds(WALL)
+        n = ufl.FacetNormal(self.mesh)
 
         def normal_stress(w, s):  # n.S.n of the Cauchy stress -s I + 2 eta D(w), 2-D part
             e = ufl.sym(ufl.grad(w))
             return -s + 2 * eta * ufl.dot(n, ufl.dot(e, n))
 
+        return self._nitsche(u, v, normal_stress(u, p), normal_stress(v, q), eta, pp, uf)
+
+    def _nitsche(self, u, v, tau_nn, sym_nn, eta, pp, uf=None):
+        """Coulomb slip on the walls by Nitsche's method: the traction ``tau_nn`` of the
+        state and ``sym_nn`` of the test functions (the symmetric term), the penalty's
+        viscosity ``eta``, the friction ``mu_w p_+`` along the slip direction (of ``uf``,
+        a frozen velocity, for the Picard Jacobian)."""
+        ufl = self.ufl
+        n = ufl.FacetNormal(self.mesh)
+        h = ufl.CellDiameter(self.mesh)
         un, vn = ufl.dot(u, n), ufl.dot(v, n)
         ut = u - un * n
         vt = v - vn * n
@@ -332,13 +346,13 @@ class HopperSolver:
         mu_w = float(self.p.wall_friction)
         return (
             (
-                -normal_stress(u, p) * vn
-                - normal_stress(v, q) * un
+                -tau_nn * vn
+                - sym_nn * un
                 + NITSCHE_PENALTY * eta / h * un * vn
                 + mu_w * pp * ufl.dot(slip, vt)
             )
-            * r
-            * ds
+            * self.r
+            * self.ds(WALL)
         )
 
     # --- measurements ----------------------------------------------------------------------
