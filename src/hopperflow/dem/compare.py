@@ -249,7 +249,7 @@ def _C_panel(ax, results, preds) -> None:
     )
     sep = ",\n" if len(geos) > 1 else ": "
     ax.set_xlabel(f"$C$ = {form}{sep}Beverloo's form with $k = 0$, DEM and theories alike [-]")
-    ax.set_title("(C) every model at each run's own r1/r0; filled: DEM, open: models", loc="left")
+    ax.set_title("(C) every model at each run's own r1/r0\nfilled: DEM, open: models", loc="left")
     ax.set_ylim(len(names) + 0.4 + 0.15 * (len(results) - 1), -0.4)  # downwards, in frame
 
 
