@@ -104,6 +104,20 @@ def test_another_campaign_in_the_directory_is_refused_a_larger_one_extends_it(tm
     assert [r["status"] for r in rows] == ["done", "done", "done", "pending"]
 
 
+def test_a_campaign_recorded_by_an_earlier_version_is_extended_not_refused(tmp_path):
+    # earlier versions recorded the periodic depth as slot_length: the same runs
+    _, d = fake_campaign(tmp_path)
+    plan = json.loads((d / "plan.json").read_text())
+    for c in plan["cases"]:
+        c["inputs"]["slot_length"] = c["inputs"].pop("periodic_depth")
+    (d / "plan.json").write_text(json.dumps(plan))
+    more = K.cases([0.3, 0.5], ["same"], 3, ["cone"], [800], **COMMON)
+    assert K.claim(d, more).holds is not None
+    other = K.cases([0.3], ["same"], 3, ["cone"], [900], **COMMON)
+    with pytest.raises(InputError, match="holds another campaign"):
+        K.claim(d, other)
+
+
 def test_a_damaged_case_is_a_row_that_says_why_and_is_never_run_over(tmp_path, capsys):
     cs, d = fake_campaign(tmp_path)
     res = d / "cases" / cs[1].name / "result.json"

@@ -113,14 +113,23 @@ def claim(out, case_list) -> rd.Claim:
     claimed = rd.claim(out, KIND, what="campaign directory")
     if claimed.holds is not None:
         a = {c["name"]: c["inputs"] for c in _plan(claimed.path).get("cases", [])}
-        b = {c["name"]: c["inputs"] for c in plan_of(case_list)["cases"]}
-        diff = sorted(k for k in a if b.get(k) != a[k])
+        b = {c.name: c.inputs for c in case_list}
+        diff = sorted(k for k in a if k not in b or not _same(a[k], b[k]))
         if diff:
             raise InputError(
                 f"{str(claimed.path)!r} holds another campaign (its case {diff[0]} is not in "
                 f"this one{' or differs' if diff[0] in b else ''}); give another --out"
             )
     return claimed
+
+
+def _same(recorded: dict, inputs: DEMInputs) -> bool:
+    """Whether a case of the plan (as recorded, perhaps by an earlier version with other
+    key names) simulates the run of ``inputs``."""
+    try:
+        return DEMInputs.from_dict(recorded).same_run(inputs)
+    except (InputError, TypeError, ValueError):
+        return False
 
 
 def _plan(d: Path) -> dict:
