@@ -133,7 +133,7 @@ def main() -> None:
         print(f"{key}: C = {done[key]['C']} ({done[key]['status'][:60]}), "
               f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
         store.write_text(json.dumps(done, indent=1) + "\n")
-    if "dem" in a.hoppers.split(","):
+    if "dem" in a.hoppers.split(",") and a.dem:  # the figures need the DEM run they draw
         _axis_figure(out, a.dem)
     (out / "findings.md").write_text(table(done))
     print(table(done))
