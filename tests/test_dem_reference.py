@@ -25,6 +25,12 @@ def test_the_reference_set_holds_the_short_and_the_tall_hoppers():
             assert r["Kz_bulk"] is not None
     tall = [r for r in rows if r["geometry"] == "wedge" and r["particles"] >= 30000]
     assert all(r["r1_hat"] >= 8 for r in tall)  # the paper's regime: r1/r0 of 8 and more
+    # the documented campaign, for each of the three hoppers: mu = 0.1, 0.3, 1.0, each
+    # with wall friction mu and 0
+    for kind in kinds:
+        mine = [r for r in rows if (r["geometry"], r["particles"]) == kind]
+        got = {(r["mu"], r["wall_friction"]) for r in mine}
+        assert got == {(m, w) for m in (0.1, 0.3, 1.0) for w in (m, 0.0)}, kind
 
 
 def test_every_reference_run_loads_checked_with_its_fields_and_campaign():
