@@ -223,8 +223,8 @@ def test_the_coarse_cone_converges_and_reports_its_regularisations(coarse_nsd):
     for m in data["radial_models"].values():
         assert m["r1"] == pytest.approx(prof["r_hat"][-1], rel=0.01)
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["axis_profiles.csv", "axis_profiles.png", "fields.bp", "fields.png",
-                     "hopperflow.json", "result.json"]  # fmt: skip
+    assert names == ["axis_profiles.csv", "axis_profiles.png", "field_grid.csv", "fields.bp",
+                     "fields.png", "hopperflow.json", "result.json"]  # fmt: skip
     assert continuum.load(out).to_json() == data
 
 
@@ -343,3 +343,49 @@ def test_the_compare_rows_are_entries_of_the_theory_table():
     assert row.W == pytest.approx(direct.W, rel=1e-9)
     assert "with NSD (mu = 0.3)" in row.assumptions[0] and THEORIES["continuum-nsd"].at_one_mu
     assert THEORIES["continuum-no-nsd"].reason(hopper, material.replace(particle_friction=None))
+
+
+# ------------------------------------------------------------- beside a DEM run's maps
+def test_dem_compare_draws_the_continuum_maps_beside_the_dem_run(tmp_path, capsys):
+    from hopperflow.continuum.result import load as load_continuum
+    from hopperflow.continuum.result import load_grid
+    from hopperflow.dem import load as load_dem
+    from hopperflow.dem.plots import _continuum_maps, continuum_figure
+
+    run = "reference:cone-n3000-mu0.3-wsame-s1"  # the DEM runs' hopper: 30 deg, 8 d, 4 mm
+    out = tmp_path / "c"
+    argv = ["continuum", "--model", "nsd", "--mu", "0.3", "--alpha", "30", "--outlet-diameter",
+            "0.032", "--fill-height", "0.036", "--particle-diameter", "0.004",
+            "--mesh-size", "0.003", "--mesh-study", "none", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    grid = load_grid(out)
+    assert {"x", "z", "speed", "p", "A_xx", "A_xz", "A_zz"} <= set(grid)
+    inside = np.isfinite(grid["speed"])
+    assert inside.mean() > 0.3 and np.all(np.isfinite(grid["p"][inside]))
+    # the map's A_rr (projected on the direction from the virtual apex) is A_zz on the
+    # axis: there it is the axis profile's A_rr at the same height
+    cres = load_continuum(out)
+    dem = load_dem(run)
+    maps = _continuum_maps(grid, dem.inputs.apex_depth)
+    mid = maps["x"].shape[1] // 2
+    z_axis, a_axis = maps["z"][:, mid] / 1e3, maps["A_rr"][:, mid]
+    prof = cres.axis_profiles
+    z_prof = np.asarray(prof["r_hat"]) * dem.inputs.r0 - dem.inputs.apex_depth
+    ok = np.isfinite(a_axis) & (z_axis > 0.004) & (z_axis < 0.025)  # below the top layer
+    np.testing.assert_allclose(
+        a_axis[ok], np.interp(z_axis[ok], z_prof[::-1], np.asarray(prof["A_rr"])[::-1]),
+        atol=2e-3,
+    )  # fmt: skip
+    fig = continuum_figure(dem, cres, grid)
+    assert "continuum maps" in fig.get_suptitle() and "nsd" in fig.get_suptitle()
+    png = tmp_path / "f.png"
+    assert main(["dem", "compare", run, "--continuum", str(out), "--out", str(png)]) == 0
+    assert png.stat().st_size > 0
+    # a damaged field grid is refused in one line, nothing drawn
+    (out / "field_grid.csv").write_text("x,z,speed\n0.1,0.2\n")
+    capsys.readouterr()
+    bad = tmp_path / "g.png"
+    assert main(["dem", "compare", run, "--continuum", str(out), "--out", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "field_grid.csv" in err and "damaged" in err and len(err.splitlines()) == 1
+    assert not bad.exists()

@@ -119,8 +119,8 @@ def test_the_working_directory_is_updated_in_place_and_a_users_files_kept(tmp_pa
     finally:
         os.chdir("/")
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["axis_profiles.csv", "axis_profiles.png", "fields.bp", "fields.png",
-                     "hopperflow.json", "notes.txt", "result.json"]  # fmt: skip
+    assert names == ["axis_profiles.csv", "axis_profiles.png", "field_grid.csv", "fields.bp",
+                     "fields.png", "hopperflow.json", "notes.txt", "result.json"]  # fmt: skip
     assert (tmp_path / "notes.txt").read_text() == "mine"
     assert continuum.load(tmp_path).converged
 

@@ -47,6 +47,7 @@ def test_bad_campaign_inputs_are_refused_before_any_work(tmp_path, capsys):
         (["--mu", "0.3,0.3"], "repeats"),
         (["--mu", "0.3", "--seeds", "0"], "--seeds must be"),
         (["--mu", "0.3", "--geometry", "cone,sphere"], "unknown geometry"),
+        (["--mu", "0.1,0.3", "--wall-friction", "same,0.3"], "are the same wall at mu = 0.3"),
         (["--mu", "0.3", "--particles", "3000,,20000"], "empty value"),
         (["--mu", "0.3", "--checkpoint-interval", "0"], "checkpoint interval"),
         (["--mu", "0.3", "--checkpoint-interval", "9", "--time", "0.5"], "longer than the run"),

@@ -357,12 +357,14 @@ def _kz_text(kz: dict) -> str:
 def _compare_continuum(args, results, target) -> int:
     """One DEM run beside a continuum solve of the same hopper (a figure)."""
     from ..continuum.result import load as load_continuum
+    from ..continuum.result import load_grid
     from ..dem.plots import continuum_figure
     from .dem_more import save_figure_to
 
     if len(results) != 1 or target is None:
         raise InputError("--continuum draws one DEM run beside it: give one DIR and --out FIG")
-    fig = continuum_figure(results[0], load_continuum(args.continuum))
+    cres = load_continuum(args.continuum)
+    fig = continuum_figure(results[0], cres, load_grid(args.continuum))
     save_figure_to(fig, target)
     print(f"wrote {args.out}")
     return 0

@@ -214,7 +214,8 @@ def _dry_run(args, cases, claimed) -> int:
         print_json({"cases": rows, "particle_steps": total_ps, "wall_s": total_wall,
                     "ranks": args.ranks})  # fmt: skip
         return 0
-    print(f"campaign: {len(cases)} cases in {args.out}, {args.ranks} rank(s) each")
+    n = f"{len(cases)} case{'' if len(cases) == 1 else 's'}"
+    print(f"campaign: {n} in {args.out}, {args.ranks} rank(s) each")
     for r in rows:
         wall = "?" if r["wall_s"] is None else f"{r['wall_s'] / 60:.1f} min"
         print(f"  {r['case']:<32} {r['state']:<8} {r['particle_steps']:.3g} particle-steps  {wall}")

@@ -151,7 +151,10 @@ def _plain(v):
 #: The kind of result directory (:mod:`hopperflow._resultdir`).
 KIND = "continuum"
 #: The entries a continuum output directory may hold.
-ENTRIES = ("result.json", "axis_profiles.csv", "axis_profiles.png", "fields.png", "fields.bp")
+ENTRIES = ("result.json", "axis_profiles.csv", "axis_profiles.png", "fields.png", "fields.bp",
+           "field_grid.csv")  # fmt: skip
+#: Every other point of the figures' grid goes into ``field_grid.csv``.
+GRID_STRIDE = 2
 #: The keys that make a ``result.json`` a continuum result (written before manifests).
 _SIGNATURE = ("inputs", "W", "C", "converged", "eta_min_extrapolated", "stages", "axis_profiles")
 _DEM_FILES = ("result.json", "timeseries.csv", "profiles.csv")
@@ -231,6 +234,46 @@ def profiles_csv(prof: dict) -> str:
     rows = [",".join(names)]
     rows += [",".join(repr(float(prof[n][i])) for n in names) for i in range(len(prof[names[0]]))]
     return "\n".join(rows) + "\n"
+
+
+def grid_csv(grid: dict) -> str:
+    """The fields on the figures' regular x-z grid of the half domain (every
+    ``GRID_STRIDE``-th point each way; x from the axis, z above the outlet, both in m; SI
+    units; empty outside the hopper), one row a point, 6 significant digits."""
+    names = ["x", "z", *(n for n in grid if n not in ("x", "z"))]
+    cols = [np.asarray(grid[n])[::GRID_STRIDE, ::GRID_STRIDE].ravel() for n in names]
+    rows = [",".join(names)]
+    for i in range(cols[0].size):
+        rows.append(",".join("" if not np.isfinite(c[i]) else f"{c[i]:.6g}" for c in cols))
+    return "\n".join(rows) + "\n"
+
+
+def load_grid(directory) -> dict | None:
+    """``field_grid.csv`` of a continuum output directory as 2-D arrays (``x``, ``z`` [m]
+    and each field, NaN outside the hopper), or None where the solve wrote none (an
+    earlier version, or no converged stage); a damaged file is refused."""
+    path = Path(directory) / "field_grid.csv"
+    if not path.is_file():
+        return None
+    bad = f"{str(path)!r} is damaged or was edited"
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+        names = lines[0].split(",")
+        rows = [[float(v) if v else math.nan for v in line.split(",")] for line in lines[1:]]
+        data = np.array(rows, dtype=float)
+    except (OSError, UnicodeDecodeError, ValueError, IndexError):
+        raise InputError(f"{bad} (not a table of numbers)") from None
+    if names[:2] != ["x", "z"] or data.ndim != 2 or data.shape[1] != len(names) or not len(data):
+        raise InputError(f"{bad} (its columns: x, z and the fields, one row a point)")
+    x, z = data[:, 0], data[:, 1]
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z)) and np.all(np.isfinite(
+            data[:, 2:][~np.isnan(data[:, 2:])]))):  # fmt: skip
+        raise InputError(f"{bad} (x and z must be numbers, the fields numbers or empty)")
+    nx = int(np.count_nonzero(z == z[0]))
+    if nx < 2 or len(x) % nx or not np.allclose(x[:nx], np.unique(x)):
+        raise InputError(f"{bad} (not a regular grid)")
+    shape = (len(x) // nx, nx)
+    return {n: data[:, i].reshape(shape) for i, n in enumerate(names)}
 
 
 def _mirror(v):

@@ -29,6 +29,9 @@ from .inputs import ContinuumInputs
 from .result import KIND, ContinuumResult, finite_or_none, legacy
 
 GRID = 160  # points across the hopper's width for the figures and the volume fractions
+#: Fields sampled on the grid besides a model's own figure fields (the fabric's
+#: components, for its map beside a DEM run's A_rr).
+MAP_EXTRA = ("A_xx", "A_xz", "A_zz")
 AXIS_POINTS = 241
 
 
@@ -216,7 +219,8 @@ def _grid(solver, fields) -> dict:
     nz = max(2, round(GRID * P.height / top))
     tiny = 1e-7 * P.half
     X, Z = np.meshgrid(np.linspace(tiny, top - tiny, GRID), np.linspace(tiny, P.height - tiny, nz))
-    vals = fields.sample(np.stack([X.ravel(), Z.ravel()], axis=1), fields.GRID_NAMES)
+    names = (*fields.GRID_NAMES, *(n for n in MAP_EXTRA if n in fields.NAMES))
+    vals = fields.sample(np.stack([X.ravel(), Z.ravel()], axis=1), names)
     grid = {k: v.reshape(X.shape) for k, v in vals.items()}
     grid["x"], grid["z"] = X, Z
     return grid
@@ -228,7 +232,7 @@ def write(solver, result, extras: dict, claimed, fields: bool, dem=()) -> None:
 
     from .._io import write_text_atomic
     from ..plotting import save_figure
-    from .result import fields_figure, profiles_csv, profiles_figure
+    from .result import fields_figure, grid_csv, profiles_csv, profiles_figure
 
     comm = solver.comm
     tmp = rd.scratch(claimed) if comm.rank == 0 else None
@@ -244,6 +248,7 @@ def write(solver, result, extras: dict, claimed, fields: bool, dem=()) -> None:
             if result.axis_profiles:
                 write_text_atomic(tmp / "axis_profiles.csv", profiles_csv(result.axis_profiles))
             if grid is not None:
+                write_text_atomic(tmp / "field_grid.csv", grid_csv(grid))
                 save_figure(fields_figure(grid, result.inputs), tmp / "fields", ("png",))
                 sols = {k: v["solution"] for k, v in radial.items()}
                 save_figure(profiles_figure(result, sols, dem), tmp / "axis_profiles", ("png",))

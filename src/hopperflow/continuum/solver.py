@@ -590,9 +590,15 @@ class HopperSolver:
         x_mm, z_mm = (1e3 * self.p.half * c for c in best)
         a = self.p.alpha  # the distance from the wall x = R + z tan(alpha)
         wall_mm = abs((x_mm - 1e3 * self.p.half) * math.cos(a) - z_mm * math.sin(a))
+        # a node on the wall is there to round-off (1e-15 mm): said so, not as a distance
+        where = (
+            "on the wall"
+            if wall_mm < 1e-6 * 1e3 * self.p.half
+            else f"{wall_mm:.2g} mm from the wall"
+        )
         out = (
             f"; the residual is largest at x = {x_mm:.3g} mm, z = {z_mm:.3g} mm above the "
-            f"outlet, {wall_mm:.2g} mm from the wall"
+            f"outlet, {where}"
         )
         eps = [st for st in stages if st.kind == "eps" and st.converged]
         if len(eps) >= 2 and eps[-2].W:

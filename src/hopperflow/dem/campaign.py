@@ -94,6 +94,13 @@ def cases(mu, walls, seeds: int, geometries, particles, **common) -> list[Case]:
         p = DEMInputs(mu=m, geometry=geo, particles=n, seed=s, wall_friction=wall, **kw)
         tag = "same" if w == "same" else f"{w:g}"
         out.append(Case(f"{geo}-n{n}-mu{m:g}-w{tag}-s{s}", p, "same" if w == "same" else tag))
+    for i, a in enumerate(out):  # 'same' and the number mu spell one wall: one run
+        twin = next((b for b in out[:i] if b.inputs.same_run(a.inputs)), None)
+        if twin is not None:
+            raise InputError(
+                f"--wall-friction {twin.wall} and {a.wall} are the same wall at mu = "
+                f"{a.inputs.mu:g} (cases {twin.name} and {a.name}); give each wall once"
+            )
     return out
 
 

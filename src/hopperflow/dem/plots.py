@@ -58,8 +58,9 @@ def _check_quantities(names) -> list[str]:
     return list(names)
 
 
-def _map(ax, fig, res: DEMResult, q: str):
-    """One quantity on the hopper's cross-section, both halves (mirrored), in mm."""
+def _map(ax, fig, res: DEMResult, q: str, norm=None):
+    """One quantity on the hopper's cross-section, both halves (mirrored), in mm; ``norm``
+    a colour scale shared with another map."""
     from matplotlib import colors
 
     p = res.inputs
@@ -74,6 +75,8 @@ def _map(ax, fig, res: DEMResult, q: str):
     if q in _DIVERGING and finite.size:
         lim = float(np.max(np.abs(finite))) or 1.0
         kw = {"cmap": "RdBu_r", "norm": colors.Normalize(-lim, lim)}
+    if norm is not None:
+        kw["norm"] = norm
     im = ax.pcolormesh(X, Z, np.ma.masked_invalid(v_full), shading="flat", **kw)
     ax.set_aspect("equal")
     cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.03, shrink=0.9)
@@ -141,10 +144,15 @@ def _axis_cells(res: DEMResult, q: str):
     return r[ok], v[ok], np.nan_to_num(e[ok])
 
 
-def continuum_figure(res: DEMResult, cres):
-    """A DEM run beside a continuum solve of the same hopper: the DEM's maps of speed,
-    pressure and fabric, and the axis profiles of both (the continuum result stores its
-    fields along the axis only)."""
+MAP_QUANTITIES = ("speed", "p", "A_rr")
+
+
+def continuum_figure(res: DEMResult, cres, grid=None):
+    """A DEM run beside a continuum solve of the same hopper: the maps of speed, pressure
+    and the fabric's ``A_rr`` (radial from the virtual apex) of both, on one colour scale
+    a quantity, and their profiles along the axis. ``grid`` is the solve's
+    ``field_grid.csv`` (:func:`hopperflow.continuum.result.load_grid`); without one (a
+    solve of an earlier version) only the DEM's maps and the profiles are drawn."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
 
@@ -158,15 +166,24 @@ def continuum_figure(res: DEMResult, cres):
     prof = cres.axis_profiles
     if not prof or not len(prof.get("r_hat", ())):
         raise InputError(f"the continuum result has no axis profiles ({cres.status})")
+    cmaps = _continuum_maps(grid, res.inputs.apex_depth) if grid is not None else None
+    rows = 3 if cmaps is not None else 2
     with rc_context(STYLE):
-        fig = Figure(figsize=(2 * FIGURE_WIDTH, 5.6), layout="constrained")
-        axes = fig.subplots(2, 3)
-        for ax, q in zip(axes[0], ("speed", "p", "A_rr"), strict=True):
-            _map(ax, fig, res, q)
-        axes[0][0].set_ylabel("z above the outlet [mm]")
+        fig = Figure(figsize=(2 * FIGURE_WIDTH, 2.8 * rows), layout="constrained")
+        axes = fig.subplots(rows, 3)
+        for k, q in enumerate(MAP_QUANTITIES):
+            norm = _shared_norm(q, res, None if cmaps is None else cmaps[q])
+            _map(axes[0][k], fig, res, q, norm=norm)
+            if cmaps is not None:
+                _continuum_map(axes[1][k], fig, cmaps, q, norm)
+                axes[1][k].set_xlim(axes[0][k].get_xlim())  # the same window: comparable
+                axes[1][k].set_ylim(axes[0][k].get_ylim())
+        axes[0][0].set_ylabel("DEM: z above the outlet [mm]")
+        if cmaps is not None:
+            axes[1][0].set_ylabel("continuum: z above the outlet [mm]")
         cont = {"speed": np.abs(prof.get("u_z", np.full(len(prof["r_hat"]), np.nan))),
                 "p": prof.get("p"), "A_rr": prof.get("A_rr")}  # fmt: skip
-        for ax, q in zip(axes[1], ("speed", "p", "A_rr"), strict=True):
+        for ax, q in zip(axes[-1], MAP_QUANTITIES, strict=True):
             r, v, e = _axis_cells(res, q)
             ax.errorbar(v, r, xerr=e, fmt="o", ms=2.5, color="black", label="DEM, axis cells")
             if cont[q] is not None:
@@ -176,13 +193,69 @@ def continuum_figure(res: DEMResult, cres):
                         va="center", transform=ax.transAxes)  # fmt: skip
             ax.set_xlabel(LABELS[q])
             ax.set_ylabel(R_LABEL)
-        axes[1][0].legend(loc="best")
+        axes[-1][0].legend(loc="best")
+        model = getattr(cres.inputs, "model", "mu-i")
+        what = "(top) DEM maps; (middle) continuum maps; (bottom)" if cmaps is not None else (
+            "(top) DEM maps (the continuum solve stores no field grid: an earlier version); "
+            "(bottom)"
+        )  # fmt: skip
         fig.suptitle(
-            f"(top) {describe(res)}: maps; (bottom) along the axis, beside the continuum "
-            f"solve ({cres.status}; it stores no 2-D fields)",
+            f"{describe(res)}\n{what} along the axis, beside the continuum solve "
+            f"({model}, {cres.status})",
             fontsize=7,
         )
     return fig
+
+
+def _continuum_maps(grid: dict, apex_depth: float) -> dict:
+    """Speed, pressure and ``A_rr`` (None without a fabric) of a continuum field grid,
+    both halves (mirrored), with the x and z of its points in mm."""
+    x, z = grid["x"], grid["z"]
+    out = {"x": 1e3 * np.concatenate([-x[:, :0:-1], x], axis=1),
+           "z": 1e3 * np.concatenate([z[:, :0:-1], z], axis=1)}  # fmt: skip
+    full = {k: np.concatenate([v[:, :0:-1], v], axis=1) for k, v in grid.items()}
+    out["speed"], out["p"] = full["speed"], full["p"]
+    if all(k in grid for k in ("A_xx", "A_xz", "A_zz")):
+        X, Z = out["x"] / 1e3, out["z"] / 1e3 + apex_depth
+        L = np.hypot(X, Z)
+        ex, ez = X / L, Z / L  # the radial direction from the virtual apex
+        # A_xz is odd in x: mirrored with its sign changed
+        axz = np.concatenate([-grid["A_xz"][:, :0:-1], grid["A_xz"]], axis=1)
+        out["A_rr"] = ex**2 * full["A_xx"] + 2 * ex * ez * axz + ez**2 * full["A_zz"]
+    else:
+        out["A_rr"] = None
+    return out
+
+
+def _shared_norm(q, res: DEMResult, other):
+    """One colour scale for the DEM's and the continuum's map of ``q``."""
+    from matplotlib import colors
+
+    vals = [np.asarray(res.fields[q], dtype=float)]
+    if other is not None:
+        vals.append(np.asarray(other, dtype=float))
+    finite = np.concatenate([v[np.isfinite(v)].ravel() for v in vals])
+    if not finite.size:
+        return None
+    if q in _DIVERGING:
+        lim = float(np.max(np.abs(finite))) or 1.0
+        return colors.Normalize(-lim, lim)
+    return colors.Normalize(float(finite.min()), float(finite.max()))
+
+
+def _continuum_map(ax, fig, cmaps: dict, q: str, norm):
+    if cmaps[q] is None:
+        ax.text(0.5, 0.5, "the continuum model\nhas no fabric", ha="center", va="center",
+                transform=ax.transAxes)  # fmt: skip
+        ax.set_axis_off()
+        return
+    kw = {"cmap": "RdBu_r"} if q in _DIVERGING else {}
+    im = ax.pcolormesh(cmaps["x"], cmaps["z"], np.ma.masked_invalid(cmaps[q]),
+                       shading="nearest", norm=norm, **kw)  # fmt: skip
+    ax.set_aspect("equal")
+    cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.03, shrink=0.9)
+    cb.set_label(LABELS.get(q, q))
+    ax.set_xlabel("x [mm]")
 
 
 __all__ = ["continuum_figure", "describe", "fields_figure"]
