@@ -328,6 +328,20 @@ def test_the_command_refuses_what_the_model_does_not_take(extra, needle, capsys,
     assert not (tmp_path / "o").exists()
 
 
+def test_a_materials_mu_i_constants_are_refused_by_the_microstructural_model(capsys, tmp_path):
+    # a case file's [material.mu_i] is mu(I)'s: with --model nsd it would be dropped unsaid
+    case = tmp_path / "c.toml"
+    case.write_text("[hopper]\nhalf_angle_deg = 30.0\noutlet_diameter_m = 0.02\n"
+                    "fill_height_m = 0.05\n[material]\nparticle_diameter_m = 0.001\n"
+                    "[material.mu_i]\nmu_s = 0.4\nmu_2 = 0.6\ni0 = 0.3\n")  # fmt: skip
+    out = tmp_path / "o"
+    code = main(["continuum", "--case", str(case), "--model", "nsd", "--mu", "0.3",
+                 "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "[material.mu_i]" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
 def test_the_compare_rows_are_entries_of_the_theory_table():
     # compare --continuum: continuum-nsd and continuum-no-nsd are entries of THEORIES that
     # solve the same ContinuumInputs (from_domain) as the continuum command

@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import InputError
+from ..materials.mu_i import JOP_2006_GLASS_BEADS
 from . import _options
 from ._common import add_params_option, number, params_of, print_json
 
@@ -112,6 +113,12 @@ def _model_inputs(args, material) -> dict:
         return {"mesh_study": _mesh_study(args.mesh_study)}
     if material.particle_friction is None:
         raise InputError(f"--model {model} needs --mu, the particle friction coefficient")
+    if material.mu_i != JOP_2006_GLASS_BEADS:  # a case file's, which this model would drop
+        raise InputError(
+            f"the case file's [material.mu_i] constants are inputs of the mu(I) rheology; "
+            f"the {model} model takes the particle friction (--mu) and --params: leave "
+            "them out or solve with --model mu-i"
+        )
     return {
         "model": model,
         "mu": material.particle_friction,
