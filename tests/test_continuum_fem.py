@@ -213,6 +213,12 @@ def test_newton_failure_is_exit_3_with_partial_results(tmp_path, capsys, monkeyp
     data = json.loads((out / "result.json").read_text())
     assert data["converged"] is False and data["status"].startswith("unconverged")
     assert any(s["kind"] == "eps" and s["converged"] for s in data["stages"])
+    # without --out, --json prints the same partial result before the one line
+    code = main([*argv, "--particle-diameter", "0.001", "--mesh-size", "0.00083", "--json"])
+    captured = capsys.readouterr()
+    assert code == 3 and len(captured.err.strip().splitlines()) == 1
+    printed = json.loads(captured.out)
+    assert printed["converged"] is False and printed["W"] == data["W"]
 
 
 def test_the_same_W_on_one_and_two_ranks(tmp_path, cone):

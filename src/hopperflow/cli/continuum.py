@@ -210,21 +210,33 @@ def run(args) -> int:
     runs = dem_runs(args, inputs)
     claimed = claim(args.out) if args.out is not None else None  # before any work
     modules()  # the missing extra or Python version is named before any work
-    res = solve_and_write(
-        inputs, claimed, progress=_stage_line, fields=not args.no_fields, dem=runs
-    )
+    from ..continuum.solver import NotConverged
+
     MPI = modules()[4]
+    try:
+        res = solve_and_write(
+            inputs, claimed, progress=_stage_line, fields=not args.no_fields, dem=runs
+        )
+    except NotConverged as exc:  # --json: the partial result on stdout, then the one line
+        partial = getattr(exc, "result", None)
+        if args.json and partial is not None and MPI.COMM_WORLD.rank == 0:
+            _print_json(partial, hopper, material, numerics)
+        raise
     if MPI.COMM_WORLD.rank != 0:
         return 0  # under mpiexec only rank 0 reports
     if args.json:
-        from ..case import to_case
-
-        data = res.to_json()
-        data["inputs"]["case"] = to_case(hopper, material, {"continuum": numerics})
-        print_json(data)
+        _print_json(res, hopper, material, numerics)
         return 0
     _print_summary(res, args, continuum)
     return 0
+
+
+def _print_json(res, hopper, material, numerics) -> None:
+    from ..case import to_case
+
+    data = res.to_json()
+    data["inputs"]["case"] = to_case(hopper, material, {"continuum": numerics})
+    print_json(data)
 
 
 def _print_summary(res, args, continuum) -> None:

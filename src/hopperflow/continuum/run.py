@@ -82,11 +82,12 @@ def run(inputs, claimed, *, progress=None, fields=True, comm=None, dem=()) -> Co
             raise exc from None
     if failure is not None:
         if claimed is not None:
-            raise NotConverged(
+            failure = NotConverged(
                 f"{failure}; the stages that converged are in {str(claimed.path)!r} "
                 "(converged: false)",
                 failure.stages,
             )
+        failure.result = result  # the partial result (converged: false), for the caller
         raise failure
     return result
 
