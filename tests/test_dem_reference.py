@@ -88,3 +88,15 @@ print(json.dumps({{"rc": rc, "lammps": "lammps" in sys.modules}}), file=sys.stde
 def test_the_reference_field_maps_draw(tmp_path, geometry):
     name = next(n for n in reference.names() if n.startswith(geometry))
     assert main(["dem", "fields", reference.PREFIX + name, "--out", str(tmp_path / "f.png")]) == 0
+
+
+def test_rough_chart_refuses_runs_it_cannot_draw_at_one_r1(tmp_path, capsys):
+    # the curves are drawn at one r1: runs of other fills would all be left out unsaid
+    short, tall = "reference:cone-n3000-mu0.3-wsame-s1", "reference:cone-n20000-mu0.3-wsame-s1"
+    base = ["rough-chart", "--mu", "0.3", "--points", "3", "--format", "png"]
+    assert main([*base, "--out", str(tmp_path / "a"), "--dem", short, tall]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "free surfaces differ" in err and len(err.splitlines()) == 1
+    assert main([*base, "--r1", "10", "--out", str(tmp_path / "b"), "--dem", short]) == 2
+    assert "none of the DEM runs is at the curves' r1 = 10" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -297,14 +297,30 @@ def _dem_points(args, geo, mu, r1_given):
         runs.append((d, run))
     ratios = {round(r.inputs.outlet / r.inputs.particle_diameter, 9) for _, r in runs}
     ratio = ratios.pop() if len(ratios) == 1 else None
-    r1 = sum(r.r1_hat for _, r in runs) / len(runs) if r1_given is None else r1_given
+    r1s = [r.r1_hat for _, r in runs]
+    if r1_given is None and max(r1s) > (1 + R1_MATCH) * min(r1s):
+        raise InputError(
+            "the DEM runs' free surfaces differ (r1/r0 = "
+            + ", ".join(f"{x:.3g}" for x in r1s)
+            + "), and the curves are drawn at one r1: give runs of one hopper fill, or --r1 "
+            "with the runs of that r1"
+        )
+    r1 = sum(r1s) / len(runs) if r1_given is None else r1_given
     points, left_out = [], []
     for d, run in runs:
         if abs(run.r1_hat - r1) > R1_MATCH * r1:
-            left_out.append(f"DEM {d} not drawn: its r1/r0 = {run.r1_hat:.3g}, not the curves'")
+            left_out.append(
+                f"DEM {d} not drawn: its r1/r0 = {run.r1_hat:.3g}, not the curves' {r1:g}"
+            )
             continue
         p = run.inputs
         points.append((p.mu_wall, run.C_no_annulus, run.C_no_annulus * run.W_err / run.W))
+    if not points:
+        raise InputError(
+            f"none of the DEM runs is at the curves' r1 = {r1:g} (theirs: "
+            + ", ".join(f"{x:.3g}" for x in r1s)
+            + f"; within {R1_MATCH:.0%}): give --r1 of the runs, or leave it out"
+        )
     return points, r1, ratio, left_out
 
 
