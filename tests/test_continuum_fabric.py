@@ -403,3 +403,12 @@ def test_dem_compare_draws_the_continuum_maps_beside_the_dem_run(tmp_path, capsy
     err = capsys.readouterr().err.strip()
     assert "field_grid.csv" in err and "damaged" in err and len(err.splitlines()) == 1
     assert not bad.exists()
+    # the directory holds this nsd solve: a solve of other inputs does not replace it
+    # unsaid; --force does
+    other = [a if a != "nsd" else "no-nsd" for a in argv]
+    assert main(other) == 2
+    err = capsys.readouterr().err.strip()
+    assert "holds a continuum solve of other inputs (model 'nsd' there" in err
+    assert load_continuum(out).inputs.model == "nsd"
+    assert main([*other, "--force"]) == 0
+    assert load_continuum(out).inputs.model == "no-nsd"

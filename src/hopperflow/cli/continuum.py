@@ -51,6 +51,11 @@ def add_parser(sub) -> None:
     p.add_argument("--out", metavar="DIR", default=None,
                    help="write result, fields, figures")  # fmt: skip
     p.add_argument("--no-fields", action="store_true", help="with --out: no ParaView fields")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="with --out: replace a solve of other inputs that DIR holds",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _add_model_options(p)
     p.set_defaults(run=run, references=references)
@@ -209,6 +214,8 @@ def run(args) -> int:
     inputs, hopper, material, numerics = inputs_of(args)
     runs = dem_runs(args, inputs)
     claimed = claim(args.out) if args.out is not None else None  # before any work
+    if claimed is not None and claimed.holds is not None and not args.force:
+        _refuse_other_inputs(claimed.path, inputs)
     modules()  # the missing extra or Python version is named before any work
     from ..continuum.solver import NotConverged
 
@@ -229,6 +236,32 @@ def run(args) -> int:
         return 0
     _print_summary(res, args, continuum)
     return 0
+
+
+def _refuse_other_inputs(path, inputs) -> None:
+    """A directory holding a solve is updated only by a solve of the same inputs (what it
+    holds is not replaced without ``--force``)."""
+    from ..continuum.result import load
+
+    try:
+        held = load(path).inputs.to_dict()
+    except InputError:
+        held = None
+    if held is None and (path / "result.json").exists():
+        raise InputError(
+            f"{str(path)!r} holds a damaged continuum result; give another --out, or "
+            "--force to replace it"
+        )
+    if held is None:  # interrupted before a result was written: nothing to keep
+        return
+    mine = inputs.to_dict()
+    diff = [k for k in mine if held.get(k) != mine[k]]
+    if diff:
+        raise InputError(
+            f"{str(path)!r} holds a continuum solve of other inputs ({diff[0]} "
+            f"{held.get(diff[0])!r} there, {mine[diff[0]]!r} here); give another --out, or "
+            "--force to replace it"
+        )
 
 
 def _print_json(res, hopper, material, numerics) -> None:
