@@ -91,12 +91,17 @@ def test_a_signal_ends_the_solve_promptly_keeping_the_stages_done(tmp_path, rank
     code, lines, latency = _signal_after([*_command(ranks), *LONG, *finer, "--out", str(out)],
                                          delay, sig, tmp_path)  # fmt: skip
     assert code == CODE[sig], lines
-    assert lines == [MESSAGE[sig]]  # once: rank 0's
+    assert len(lines) == 1 and lines[0].startswith(MESSAGE[sig]), lines  # once: rank 0's
     assert latency < 3.0
     _no_scratch(tmp_path, out)
     if not out.exists():  # interrupted before the first stage: nothing written
-        assert delay < 5
+        assert delay < 5 and lines == [MESSAGE[sig]]
         return
+    # the line says where the stages done are kept
+    assert (
+        lines[0] == f"{MESSAGE[sig]}; the stages done are in {str(out)!r} (converged: "
+        "false); the same command solves it again"
+    )
     data = json.loads((out / "result.json").read_text())
     assert data["converged"] is False
     assert data["status"].startswith(f"interrupted ({signal.Signals(sig).name}) during the ")
