@@ -345,7 +345,8 @@ def not_finished(res: DEMResult, what: str = "the DEM run") -> InputError:
     """The one-line refusal of an unfinished run, saying how to continue it."""
     return InputError(
         f"{what} is not finished ({res.status}); the same `hopperflow dem run` command "
-        "(or the same command with --resume) continues it"
+        "(or with --resume) continues it from its last good checkpoint, or with --force "
+        "runs it again"
     )
 
 
