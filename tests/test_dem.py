@@ -379,9 +379,10 @@ def test_a_jamming_outlet_is_refused_before_the_engine_and_a_narrow_one_warns(ca
 
 
 # ------------------------------------------------------------------ results on disk
-def synthetic_run(complete=True, W=0.4, seed=10):
+def synthetic_run(complete=True, W=0.4, seed=10, fill=None):
     """A RawRun as the simulation would record it, for a steady discharge at rate W with
-    a uniform packing in the bins."""
+    a uniform packing in the bins (``fill``: the full fraction of each of the 12 bins,
+    by default 9 full ones, one a fifth full and two empty)."""
     p = DEMInputs(**BASE, time=0.4)
     raw = RawRun(p)
     raw.opening_mass = p.particles * p.density * p.mean_particle_volume()
@@ -402,7 +403,7 @@ def synthetic_run(complete=True, W=0.4, seed=10):
         raw.total_mass.append(p.particles * m)
         if k % 2 == 0:
             s = np.zeros((len(M.SUM_FIELDS), len(edges) - 1))
-            fill = np.r_[np.ones(9), 0.2, 0.0, 0.0]
+            fill = np.r_[np.ones(9), 0.2, 0.0, 0.0] if fill is None else np.asarray(fill)
             s[M.SUM_FIELDS.index("n")] = 30 * fill
             s[M.SUM_FIELDS.index("solid_volume")] = 0.58 * bins.volumes * fill
             s[M.SUM_FIELDS.index("mass")] = 0.58 * bins.volumes * fill * p.density
@@ -434,6 +435,69 @@ def test_analysis_of_a_synthetic_run():
     eff = 0.032 - 1.5 * 0.004
     assert res.C == pytest.approx(res.W / (rho_b * math.sqrt(9.80665) * eff**2.5))
     assert res.C_no_annulus == pytest.approx(res.W / (rho_b * math.sqrt(9.80665) * 0.032**2.5))
+
+
+def _surface_at(h):
+    """The full fraction of each of the 12 unit bins of a pile whose level is ``h`` bins
+    above the outlet (bins below full, the one it cuts partly)."""
+    return np.clip(h - np.arange(12), 0.0, 1.0)
+
+
+def test_phi_bulk_does_not_jump_as_the_free_surface_crosses_a_bin_edge():
+    # a uniform packing (phi = 0.58) up to a level h that rises through bin 8 into bin 9:
+    # the free surface (phi at half its peak) crosses the outer edge of bin 8 (9 d above
+    # r0). The bin it cuts is partly empty; phi_bulk must not see it.
+    seen = []
+    for h in np.linspace(8.55, 9.45, 7):
+        res = analyse(synthetic_run(fill=_surface_at(h)), {"lammps": "test"})
+        p = res.inputs
+        r_s = (res.r1_hat * p.r0 - p.r0) / p.particle_diameter  # in bins above r0
+        seen.append(r_s)
+        assert res.phi_bulk == pytest.approx(0.58, rel=1e-12), h
+        assert res.bulk_density == pytest.approx(0.58 * p.density, rel=1e-12)
+        # the profiles still report every bin whose centre is below the surface
+        n = len(res.profiles["r_over_r0"])
+        assert n == int(np.floor(r_s - 0.5)) + 1
+    assert min(seen) < 9.0 < max(seen)  # the surface did cross the edge
+
+
+def test_phi_bulk_is_the_mean_over_the_bins_wholly_below_the_surface():
+    edges = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    phi = np.array([0.6, 0.5, 0.4, 0.1])
+    for geometry, vols in (("cone", np.diff(edges**3)), ("wedge", np.diff(edges**2))):
+        v = M.sector_volume(edges, 0.3, geometry)
+        np.testing.assert_allclose(v / v[0], vols / vols[0], rtol=1e-12)
+        # r_s on the outer edge of bin 2: bins 0-2; just under it: bins 0-1
+        three = np.sum(phi[:3] * v[:3]) / np.sum(v[:3])
+        assert M.bulk_solids_fraction(edges, phi, v, 4.0) == pytest.approx(three, rel=1e-14)
+        two = np.sum(phi[:2] * v[:2]) / np.sum(v[:2])
+        assert M.bulk_solids_fraction(edges, phi, v, 3.99) == pytest.approx(two, rel=1e-14)
+        assert M.bulk_solids_fraction(edges, phi, v, 4.0, upto=2) == pytest.approx(two)
+        # a surface inside the first bin leaves no bulk region
+        assert M.bulk_solids_fraction(edges, phi, v, 1.7) is None
+        assert M.bulk_solids_fraction(edges, phi, v, 9.0, upto=0) is None
+
+
+def test_reanalysing_a_stored_run_gives_what_the_analysis_gives():
+    from dataclasses import replace
+
+    from hopperflow.dem.result import REANALYSED, reanalyse_bulk
+
+    res = analyse(synthetic_run(fill=_surface_at(8.7)), {"lammps": "test"})
+    p, n = res.inputs, len(res.profiles["r_over_r0"])
+    # the old rule: every reported bin, the partly empty top one too
+    edges = p.r0 + np.arange(n + 1) * p.particle_diameter
+    v = M.sector_volume(edges, p.sector_fraction * p.alpha)
+    old_phi = float(np.sum(res.profiles["phi"] * v) / np.sum(v))
+    assert old_phi < 0.58 * 0.99
+    old = replace(res, phi_bulk=old_phi, bulk_density=old_phi * p.density, C=1.0, C_err=1.0,
+                  C_no_annulus=1.0)  # fmt: skip
+    new = reanalyse_bulk(old)
+    for k in ("phi_bulk", "bulk_density", "C", "C_err", "C_no_annulus"):
+        assert getattr(new, k) == pytest.approx(getattr(res, k), rel=1e-12), k
+    assert new.notes[-1].startswith(REANALYSED) and f"{old_phi:.6g}" in new.notes[-1]
+    assert reanalyse_bulk(new) is None  # once only
+    assert reanalyse_bulk(res) is None  # nothing to change: the same bins
 
 
 def test_a_run_directory_reloads_to_the_same_result(tmp_path):

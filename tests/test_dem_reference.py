@@ -46,6 +46,24 @@ def test_every_reference_run_loads_checked_with_its_fields_and_campaign():
         assert c["command"].startswith("hopperflow dem campaign")
 
 
+def test_every_reference_phi_bulk_is_over_the_bins_wholly_below_its_surface():
+    # from what each run stores: the bins from r0 up (uniform, bin_width d), phi per bin,
+    # r1/r0; the 6 stored digits bound the agreement
+    import numpy as np
+
+    from hopperflow.dem import measure
+
+    for n in reference.names():
+        res = load(reference.PREFIX + n)
+        p, phi = res.inputs, res.profiles["phi"]
+        edges = p.r0 + np.arange(len(phi) + 1) * (p.bin_width * p.particle_diameter)
+        length = p.slot if p.geometry == "wedge" else 1.0
+        v = measure.sector_volume(edges, p.sector_fraction * p.alpha, p.geometry, length)
+        want = measure.bulk_solids_fraction(edges, phi, v, res.r1_hat * p.r0)
+        assert res.phi_bulk == pytest.approx(want, rel=1e-5), n
+        assert res.bulk_density == pytest.approx(p.density * want, rel=1e-5), n
+
+
 def test_dem_reference_lists_them(capsys):
     assert main(["dem", "reference", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

@@ -3,7 +3,15 @@
     python tools/make_dem_reference.py CAMPAIGN_DIR [CAMPAIGN_DIR ...]
     python tools/make_dem_reference.py --name NAME CAMPAIGN_DIR
 
+    python tools/make_dem_reference.py --reanalyse
+
 (``--name``: the campaign's name in the index, default its directory's name.)
+
+``--reanalyse`` measures ``phi_bulk`` of every stored run again from its stored profiles
+(:func:`hopperflow.dem.result.reanalyse_bulk`: the bins wholly below the free surface)
+with what depends on it (``bulk_density``, ``C``, ``C_err``, ``C_no_annulus``), rounded
+as stored, a note in ``notes`` saying so; the runs it does not change are left as they
+are, byte for byte, and a second pass changes nothing.
 
 Every finished case of each campaign (``hopperflow dem campaign ... --out CAMPAIGN_DIR``)
 is copied into ``src/hopperflow/validation/dem/<case>/`` as a run directory whose numbers
@@ -86,7 +94,36 @@ def store(campaign_dir: Path, index: dict, name: str | None = None) -> None:
         load(dst)  # every stored run reads back, checked
 
 
+#: The keys of result.json that :func:`hopperflow.dem.result.reanalyse_bulk` measures again.
+REANALYSED_KEYS = ("phi_bulk", "bulk_density", "C", "C_err", "C_no_annulus", "notes")
+
+
+def reanalyse() -> list[str]:
+    """Re-analyse the bulk solids fraction of every stored run; the names it changed."""
+    from hopperflow.dem import load
+    from hopperflow.dem.result import reanalyse_bulk
+
+    index = json.loads((ROOT / "index.json").read_text(encoding="utf-8"))
+    changed = []
+    for case in sorted(index["runs"]):
+        new = reanalyse_bulk(load(ROOT / case))
+        if new is None:
+            continue
+        path = ROOT / case / "result.json"
+        data = json.loads(path.read_text(encoding="utf-8"))
+        fresh = new.to_json()
+        data.update({k: _round(fresh[k], 6) for k in REANALYSED_KEYS})
+        path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        load(ROOT / case)  # reads back, checked
+        changed.append(case)
+    return changed
+
+
 def main(argv) -> None:
+    if argv == ["--reanalyse"]:
+        changed = reanalyse()
+        print(f"{len(changed)} reference runs re-analysed: {', '.join(changed) or 'none'}")
+        return
     name = None
     if argv[:1] == ["--name"]:
         if len(argv) != 3:

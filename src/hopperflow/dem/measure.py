@@ -483,6 +483,27 @@ def window(t, mass, t_start: float = 0.0, n_blocks: int = 10, min_blocks: int = 
     )  # fmt: skip
 
 
+def bulk_solids_fraction(edges, phi, volumes, r_s: float, upto: int | None = None):
+    """The bulk solids fraction: the volume-weighted mean of ``phi`` over the radial bins
+    wholly below the free surface (outer edge ``<= r_s``), from the first (outlet) bin up
+    and at most the first ``upto`` bins; None if no bin qualifies.
+
+    A bin that straddles the free surface is partly empty; leaving it out keeps the mean
+    from depending on where ``r_s`` falls relative to the bin edges.
+
+    >>> bulk_solids_fraction([1.0, 2.0, 3.0, 4.0], [0.6, 0.6, 0.3], [1.0, 1.0, 1.0], 3.5)
+    0.6
+    """
+    e = np.asarray(edges, dtype=float)
+    n = int(np.count_nonzero(e[1:] <= r_s))
+    if upto is not None:
+        n = min(n, int(upto))
+    if n <= 0:
+        return None
+    v = np.asarray(volumes, dtype=float)[:n]
+    return float(np.sum(np.asarray(phi, dtype=float)[:n] * v) / np.sum(v))
+
+
 def free_surface_radius(centres, phi, fraction: float = 0.5):
     """The radius where the solids fraction profile, past its peak, falls below ``fraction``
     of the peak, by linear interpolation; the last centre if it never does.

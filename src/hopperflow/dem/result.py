@@ -12,6 +12,7 @@ and the field.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,11 +51,11 @@ class DEMResult:
     ``W`` [kg/s] (over the periodic depth ``inputs.slot`` for a wedge; ``W_per_length`` [kg/(s m)]
     too) with its block-average error over the steady window ``steady_window_s`` (seconds
     after the outlet opened); ``C`` Beverloo's coefficient with the documented ``k`` and
-    ``rho_b = density * phi_bulk`` (``phi_bulk`` the mean measured solids fraction in the
-    measuring sector below the free surface), ``C_no_annulus`` the same with ``k = 0`` (the
-    form of the radial theories' C); ``r1_hat`` the measured free-surface radius over
-    ``r0``; ``profiles`` by bin (``r_over_r0`` and each of :data:`PROFILES` with ``_err``);
-    ``timeseries`` per recycle interval.
+    ``rho_b = density * phi_bulk`` (``phi_bulk`` the mean measured solids fraction of the
+    measuring sector's bins wholly below the free surface), ``C_no_annulus`` the same
+    with ``k = 0`` (the form of the radial theories' C); ``r1_hat`` the measured
+    free-surface radius over ``r0``; ``profiles`` by bin (``r_over_r0`` and each of
+    :data:`PROFILES` with ``_err``); ``timeseries`` per recycle interval.
     """
 
     inputs: DEMInputs
@@ -208,7 +209,13 @@ def _series(raw, p: DEMInputs) -> dict:
 
 def _profiles(p: DEMInputs, raw, samples):
     """``(profiles, free-surface radius [m], bins that carry stress, phi_bulk)`` of the
-    snapshots in the steady window."""
+    snapshots in the steady window.
+
+    The profiles are the bins from the outlet up whose centre is at or below the free
+    surface ``r_s`` (where phi falls below half its peak) and that carry stress;
+    ``phi_bulk`` is the volume-weighted mean phi of those of them wholly below it (outer
+    edge ``<= r_s``, :func:`~hopperflow.dem.measure.bulk_solids_fraction`), None if none
+    is: a bin that straddles the surface is partly empty and is left out."""
     bins = measure.Bins(
         raw.bin_edges,
         p.sector_fraction * p.alpha,
@@ -231,9 +238,62 @@ def _profiles(p: DEMInputs, raw, samples):
     keep[stop:] = False
     profiles = {"r_over_r0": centres[keep] / p.r0}
     profiles.update({n: prof[n][keep] for n in names})
-    vols = bins.volumes[:stop]
-    phi_bulk = float(np.sum(prof["phi"][:stop] * vols) / np.sum(vols)) if stop else None
+    phi_bulk = measure.bulk_solids_fraction(bins.edges, prof["phi"], bins.volumes, r_s, stop)
     return profiles, r_s, stop, phi_bulk
+
+
+#: The start of the note of a run whose phi_bulk :func:`reanalyse_bulk` measured again.
+REANALYSED = "re-analysed from the stored profiles"
+#: phi_bulk values this close (relative) are the same to the reference set's 6 digits.
+SAME_PHI = 1e-5
+
+
+def reanalyse_bulk(result: DEMResult) -> DEMResult | None:
+    """``result`` with ``phi_bulk`` and what uses it (``bulk_density``, ``C``, ``C_err``,
+    ``C_no_annulus``) measured again from its stored profiles under the rule of
+    :func:`_profiles` (the bins wholly below the free surface ``r1_hat r0``), and a note
+    saying so; None where that changes nothing (the same bins, or the same phi_bulk to
+    :data:`SAME_PHI`: a run analysed under this rule) or cannot be done (no free surface
+    or no rate measured).
+
+    The stored profiles are the bins from the outlet up to the last one that carries
+    stress (uniform width ``bin_width d`` from ``r0``), so the bulk bins are among them."""
+    p = result.inputs
+    prof = result.profiles
+    n = len(prof.get("r_over_r0", ()))
+    if result.r1_hat is None or result.W is None or result.phi_bulk is None or n == 0:
+        return None
+    if any(note.startswith(REANALYSED) for note in result.notes):
+        return None  # done already
+    edges = p.r0 + np.arange(n + 1) * (p.bin_width * p.particle_diameter)
+    centres = np.asarray(prof["r_over_r0"], dtype=float) * p.r0
+    if not np.allclose(0.5 * (edges[1:] + edges[:-1]), centres, rtol=1e-5, atol=0.0):
+        raise InputError(f"{p.geometry} run: the stored profile bins are not uniform from r0")
+    r_s = result.r1_hat * p.r0
+    if int(np.count_nonzero(edges[1:] <= r_s)) >= n:
+        return None
+    length = p.slot if p.geometry == "wedge" else 1.0
+    vols = measure.sector_volume(edges, p.sector_fraction * p.alpha, p.geometry, length)
+    phi = measure.bulk_solids_fraction(edges, prof["phi"], vols, r_s, n)
+    if phi is not None and abs(phi / result.phi_bulk - 1) <= SAME_PHI:
+        return None  # analysed under this rule already (to the stored digits)
+    out = copy.copy(result)
+    out.notes = list(result.notes)
+    out.phi_bulk = phi
+    if phi is None:
+        out.bulk_density = out.C = out.C_err = out.C_no_annulus = None
+    else:
+        out.bulk_density = p.density * phi
+        out.C, out.C_no_annulus = (
+            _beverloo_C(p, result.W, out.bulk_density, k) for k in (p.beverloo_k, 0.0)
+        )
+        out.C_err = None if out.C is None else out.C * result.W_err / result.W
+    old = "none" if result.phi_bulk is None else f"{result.phi_bulk:.6g}"
+    out.notes.append(
+        f"{REANALYSED}: phi_bulk over the bins wholly below the free surface (outer edge "
+        f"<= r1), was {old} with the partly empty bin at the surface"
+    )
+    return out
 
 
 def _notes(raw, stop: int, win) -> list:
