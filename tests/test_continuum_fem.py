@@ -150,11 +150,18 @@ def test_cone_converges_and_writes_what_it_says(cone):
     assert names == [
         "axis_profiles.csv",
         "axis_profiles.png",
+        "field_grid.csv",  # the figures' fields on their x-z grid
         "fields.bp",
         "fields.png",
         "hopperflow.json",  # the result directory's manifest (hopperflow._resultdir)
         "result.json",
     ]
+    from hopperflow.continuum.result import load_grid
+
+    grid = load_grid(out)
+    assert set(grid) == {"x", "z", "speed", "p", "I"}
+    inside = np.isfinite(grid["speed"])
+    assert inside.any() and np.all(grid["p"][inside] > -1.0)  # Pa; p >= 0 up to round-off
     data = json.loads((out / "result.json").read_text())
     assert data == res.to_json()
     prof = res.axis_profiles
