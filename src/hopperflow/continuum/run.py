@@ -79,7 +79,7 @@ def run(inputs, claimed, *, progress=None, fields=True, comm=None, dem=()) -> Co
         except BaseException as exc:  # KeyboardInterrupt, the CLI's Terminated, SystemExit
             if claimed is not None and solver is not None and intr.pending:
                 _write_interrupted(solver, claimed, intr.pending, versions())
-                if not str(exc) and isinstance(exc, KeyboardInterrupt | _terminated_type()):
+                if not str(exc) and not isinstance(exc, SystemExit):  # the signal's own
                     kept = (
                         f"the stages done are in {str(claimed.path)!r} (converged: false); "
                         "the same command solves it again"
@@ -265,14 +265,6 @@ def write(solver, result, extras: dict, claimed, fields: bool, dem=()) -> None:
             shutil.rmtree(tmp, ignore_errors=True)
         raise
     comm.barrier()
-
-
-def _terminated_type():
-    """The CLI's exception for SIGTERM (a KeyboardInterrupt's sibling), if it is loaded."""
-    import sys
-
-    cli = sys.modules.get("hopperflow.cli")
-    return getattr(cli, "Terminated", KeyboardInterrupt)
 
 
 def _write_interrupted(solver, claimed, signum, versions) -> None:
