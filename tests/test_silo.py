@@ -137,7 +137,21 @@ def test_every_rate_command_takes_the_bin(capsys):
         assert code == 2 and err.count("\n") == 1 and "--bin-diameter" in err
 
 
-@pytest.mark.parametrize("command", [["dem", "run", "--out", "run"], ["continuum", "--out", "c"]])
+def test_dem_run_drains_a_silo_and_refuses_to_refill_it(tmp_path, capsys, monkeypatch):
+    # a silo is drained to the end: the rain and periodic protocols would put the
+    # discharged grains back at a hopper's free surface, not a bin's
+    monkeypatch.chdir(tmp_path)
+    case = tmp_path / "silo.toml"
+    mat = BEADS.replace(particle_friction=0.3)
+    case.write_text(to_toml(to_case(CONE.replace(fill_height=0.1), mat)))
+    for protocol in ("rain", "periodic"):
+        code = main(["dem", "run", "--case", str(case), "--protocol", protocol, "--out", "r"])
+        _, err = capsys.readouterr()
+        assert code == 2 and "a silo is drained" in err and err.count("\n") == 1
+        assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("command", [["continuum", "--out", "c"]])
 def test_simulations_refuse_a_bin_they_cannot_build(tmp_path, capsys, monkeypatch, command):
     monkeypatch.chdir(tmp_path)
     case = tmp_path / "silo.toml"

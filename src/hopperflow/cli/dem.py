@@ -28,14 +28,19 @@ def add_parser(sub) -> None:
         help="simulate one hopper discharge and measure W, C and the radial profiles",
         description="Simulate one hopper discharge in LAMMPS (fill, settle, open, "
         "discharge with recycling) and measure W with its error, Beverloo's C and the "
-        "radial profiles. Runs unchanged under `mpiexec -n N`.",
+        "radial profiles. With --protocol drain it drains the hopper (or a silo, with "
+        "--bin-diameter/--bin-width and --bin-height) to the end and measures the mass "
+        "against time, the rate against the fill and a bin's wall pressure. Runs "
+        "unchanged under `mpiexec -n N`.",
     )
     _options.add_case(r)
     _options.add(
         r, "--mu", "--alpha", "--outlet-diameter", "--outlet-width", "--particle-diameter",
         "--geometry", "--particle-density", "--wall-friction", "--phi-w", "--slot-length",
-        "--beverloo-k", "--g",
+        "--beverloo-k", "--g", *_options.SILO,
         help={
+            "--bin-height": "a silo: the bin's height above the hopper section [m] (with "
+            "--protocol drain; the run drains it to the end)",
             "--particle-density": "particle density [kg/m^3] (default 2500)",
             "--wall-friction": "particle-wall friction (default mu)",
             "--slot-length": "a wedge's physical slot length [m]: W is also given for it (the "
@@ -164,6 +169,8 @@ NUMERIC_OPTIONS = (
     ("--timestep", number, "[s] (default: Hertz contact time / 15)"),
     ("--wall-height", number, "height of the simulated walls [m] (default: from the count)"),
     ("--periodic-depth", number, "a wedge's periodic depth [m] (default 8 d)"),
+    ("--clog-time", number, "a drain run that discharges nothing for this long ends as "
+     "clogged [s] (default 1)"),
 )  # fmt: skip
 #: The DEMInputs field of each numeric option (where the names differ).
 FIELD = {"wall_height": "height"}
@@ -175,7 +182,6 @@ def inputs_of(args):
     from ..dem import DEMInputs
 
     hopper, material, extras = _options.domain_of(args, required=REQUIRED)
-    _options.refuse_bin(hopper, "dem run")
     numerics = dict(extras.get("dem", {}))
     for flag, _, _ in NUMERIC_OPTIONS:
         dest = flag.lstrip("-").replace("-", "_")
@@ -345,6 +351,8 @@ def _print(res, hopper_rate=None) -> None:
             f"C = {res.C:.4f} +- {res.C_err:.2g} (Beverloo, k = {p.beverloo_k:g}); "
             f"{res.C_no_annulus:.4f} with k = 0; rho_b = {res.bulk_density:.1f} kg/m^3"
         )
+    if res.drain:
+        _print_drain(res)
     bins = len(res.profiles.get("r_over_r0", ()))
     if res.r1_hat is None:
         print(f"free surface: not measured (see the note); profiles in {bins} bins")
@@ -360,6 +368,45 @@ def _print(res, hopper_rate=None) -> None:
         print(f"note: {n}")
     for h in res.history:
         print(f"history: {h}")
+
+
+def _print_drain(res) -> None:
+    """A drain run's emptying: the fill, how it ended, the rate against the fill and a
+    silo's bin wall pressure."""
+    d, p = res.drain, res.inputs
+    fill = f"drain: {d['fill_mass']:.4g} kg"
+    if d.get("filled_surface") is not None:
+        fill += f" filled to {d['filled_surface']:.4g} m"
+    times = d["time_to_fraction"]
+    parts = [f"{float(q):.0%} in {v:.3g} s" for q, v in times.items() if v is not None]
+    if d["emptied"]:
+        end = f"emptied in {d['time_to_empty']:.3g} s"
+    elif d.get("clogged_at") is not None:
+        end = f"CLOGGED at t = {d['clogged_at']:.3g} s with {d['mass_left']:.3g} kg left"
+    else:
+        end = f"not empty at the end of the run: {d['mass_left']:.3g} kg left"
+    print(f"{fill}; {end}" + (f" ({', '.join(parts)})" if parts else ""))
+    for where, fit in (d.get("head") or {}).items():
+        if fit is None:
+            continue
+        per = fit["slope"] * (p.bin if p.bin is not None else p.outlet) / fit["W_mean"]
+        size = "bin" if p.bin is not None else "outlet"
+        print(
+            f"  surface in the {where}: W = {fit['W_mean']:.4g} kg/s, dW/dh = "
+            f"{fit['slope']:+.3g} +- {fit['slope_err']:.2g} kg/s per m ({per:+.1%} per "
+            f"{size} width of head; {fit['windows']} windows)"
+        )
+    wall = d.get("wall")
+    if wall:
+        f = wall["filled"]
+        k = max(range(len(f["sigma_w"])), key=f["sigma_w"].__getitem__)
+        line = (
+            f"  bin wall: settled sigma_w up to {f['sigma_w'][k]:.4g} Pa at "
+            f"{f['depth'][k]:.3g} m below the surface"
+        )
+        if wall.get("discharge", {}).get("sigma_w"):
+            line += f"; discharging up to {max(wall['discharge']['sigma_w']):.4g} Pa"
+        print(line)
 
 
 def compare(args) -> int:

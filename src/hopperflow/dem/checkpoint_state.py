@@ -48,6 +48,7 @@ def write(sim, why: str) -> None:
         "opening_kinetic_energy": raw.opening_kinetic_energy,
         "opening_mass": raw.opening_mass,
         "settled_surface_z": raw.settled_surface_z,
+        "filled_surface": raw.filled_surface,
         "rng": sim.rng.bit_generator.state,
         "timings": _timings_now(sim),
         "ranks": sim.ranks,
@@ -59,7 +60,32 @@ def write(sim, why: str) -> None:
     if raw.samples:
         arrays["samples"] = np.asarray(raw.samples)
         arrays["field_samples"] = np.asarray(raw.field_samples)
+    arrays.update(_drain_arrays(raw))
     store.commit(scratch, sim._ckpt_seq, meta, arrays)
+
+
+def _drain_arrays(raw) -> dict:
+    """A drain run's surface heights, and a silo's wall forces (settled and sampled)."""
+    out = {}
+    if raw.surface_height:
+        out["surface_height"] = np.asarray(raw.surface_height, dtype=float)
+    if raw.wall_filled is not None:
+        out["wall_filled"] = np.asarray(raw.wall_filled, dtype=float)
+    if raw.wall_samples:
+        out["wall_t"] = np.asarray(raw.wall_t, dtype=float)
+        out["wall_samples"] = np.asarray(raw.wall_samples, dtype=float)
+    return out
+
+
+def _restore_drain(raw, meta, arrays) -> None:
+    raw.filled_surface = meta.get("filled_surface")
+    if "surface_height" in arrays:
+        raw.surface_height = arrays["surface_height"].tolist()
+    if "wall_filled" in arrays:
+        raw.wall_filled = arrays["wall_filled"]
+    if "wall_samples" in arrays:
+        raw.wall_t = arrays["wall_t"].tolist()
+        raw.wall_samples = list(arrays["wall_samples"])
 
 
 def _timings_now(sim) -> dict:
@@ -108,6 +134,7 @@ def restore(sim, ckpt) -> None:
               "settled_surface_z"):  # fmt: skip
         setattr(raw, k, meta[k])
     raw.band_raised = float(meta.get("band_raised", 0.0))
+    _restore_drain(raw, meta, arrays)
     if "settle_simulated_s" in meta["timings"]:
         raw.timings["settle_simulated_s"] = meta["timings"]["settle_simulated_s"]
     where = f"t = {meta['t']:.4g} s of discharge" if meta["phase"] == "discharge" else "settling"

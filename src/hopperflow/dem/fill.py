@@ -11,7 +11,9 @@ fraction :data:`PACK_FRACTION` (random sequential addition of spheres jams at 0.
 that height and the settled pile's, instead of being created in rounds over the whole
 hopper and left to fall between the rounds.
 
-A wedge is periodic along its slot (``y``): distances there take the nearest image.
+A wedge is periodic along its slot (``y``): distances there take the nearest image. In a
+silo (a bin above the hopper) the region's half-width stops growing where the inset
+hopper wall meets the inset bin wall, and goes on up at the bin's.
 """
 
 from __future__ import annotations
@@ -32,19 +34,43 @@ FLOOR_CLEARANCE = 0.55
 
 def _inset(p) -> tuple[float, float]:
     """``(X0, t)``: the fill region's half-width (radius) at the outlet plane and its
-    growth per unit height, ``X(z) = X0 + t z``."""
+    growth per unit height, ``X(z) = X0 + t z`` (up to :func:`_bin_inset` in a silo)."""
     t = math.tan(p.alpha)
     return p.half - WALL_CLEARANCE * p.d_max / math.cos(p.alpha), t
 
 
-def region_volume(p, z_lo: float, z_hi: float) -> float:
-    """Volume [m^3] of the fill region between the heights ``z_lo`` and ``z_hi``:
-    ``pi (X_hi^3 - X_lo^3)/(3 t)`` (cone) or ``L (X_hi^2 - X_lo^2)/t`` (wedge, slot ``L``)."""
+def _bin_inset(p) -> tuple[float, float] | tuple[None, None]:
+    """A silo's ``(z_b, X_b)``: the height where the region's half-width reaches the inset
+    bin's ``X_b`` (``(None, None)`` without a bin)."""
+    if getattr(p, "bin", None) is None:
+        return None, None
     X0, t = _inset(p)
-    a, b = X0 + t * z_lo, X0 + t * z_hi
+    Xb = p.bin / 2 - WALL_CLEARANCE * p.d_max
+    return (Xb - X0) / t, Xb
+
+
+def _cone_part(p, a: float, b: float) -> float:
+    """Volume of the region's hopper part between the half-widths ``a`` and ``b``."""
+    t = math.tan(p.alpha)
     if p.geometry == "wedge":
         return p.slot * (b * b - a * a) / t
     return math.pi * (b**3 - a**3) / (3 * t)
+
+
+def _bin_section(p, Xb: float) -> float:
+    return 2 * Xb * p.slot if p.geometry == "wedge" else math.pi * Xb * Xb
+
+
+def region_volume(p, z_lo: float, z_hi: float) -> float:
+    """Volume [m^3] of the fill region between the heights ``z_lo`` and ``z_hi``:
+    ``pi (X_hi^3 - X_lo^3)/(3 t)`` (cone) or ``L (X_hi^2 - X_lo^2)/t`` (wedge, slot ``L``),
+    then the inset bin's section times the height above ``z_b`` in a silo."""
+    X0, t = _inset(p)
+    zb, Xb = _bin_inset(p)
+    if zb is None or z_hi <= zb:
+        return _cone_part(p, X0 + t * z_lo, X0 + t * z_hi)
+    lo = min(z_lo, zb)
+    return _cone_part(p, X0 + t * lo, Xb) + _bin_section(p, Xb) * (z_hi - max(z_lo, zb))
 
 
 def _sphere(p) -> float:
@@ -60,6 +86,9 @@ def pack_top(p, n: int | None = None) -> float:
         raise InputError("the outlet is too narrow for the fill region (under 1.2 diameters)")
     z_lo = FLOOR_CLEARANCE * p.d_max
     need = n * _sphere(p) / PACK_FRACTION
+    zb, Xb = _bin_inset(p)
+    if zb is not None and need > region_volume(p, z_lo, zb):
+        return zb + (need - region_volume(p, z_lo, zb)) / _bin_section(p, Xb)
     a = X0 + t * z_lo
     if p.geometry == "wedge":
         b = math.sqrt(a * a + need * t / p.slot)
@@ -86,18 +115,43 @@ def _candidates(p, rng, k: int, z_lo: float, z_hi: float) -> np.ndarray:
     """``k`` points uniform in the fill region between ``z_lo`` and ``z_hi``: heights by
     the inverse of the region's cumulative volume, then uniform across the section."""
     X0, t = _inset(p)
-    a, b = X0 + t * z_lo, X0 + t * z_hi
+    zb, Xb = _bin_inset(p)
+    if zb is not None and z_hi > zb:  # a silo: the hopper part and the bin by volume
+        in_bin = rng.uniform(0.0, 1.0, k) < region_volume(p, max(z_lo, zb), z_hi) / (
+            region_volume(p, z_lo, z_hi)
+        )
+        out = np.empty((k, 3))
+        nb = int(in_bin.sum())
+        if nb < k:
+            out[~in_bin] = _candidates_cone(p, rng, k - nb, X0 + t * z_lo, X0 + t * zb)
+        z = rng.uniform(max(z_lo, zb), z_hi, nb)
+        out[in_bin] = _across(p, rng, np.full(nb, Xb), z)
+        return out
+    return _candidates_cone(p, rng, k, X0 + t * z_lo, X0 + t * z_hi)
+
+
+def _candidates_cone(p, rng, k: int, a: float, b: float) -> np.ndarray:
+    """``k`` points uniform in the hopper part between the half-widths ``a`` and ``b``."""
+    X0, t = _inset(p)
     u = rng.uniform(0.0, 1.0, k)
     if p.geometry == "wedge":
         X = np.sqrt(a * a + u * (b * b - a * a))
+    else:
+        X = np.cbrt(a**3 + u * (b**3 - a**3))
+    return _across(p, rng, X, (X - X0) / t)
+
+
+def _across(p, rng, X, z) -> np.ndarray:
+    """Points at the heights ``z``, uniform across sections of half-width ``X``."""
+    k = len(z)
+    if p.geometry == "wedge":
         x = X * rng.uniform(-1.0, 1.0, k)
         y = rng.uniform(0.0, p.slot, k)
     else:
-        X = np.cbrt(a**3 + u * (b**3 - a**3))
         rho = X * np.sqrt(rng.uniform(0.0, 1.0, k))
         phi = rng.uniform(0.0, 2 * np.pi, k)
         x, y = rho * np.cos(phi), rho * np.sin(phi)
-    return np.stack([x, y, (X - X0) / t], axis=1)
+    return np.stack([x, y, z], axis=1)
 
 
 def _tree(points, p):

@@ -18,7 +18,8 @@ PROTOCOLS = {
     "periodic": "discharged particles re-enter at the top with their velocity and their "
     "position across the outlet, as through a periodic boundary (lands the jet on the "
     "axis; raises W at low friction)",
-    "drain": "discharged particles are removed: the hopper drains until it is empty",
+    "drain": "discharged particles are removed: the hopper (or silo) drains until it is "
+    "empty, or until no particle has left for clog_time (clogged)",
 }
 
 #: Contacts resolved in fewer steps than this are refused (the explicit integration of a
@@ -154,6 +155,16 @@ class DEMInputs(HopperShape):
         How the hopper is filled: ``'auto'``, ``'random'`` or ``'pack'``.
     checkpoint_interval : float or None
         Simulated time between checkpoints [s] (None: a quarter of ``time``).
+    bin : float or None
+        A silo: the diameter of the cylindrical bin above a cone, or the width of the
+        rectangular bin above a wedge [m] (None: a hopper). Needs ``bin_height`` and the
+        ``'drain'`` protocol; the fill is packed.
+    bin_height : float or None
+        The bin's height above the hopper section [m]. The simulated bin wall reaches
+        higher where the loose packed fill needs it (the settled fill is reported).
+    clog_time : float
+        A drain run that has discharged nothing for this long while particles remain
+        above the outlet ends as clogged [s].
     """
 
     mu: float
@@ -182,6 +193,9 @@ class DEMInputs(HopperShape):
     g: float = G_STANDARD
     fill: str = "auto"
     checkpoint_interval: float | None = None
+    bin: float | None = None
+    bin_height: float | None = None
+    clog_time: float = 1.0
     _checked: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -193,6 +207,7 @@ class DEMInputs(HopperShape):
         self._check_contact_and_numerics()
         self._check_outlet()
         self._check_depth_and_height()
+        self._check_bin()
         self._check_enough_particles()
         self._check_time_step()
         self._check_fill_and_checkpoints()
@@ -300,6 +315,42 @@ class DEMInputs(HopperShape):
                     "particles or a taller hopper"
                 )
 
+    def _check_bin(self) -> None:
+        """A silo's bin: both its size and height, wider than the outlet, drained, packed."""
+        what = "bin diameter" if self.geometry == "cone" else "bin width"
+        _Checks.positive("clog time", self.clog_time, " s")
+        if self.bin is None and self.bin_height is None:
+            return
+        if self.bin is None or self.bin_height is None:
+            given, missing = (what, "bin height") if self.bin is not None else ("bin height", what)
+            raise InputError(f"a silo's {given} needs its {missing} too")
+        _Checks.positive(what, self.bin, " m")
+        _Checks.positive("bin height", self.bin_height, " m")
+        if self.bin <= self.outlet + 2 * self.d_max:
+            raise InputError(
+                f"the {what} ({self.bin:g} m) must exceed the outlet ({self.outlet:g} m) by "
+                "more than two particle diameters"
+            )
+        if self.protocol != "drain":
+            raise InputError(
+                f"a silo is drained: protocol {self.protocol!r} refills a hopper; allowed: drain"
+            )
+        if self.fill == "random":
+            raise InputError("a silo is filled packed: allowed fill: pack or auto")
+        if self.height is not None:
+            raise InputError(
+                "a silo's walls are its hopper section and bin: give the bin height, not the "
+                "wall height"
+            )
+
+    @property
+    def transition_height(self) -> float | None:
+        """A silo: the height above the outlet where the hopper's wall meets the bin's
+        [m], ``(D_b - D_o) / (2 tan alpha)``; None for a hopper."""
+        if self.bin is None:
+            return None
+        return (self.bin - self.outlet) / (2 * math.tan(self.alpha))
+
     def min_particles(self) -> int:
         """The fewest particles that form a flow: enough to bury the outlet under a bed
         :data:`MIN_BED_DEPTH` particle diameters deep at the solids fraction
@@ -363,6 +414,8 @@ class DEMInputs(HopperShape):
         """``'random'`` or ``'pack'`` (see :data:`FILLS`; ``'auto'`` resolved)."""
         if self.fill != "auto":
             return self.fill
+        if self.bin is not None:
+            return "pack"
         return "random" if self.particles <= AUTO_RANDOM_FILL_MAX else "pack"
 
     @property
@@ -401,7 +454,11 @@ class DEMInputs(HopperShape):
         return math.pi / 6 * d**3 * (1 + s * s)
 
     def volume_below(self, h: float) -> float:
-        """Volume of the hopper between the outlet and height ``h`` above it."""
+        """Volume of the hopper (or silo) between the outlet and height ``h`` above it."""
+        top = self.transition_height
+        if top is not None and h > top:
+            section = self.bin * (self.slot if self.geometry == "wedge" else math.pi * self.bin / 4)
+            return self.volume_below(top) + section * (h - top)
         t = math.tan(self.alpha)
         if self.geometry == "wedge":
             return self.slot * h * (self.outlet + h * t)
@@ -419,6 +476,8 @@ class DEMInputs(HopperShape):
         if self.fill_method == "pack":
             from .fill import pack_wall_height
 
+            if self.bin is not None:
+                return max(self.transition_height + self.bin_height, pack_wall_height(self))
             return pack_wall_height(self)
         need = self.particles * self.mean_particle_volume() / 0.3
         lo, hi = 0.0, self.outlet
@@ -449,12 +508,13 @@ class DEMInputs(HopperShape):
         return max(1, round(seconds / self.dt))
 
     def to_dict(self) -> dict:
-        """Plain JSON-able dict of the inputs, with the derived numerics resolved."""
+        """Plain JSON-able dict of the inputs, with the derived numerics resolved (but a
+        silo's wall height, which follows from its bin and fill)."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if not f.name.startswith("_")}
         d.update(
             wall_friction=self.mu_wall,
             timestep=self.dt,
-            height=self.wall_height,
+            height=self.wall_height if self.bin is None else None,
             periodic_depth=self.slot if self.geometry == "wedge" else None,
             fill=self.fill_method,
         )
@@ -516,7 +576,7 @@ class DEMInputs(HopperShape):
             particle_diameter=material.particle_diameter, geometry=hopper.name,
             density=DEFAULT_DENSITY if density is None else density,
             wall_friction=hopper.wall_friction, beverloo_k=material.beverloo_k, g=hopper.g,
-            **numerics,
+            bin=hopper.bin, bin_height=hopper.bin_height, **numerics,
         )  # fmt: skip
 
     @property
@@ -526,7 +586,8 @@ class DEMInputs(HopperShape):
         from ..geometry import GEOMETRIES
 
         return Hopper(GEOMETRIES[self.geometry](self.alpha_deg), self.outlet,
-                      wall_friction=self.mu_wall, g=self.g)  # fmt: skip
+                      wall_friction=self.mu_wall, g=self.g, bin=self.bin,
+                      bin_height=self.bin_height)  # fmt: skip
 
     @property
     def material(self):

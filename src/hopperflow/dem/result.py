@@ -43,7 +43,9 @@ class DEMResult:
     with ``k = 0`` (the form of the radial theories' C); ``r1_hat`` the measured
     free-surface radius over ``r0``; ``profiles`` by bin (``r_over_r0`` and each of
     :data:`~hopperflow.dem.rundir.PROFILES` with ``_err``); ``timeseries`` per recycle
-    interval.
+    interval; ``drain`` a drain run's fill, time to empty (or clog), rate against the fill
+    and, in a silo, the bin wall's stresses (:func:`hopperflow.dem.drain.analyse`; empty
+    for the other protocols).
     """
 
     inputs: DEMInputs
@@ -67,6 +69,7 @@ class DEMResult:
     notes: list = field(default_factory=list)
     fields: dict = field(default_factory=dict)  # field-map columns, one row per grid cell
     history: list = field(default_factory=list)  # resumes and damaged checkpoints passed over
+    drain: dict = field(default_factory=dict)  # a drain run's emptying (drain.analyse)
     reused: bool = field(default=False, compare=False)  # loaded, not simulated, by run()
 
     @property
@@ -109,6 +112,7 @@ class DEMResult:
             "bulk": bulk(self),
             "field_grid": _grid_json(self),
             "history": list(self.history),
+            "drain": self.drain or None,
         }
 
     def __eq__(self, other) -> bool:
@@ -128,6 +132,10 @@ def analyse(raw, versions: dict) -> DEMResult:
         {}, series, raw.timings, versions, raw.complete, raw.status,
     )  # fmt: skip
     empty.history = list(getattr(raw, "history", []))
+    if p.protocol == "drain" and len(raw.t):
+        from . import drain
+
+        empty.drain = drain.analyse(raw, series)
     if len(raw.t) < 4 or series["discharged"][-1] == 0:
         empty.notes.append("too short a record for a rate: nothing was analysed")
         if raw.complete:
@@ -179,13 +187,15 @@ def analyse(raw, versions: dict) -> DEMResult:
         complete=raw.complete,
         status=raw.status,
         notes=notes,
+        drain=empty.drain,
     )
     return _with_fields(out, raw, pick)
 
 
 def _series(raw, p: DEMInputs) -> dict:
-    """The time series per recycle interval, from the opening on."""
-    return {
+    """The time series per recycle interval, from the opening on (a drain run's with the
+    measured surface height)."""
+    out = {
         "t": np.array([0.0, *raw.t]),
         "discharged": np.array([0, *raw.discharged], dtype=float),
         "discharged_mass": np.array([0.0, *raw.discharged_mass]),
@@ -193,6 +203,10 @@ def _series(raw, p: DEMInputs) -> dict:
         "kinetic_energy": np.array([raw.opening_kinetic_energy, *raw.kinetic_energy]),
         "total_mass": np.array([raw.opening_mass, *raw.total_mass]),
     }
+    surface = getattr(raw, "surface_height", [])
+    if p.protocol == "drain" and len(surface) == len(raw.t) and raw.filled_surface is not None:
+        out["surface_height"] = np.array([raw.filled_surface, *surface])
+    return out
 
 
 def _profiles(p: DEMInputs, raw, samples):
@@ -446,6 +460,7 @@ def load(directory) -> DEMResult:
         notes=data.get("notes", []),
         fields=flds,
         history=data.get("history", []),
+        drain=data.get("drain") or {},
     )
 
 

@@ -38,6 +38,8 @@ LEGACY_FILES = ("result.json", "timeseries.csv", "profiles.csv")
 FILES = ("result.json", "timeseries.csv", "profiles.csv")
 #: The columns of ``timeseries.csv``.
 TIMESERIES = ("t", "discharged", "discharged_mass", "in_hopper", "kinetic_energy", "total_mass")
+#: Its columns that only some runs have (a drain run's measured surface height, m).
+TIMESERIES_OPTIONAL = ("surface_height",)
 #: Profiles in the result (each with ``_err``), besides ``r_over_r0``: the columns of
 #: ``profiles.csv``.
 PROFILES = (
@@ -105,7 +107,10 @@ def result_files(result) -> dict[str, str]:
     data = result.to_json()
     out = {
         "result.json": json.dumps(data, indent=2, allow_nan=False) + "\n",
-        "timeseries.csv": csv_text({k: result.timeseries[k] for k in TIMESERIES}),
+        "timeseries.csv": csv_text(
+            {k: result.timeseries[k] for k in (*TIMESERIES, *TIMESERIES_OPTIONAL)
+             if k in result.timeseries}  # fmt: skip
+        ),
         "profiles.csv": csv_text(result.profiles),
     }
     if result.fields:

@@ -91,6 +91,12 @@ class RawRun:
     settled_surface_z: float | None = None
     history: list = field(default_factory=list)  # resumes and checkpoints, in words
     band_raised: float = 0.0  # how far the rain band had to reach above its top [m]
+    surface_height: list = field(default_factory=list)  # drain: m, one per recycle interval
+    filled_surface: float | None = None  # drain: the settled fill's surface [m]
+    wall_filled: np.ndarray | None = None  # a silo: (2, bands) bin wall forces, settled
+    wall_t: list = field(default_factory=list)  # a silo: the times of wall_samples
+    wall_samples: list = field(default_factory=list)  # (2, bands) bin wall forces each
+    clogged_at: float | None = None  # drain: the last exit before nothing left [s]
 
 
 @dataclass(frozen=True)
@@ -158,7 +164,8 @@ class HopperSimulation:
         dt_rec = p.recycle_interval
         v_fall = math.sqrt(2 * p.g * (H + EXIT_DEPTH * p.d_max))
         below = EXIT_DEPTH * p.d_max + 2 * (v_fall * dt_rec + p.g * dt_rec**2) + 4 * p.d_max
-        return _Hopper(H, t, half, half + H * t, below)
+        top = half + H * t if p.bin is None else p.bin / 2
+        return _Hopper(H, t, half, top, below)
 
     def build(self, restart=None) -> None:
         """The box, the particles' contact model and the walls; from ``restart`` (a
@@ -220,23 +227,38 @@ class HopperSimulation:
         H, t, half, top = g.height, g.tan, g.half, g.top
         wall = 2 * p.d_max
         wall_model = self._model(p.mu_wall)
+        Ht = H if p.bin is None else p.transition_height  # the hopper section's top
         if p.geometry == "cone":
             c(
-                f"region hopper cone z 0 0 {half:.17g} {top:.17g} 0 {H:.17g} side in "
+                f"region hopper cone z 0 0 {half:.17g} {half + Ht * t:.17g} 0 {Ht:.17g} side in "
                 "units box open 1 open 2"
             )
             c(f"fix walls all wall/gran/region granular {wall_model} region hopper")
+            if p.bin is not None:  # the bin's wall, its contact forces kept (wall pressure)
+                c(
+                    f"region bin cylinder z 0 0 {top:.17g} {Ht:.17g} {H:.17g} side in "
+                    "units box open 1 open 2"
+                )
+                c(f"fix bin all wall/gran/region granular {wall_model} region bin contacts")
             return
         # two slabs with their inner faces on the walls, bottom edges at the slot
         for name, x0, x1, tilt in (
-            ("wall_left", -half - wall, -half, -H * t),
-            ("wall_right", half, half + wall, H * t),
+            ("wall_left", -half - wall, -half, -Ht * t),
+            ("wall_right", half, half + wall, Ht * t),
         ):
             c(
-                f"region {name} prism {x0:.17g} {x1:.17g} -1 {p.slot + 1:.17g} 0 {H:.17g} "
+                f"region {name} prism {x0:.17g} {x1:.17g} -1 {p.slot + 1:.17g} 0 {Ht:.17g} "
                 f"0 {tilt:.17g} 0 side out units box"
             )
             c(f"fix {name} all wall/gran/region granular {wall_model} region {name}")
+        if p.bin is None:
+            return
+        for name, x0, x1 in (("bin_left", -top - wall, -top), ("bin_right", top, top + wall)):
+            c(
+                f"region {name} block {x0:.17g} {x1:.17g} -1 {p.slot + 1:.17g} {Ht:.17g} "
+                f"{H:.17g} side out units box"
+            )
+            c(f"fix {name} all wall/gran/region granular {wall_model} region {name} contacts")
 
     # --- filling -------------------------------------------------------------------------
     def _fill_region(self, name: str, z_lo: float, z_hi: float) -> None:
@@ -444,8 +466,13 @@ class HopperSimulation:
                 f"the fill did not settle in {rounds * SETTLE_ROUND:g} s (kinetic energy "
                 f"{ke / threshold:.3g} times the settled level)"
             )
-        z = self._gather("x", 3)[:, 2]
+        x = self._gather("x", 3)
+        z = x[:, 2]
         self.raw.settled_surface_z = float(np.quantile(z, 0.995))
+        if p.protocol == "drain":
+            self.raw.filled_surface = self._surface(self._ids_radius(), x)
+            if p.bin is not None:
+                self.raw.wall_filled = self._wall()
         self.raw.opening_kinetic_energy = ke
         self.raw.opening_mass = float(np.sum(m))
         self.raw.timings["settle_simulated_s"] = self.settle_rounds * round_steps * p.dt
@@ -479,6 +506,8 @@ class HopperSimulation:
                 "allowed: fewer particles or a taller hopper (--wall-height)"
             )
         r_hi = (self.raw.settled_surface_z + 20 * p.d_max) + p.apex_depth
+        if p.bin is not None:  # a silo: the profiles and maps in the hopper section
+            r_hi = min(r_hi, p.transition_height + p.apex_depth)
         edges = p.r0 + np.arange(0.0, r_hi - p.r0 + 1e-12, p.bin_width * p.particle_diameter)
         self.bins = measure.Bins(
             edges, p.sector_fraction * p.alpha, p.geometry, p.slot if p.geometry == "wedge" else 1.0
@@ -591,6 +620,41 @@ class HopperSimulation:
             self.raw.periodic_replaced += int(clash.sum())
         return new_x, new_v
 
+    # --- a drain run's surface and a silo's wall ------------------------------------------
+    def _ids_radius(self) -> np.ndarray:
+        return self.radius_by_id[self._gather_int("id")]
+
+    def _wall_contacts(self) -> list:
+        names = ["bin"] if self.p.geometry == "cone" else ["bin_left", "bin_right"]
+        return [self._gather(f"f_{n}", 8) for n in names]
+
+    def _surface(self, radius, x) -> float:
+        from .drain import surface_height
+
+        return surface_height(x, radius, self.p)
+
+    def _wall(self) -> np.ndarray:
+        """The bin wall's normal and upward forces on the particles by band, now."""
+        from . import drain
+
+        return drain.wall_force_sums(self._wall_contacts(), self.p, drain.wall_bands(self.p))
+
+    def _drained(self) -> bool:
+        """Every particle has left (fallen past the exit depth, removed)."""
+        return int(self.lmp.get_natoms()) == 0
+
+    def _clogged(self) -> bool:
+        """Nothing has left for ``clog_time`` while particles remain above the outlet."""
+        p, d = self.p, self.raw.discharged
+        n = max(1, round(p.clog_time / p.recycle_interval))
+        if len(d) <= n or d[-1] != d[-1 - n]:
+            return False
+        i = len(d) - 1
+        while i > 0 and d[i - 1] == d[-1]:
+            i -= 1
+        self.raw.clogged_at = float(self.raw.t[i]) if d[-1] > 0 else 0.0
+        return True
+
     # --- the discharge -------------------------------------------------------------------
     def discharge(self) -> None:
         p, raw = self.p, self.raw
@@ -607,7 +671,7 @@ class HopperSimulation:
             self._python_time += _time.perf_counter() - t0
             if self.progress is not None:
                 self.progress(self.k * self._chunk * p.dt, t_end, self.count)
-            if p.protocol == "drain" and raw.in_hopper[-1] == 0:
+            if p.protocol == "drain" and (self._drained() or self._clogged()):
                 break
             if self.k % p.checkpoint_every == 0 and self.k < n_chunks:
                 self._checkpoint("discharging")
@@ -632,6 +696,11 @@ class HopperSimulation:
                 fields.snapshot_sums(raw.grid, snap, p.apex_depth, None, pairs)
             )
             raw.sample_t.append(tk)
+        if p.protocol == "drain":
+            raw.surface_height.append(self._surface(snap["radius"], snap["x"]))
+            if sample and p.bin is not None:
+                raw.wall_t.append(tk)
+                raw.wall_samples.append(self._wall())
         n, m = self.recycle(snap)
         self.count += n
         self.mass_out += m

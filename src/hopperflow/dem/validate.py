@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from .inputs import DEMInputs
-from .rundir import FILES, PROFILES, TIMESERIES, read_csv
+from .rundir import FILES, PROFILES, TIMESERIES, TIMESERIES_OPTIONAL, read_csv
 
 _NUMBER = (int, float)
 
@@ -115,7 +115,33 @@ def check_result_json(path: Path) -> dict:
     for key in ("notes", "history"):
         if not all(isinstance(n, str) for n in data.get(key, [])):
             raise _bad(path, f"{key} is not a list of strings")
+    _check_drain(path, data.get("drain"))
     return data
+
+
+def _check_drain(path: Path, block) -> None:
+    """A drain run's block: an object whose numbers, at any depth, are finite."""
+    if block is None:
+        return
+    if not isinstance(block, dict):
+        raise _bad(path, "drain is not an object")
+
+    def walk(x, where):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                walk(v, f"{where}.{k}")
+        elif isinstance(x, list):
+            for i, v in enumerate(x):
+                walk(v, f"{where}[{i}]")
+        elif isinstance(x, _NUMBER) and not isinstance(x, bool) and not math.isfinite(x):
+            raise _bad(path, f"{where} is not finite")
+        elif not (x is None or isinstance(x, (bool, _NUMBER))):
+            raise _bad(path, f"{where} is not a number")
+
+    walk(block, "drain")
+    for key in ("fill_mass", "mass_left"):
+        if not isinstance(block.get(key), _NUMBER) or block[key] < 0:
+            raise _bad(path, f"drain.{key} is missing or negative")
 
 
 def _table(path: Path, required) -> dict:
@@ -144,7 +170,11 @@ def check_timeseries(path: Path) -> dict:
         raise _bad(path, "t does not increase")
     if np.any(np.diff(cols["discharged_mass"]) < 0) or np.any(cols["discharged_mass"] < 0):
         raise _bad(path, "discharged_mass falls or is negative")
-    return {k: cols[k] for k in TIMESERIES}
+    extra = [k for k in TIMESERIES_OPTIONAL if k in cols]
+    _finite(path, cols, extra)
+    if "surface_height" in cols and np.any(cols["surface_height"] < 0):
+        raise _bad(path, "surface_height is negative")
+    return {k: cols[k] for k in (*TIMESERIES, *extra)}
 
 
 def check_profiles(path: Path, data: dict) -> dict:
