@@ -235,10 +235,10 @@ def _finite_rows(d: dict) -> dict:
 
 
 __all__ = [
-    "analyse",
     "RATE_WINDOW",
     "SURFACE_CELL",
     "WALL_BAND",
+    "analyse",
     "head_dependence",
     "rate_against_fill",
     "surface_height",

@@ -108,8 +108,11 @@ def result_files(result) -> dict[str, str]:
     out = {
         "result.json": json.dumps(data, indent=2, allow_nan=False) + "\n",
         "timeseries.csv": csv_text(
-            {k: result.timeseries[k] for k in (*TIMESERIES, *TIMESERIES_OPTIONAL)
-             if k in result.timeseries}  # fmt: skip
+            {
+                k: v
+                for k in (*TIMESERIES, *TIMESERIES_OPTIONAL)
+                if (v := result.timeseries.get(k)) is not None
+            }
         ),
         "profiles.csv": csv_text(result.profiles),
     }

@@ -657,7 +657,7 @@ class HopperSimulation:
 
     # --- the discharge -------------------------------------------------------------------
     def discharge(self) -> None:
-        p, raw = self.p, self.raw
+        p = self.p
         n_chunks = max(1, round(p.time / p.recycle_interval))
         every = max(1, round(p.sample_interval / p.recycle_interval))
         t_end = n_chunks * self._chunk * p.dt
