@@ -62,7 +62,7 @@ NOT_INTEGRATED = {
     "continuum": "the continuum's quasi-steady sequence is not implemented in this version",
     "continuum-nsd": "the continuum's quasi-steady sequence is not implemented in this version",
     "continuum-no-nsd": "the continuum's quasi-steady sequence is not implemented in this version",
-    "dem": "a DEM drain run is not compared in this version",
+    "dem": "a DEM drain run is measured, not integrated: give it with --dem RUN",
 }
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
 _MU_I_NODES = (0.02, 0.25, 1.0)  # of r1 - 1, relative to the top's
@@ -159,6 +159,11 @@ class Emptying:
         ``(depth, sigma_rr)`` [m, Pa] of the microstructural (NSD) radial field in the
         hopper under the bin's stress at the initial fill, the depth below the surface
         where each sphere ``r`` meets the hopper's wall (None where it is not computed).
+    dem : Discharge or None
+        A DEM drain of this silo and fill, measured (:func:`with_dem`), that every
+        theory's time to empty is set against.
+    dem_name : str or None
+        Where the DEM drain was read from.
     """
 
     hopper: object
@@ -170,6 +175,8 @@ class Emptying:
     janssen: object | None = None
     notes: tuple[str, ...] = ()
     radial_stress: tuple | None = None
+    dem: Discharge | None = None
+    dem_name: str | None = None
 
     def __repr__(self) -> str:  # one line per theory, not every curve's array
         rows = "".join(f"\n  {n}: {d!r}" for n, d in self.theories.items())
@@ -209,7 +216,39 @@ class Emptying:
                 "sigma_rr_pa": self.radial_stress[1].tolist(),
             },
             "notes": list(self.notes),
+            "dem": None
+            if self.dem is None
+            else {"source": self.dem_name, **self.dem.to_dict(curves)},
+            "vs_dem_percent": self.versus_dem(),
         }
+
+    def versus_dem(self) -> dict | None:
+        """Each theory's time to empty against the DEM's, in per cent (None without one)."""
+        if self.dem is None:
+            return None
+        t = self.dem.time_to_empty
+        return {n: 100 * (d.time_to_empty - t) / t for n, d in self.theories.items()}
+
+
+def with_dem(result, name: str = "", material=None, **options) -> Emptying:
+    """Every theory's emptying of a DEM drain's silo from its fill, with the DEM's own.
+
+    ``result`` is a :class:`~hopperflow.dem.DEMResult` of a silo drained to the end; the
+    theories get its silo, grains and fill, at the bulk density of its settled fill
+    (:func:`hopperflow.dem.drain.silo_of`); ``material`` a dict of the theories'
+    constants the run has no part in (``internal_friction_angle_deg``, ``beverloo_c``,
+    ``mu_i``, ...). ``options`` go to :func:`empty` (not the hopper, material or fill);
+    ``name`` says where the run was read from.
+    """
+    import dataclasses
+
+    from .dem import drain
+
+    hopper, grains, mass = drain.silo_of(result)
+    e = empty(hopper, grains.replace(**(material or {})), fill_mass=mass, **options)
+    left = {k: v for k, v in e.left_out.items() if k != "dem"}  # it is the measured row
+    return dataclasses.replace(e, left_out=left, dem=drain.as_discharge(result),
+                               dem_name=name or None)  # fmt: skip
 
 
 def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
@@ -687,6 +726,15 @@ def format_text(e: Emptying, at=None) -> str:
         lines.append(
             f"{n:<16}{'-':>12}{'-':>12}{'-':>12}{'-' * bool(at):>{16 * len(at)}}  left out: {why}"
         )
+    if e.dem is not None:
+        d = e.dem
+        left = "".join(f"{float(d.mass_at(t)):>16.5g}" for t in at)
+        lines.append(
+            f"{'DEM':<16}{d.time_to_empty:>12.5g}{d.initial_rate:>12.5g}{d.mean_rate:>12.5g}"
+            f"{left}  {e.dem_name or 'measured'}"
+        )
+        vs = e.versus_dem()
+        lines.append("t_empty vs DEM: " + ", ".join(f"{n} {v:+.0f} %" for n, v in vs.items()))
     return "\n".join([*lines, "notes: " + "; ".join(e.notes)])
 
 
@@ -702,6 +750,8 @@ def figure(e: Emptying):
         ax, ax2 = fig.subplots(2, 1, height_ratios=(1.3, 1))
         for n, d in e.theories.items():
             ax.plot(d.time, d.mass, **THEORIES[n].style)
+        if e.dem is not None:
+            ax.plot(e.dem.time, e.dem.mass, **THEORIES["dem"].style)
         if e.hopper.bin is not None and e.fill_height > e.hopper.transition_height:
             ax.axhline(
                 float(silo.mass(e.hopper, e.material, e.hopper.transition_height)),
@@ -772,5 +822,6 @@ __all__ = [
     "empty",
     "figure",
     "format_text",
+    "with_dem",
     "write_report",
 ]

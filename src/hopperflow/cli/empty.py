@@ -80,6 +80,14 @@ def add_parser(sub) -> None:
         default=None,
         help="also write the mass-time figure and the curves (empty.json)",
     )
+    p.add_argument(
+        "--dem",
+        metavar="RUN",
+        default=None,
+        help="a DEM drain of a silo run to the end (a run directory or reference:NAME): "
+        "its silo, grains, fill and settled bulk density are the theories', and its "
+        "mass against time is set beside theirs",
+    )
     p.add_argument("--format", default=None, help="figure formats with --out (default png)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(
@@ -101,6 +109,43 @@ def references(args) -> list[str]:
     return keys
 
 
+#: The model constants ``--dem`` takes beside the run (they are no part of it).
+MODEL_CONSTANTS = {
+    "--delta": "internal_friction_angle_deg",
+    "--beta-d": "stagnant_zone_angle_deg",
+    "--beverloo-c": "beverloo_c",
+    "--beverloo-k": "beverloo_k",
+}
+
+
+def _with_dem(args, options):
+    """The DEM drain's silo, grains and fill, every theory beside it: none of them may be
+    given again (they would not be the run's); the theories' constants may."""
+    from .. import dem
+    from .. import empty as E
+    from ..case import material_set_kwargs
+
+    fixed = [f for f in FLAGS if f not in MODEL_CONSTANTS and f != "--material"]
+    given = [f for f in fixed if getattr(args, _dest(f), None) is not None]
+    given += ["--case"] * (getattr(args, "case", None) is not None)
+    given += ["--fill-mass"] * (args.fill_mass is not None)
+    if given:
+        allowed = ", ".join([*MODEL_CONSTANTS, "--material"])
+        raise InputError(
+            f"{given[0]}: with --dem the silo, the grains and the fill are the DEM run's; "
+            f"leave it out (allowed beside it: {allowed})"
+        )
+    constants = {k: getattr(args, _dest(f)) for f, k in MODEL_CONSTANTS.items()
+                 if getattr(args, _dest(f), None) is not None}  # fmt: skip
+    if args.material is not None:
+        constants["mu_i"] = material_set_kwargs(args.material, {"solids_fraction": 1})["mu_i"]
+    return E.with_dem(dem.load(args.dem), args.dem, material=constants, **options)
+
+
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
 def run(args) -> int:
     from .. import empty as E
 
@@ -112,18 +157,16 @@ def run(args) -> int:
 
         fmts = formats(args.format or "png")
         claimed = E.claim_report(args.out)  # a bad --out refused before the work
-    hopper, material, _ = _options.domain_of(args, required=REQUIRED)
     if args.at is not None:
         for t in args.at:
             if t < 0:
                 raise InputError(f"--at {t:g}: a time must be >= 0 s (from the start)")
-    e = E.empty(
-        hopper,
-        material,
-        fill_mass=args.fill_mass,
-        last_phase=args.last_phase,
-        janssen_K=args.janssen_k,
-    )
+    options = {"last_phase": args.last_phase, "janssen_K": args.janssen_k}
+    if args.dem is not None:
+        e = _with_dem(args, options)
+    else:
+        hopper, material, _ = _options.domain_of(args, required=REQUIRED)
+        e = E.empty(hopper, material, fill_mass=args.fill_mass, **options)
     written = E.write_report(e, claimed, fmts) if args.out is not None else []
     if args.json:
         out = e.to_dict()

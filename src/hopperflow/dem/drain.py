@@ -234,13 +234,67 @@ def _finite_rows(d: dict) -> dict:
             for k in d}  # fmt: skip
 
 
+def silo_of(result):
+    """``(hopper, material, fill_mass)`` of a drain run on a silo, for
+    :func:`hopperflow.empty.empty`: its hopper and bin (wall friction the run's), its
+    grains, and the bulk density of its settled fill (the fill's mass over the volume
+    below its measured surface), so that a theory's flat fill of that mass stands at the
+    measured surface."""
+    from ..errors import InputError
+
+    d, p = result.drain, result.inputs
+    if not d or p.bin is None or d.get("filled_surface") is None:
+        raise InputError(
+            "the DEM run is not a silo drained to the end (a run of dem run --protocol "
+            "drain with --bin-diameter or --bin-width and --bin-height)"
+        )
+    rho_b = d["fill_mass"] / p.volume_below(d["filled_surface"])
+    material = p.material.replace(bulk_density=rho_b)
+    hopper = p.hopper
+    if p.geometry == "wedge":
+        hopper = hopper.replace(slot_length=p.slot)
+    return hopper, material, d["fill_mass"]
+
+
+def as_discharge(result):
+    """A drain run's emptying as a :class:`hopperflow.empty.Discharge`: the mass left and
+    the measured surface against time, the rate of its windows, the time to empty; the
+    initial rate is the run's steady-window ``W``. InputError for a run that clogged or
+    did not empty."""
+    from ..empty import Discharge
+    from ..errors import InputError
+
+    d, ts = result.drain, result.timeseries
+    if not d.get("emptied"):
+        why = (f"clogged at t = {d['clogged_at']:.3g} s" if d.get("clogged_at") is not None
+               else "did not empty within its --time")  # fmt: skip
+        raise InputError(f"the DEM run {why}: it has no time to empty")
+    t, left = ts["t"], d["fill_mass"] - ts["discharged_mass"]
+    end = int(np.searchsorted(ts["discharged_mass"], ts["discharged_mass"][-1])) + 1
+    rows = d.get("rate") or {"t": [0.0], "W": [result.W or 0.0]}
+    rate = np.interp(t[:end], rows["t"], rows["W"])
+    tte = float(d["time_to_empty"])
+    return Discharge(
+        time=np.asarray(t[:end], dtype=float),
+        mass=np.maximum(np.asarray(left[:end], dtype=float), 0.0),
+        fill_height=np.asarray(ts["surface_height"][:end], dtype=float),
+        rate=rate,
+        time_to_empty=tte,
+        initial_rate=float(result.W if result.W is not None else rows["W"][0]),
+        mean_rate=d["fill_mass"] / tte,
+        notes=("measured (DEM drain); W0 its steady-window rate, the surface from the grains",),
+    )
+
+
 __all__ = [
     "RATE_WINDOW",
     "SURFACE_CELL",
     "WALL_BAND",
     "analyse",
+    "as_discharge",
     "head_dependence",
     "rate_against_fill",
+    "silo_of",
     "surface_height",
     "wall_area",
     "wall_bands",

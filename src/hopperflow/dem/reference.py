@@ -3,7 +3,10 @@
 ``hopperflow.validation.dem`` (package data) holds one run directory per reference run
 and ``index.json``: the campaigns (command, machine, wall time) that made them. Every
 command that takes a run directory takes ``reference:NAME`` too (``dem compare``,
-``compare --dem``, ``rough-chart --dem``); ``hopperflow dem reference`` lists them.
+``compare --dem``, ``rough-chart --dem``, ``empty --dem``); ``hopperflow dem reference``
+lists them. ``hopperflow.validation.silo`` holds the silo drains (run to the end, their
+names beginning ``silo-``), read by name the same way and listed by
+:func:`silo_names`.
 """
 
 from __future__ import annotations
@@ -37,7 +40,30 @@ def index() -> dict:
 
 
 def names() -> list[str]:
+    """The stored hopper runs (steady discharges)."""
     return sorted(p.name for p in root().iterdir() if (p / "result.json").is_file())
+
+
+def silo_root() -> Path:
+    from ..validation import silo as package
+
+    return Path(package.__file__).parent
+
+
+def silo_names() -> list[str]:
+    """The stored silo drains (run to the end)."""
+    return sorted(p.name for p in silo_root().iterdir() if (p / "result.json").is_file())
+
+
+def silo_index() -> dict:
+    """The silo drains' ``index.json``: ``{"runs": {name: {"command", "wall_s"}}}``."""
+    path = silo_root() / "index.json"
+    if not path.is_file():
+        return {"runs": {}}
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise InputError(f"{str(path)!r}: not readable JSON ({exc})") from None
 
 
 def refuse_as_output(out) -> None:
@@ -56,9 +82,11 @@ def resolve(name_or_path) -> Path:
     if not text.startswith(PREFIX):
         return Path(name_or_path)
     name = text[len(PREFIX) :]
+    if name in silo_names():
+        return silo_root() / name
     known = names()
     if name not in known:
-        raise InputError(f"no reference run {name!r}; " + _closest(name, known))
+        raise InputError(f"no reference run {name!r}; " + _closest(name, known + silo_names()))
     return root() / name
 
 
@@ -80,4 +108,4 @@ def _closest(name: str, known: list[str]) -> str:
     return "the closest: " + ", ".join(PREFIX + n for n in near) + f" ({listing})"
 
 
-__all__ = ["PREFIX", "index", "names", "resolve", "root"]
+__all__ = ["PREFIX", "index", "names", "resolve", "root", "silo_index", "silo_names", "silo_root"]
