@@ -255,3 +255,83 @@ def test_a_silo_run_killed_for_real_resumes_to_the_same_end(tmp_path, drained):
     assert a["time_to_empty"] == pytest.approx(b["time_to_empty"], rel=0.1)
     assert len(res.timeseries["surface_height"]) == len(res.timeseries["t"])
     assert res.drain["wall"]["filled"] == whole.drain["wall"]["filled"]
+
+
+# --- the stored drains (no engine needed) ------------------------------------------------
+def stored():
+    from hopperflow.dem import reference
+
+    return [(n, dem.load(reference.PREFIX + n)) for n in reference.silo_names()]
+
+
+def test_the_stored_drains_emptied_and_account_for_every_grain():
+    from hopperflow.dem import reference
+
+    runs = stored()
+    assert {(r.inputs.mu, r.inputs.mu_wall) for _, r in runs} >= {(0.3, 0.3), (0.3, 0.0)}
+    index = reference.silo_index()["runs"]
+    for name, res in runs:
+        d, ts, p = res.drain, res.timeseries, res.inputs
+        assert res.complete and d["emptied"] and p.bin is not None, name
+        assert index[name]["command"].startswith("hopperflow dem run ")
+        assert "--protocol drain" in index[name]["command"]
+        assert np.allclose(ts["discharged_mass"] + ts["total_mass"], d["fill_mass"], rtol=1e-9)
+        last = int(np.argmax(ts["discharged_mass"] >= d["fill_mass"] * (1 - 1e-12)))
+        assert d["time_to_empty"] == ts["t"][last]
+        h = ts["surface_height"]
+        assert h[0] > p.transition_height and h[-1] < 0.1 * h[0]
+        # the settled fill's wall pressure: Janssen's K sigma_v, below the hydrostatic head
+        # at the settled fill's own bulk density (the wall carries part of the weight)
+        rho_b = d["fill_mass"] / p.volume_below(d["filled_surface"])
+        wall = d["wall"]["filled"]
+        z, s = np.asarray(wall["depth"]), np.asarray(wall["sigma_w"])
+        inside = z > 2 * p.particle_diameter
+        assert np.all(s[inside] > 0)
+        assert np.all(s[inside] < rho_b * p.g * (z[inside] + 2 * p.particle_diameter)), name
+
+
+def test_empty_sets_every_theory_beside_a_stored_drain(capsys):
+    from hopperflow.cli import main
+
+    name = "silo-cone-n12000-mu0.3-w0"
+    assert main(["empty", "--dem", f"reference:{name}", "--delta", "21", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    res = dem.load(f"reference:{name}")
+    t = res.drain["time_to_empty"]
+    assert out["dem"]["time_to_empty_s"] == t and out["dem"]["source"] == f"reference:{name}"
+    # every theory's flat fill of the run's mass stands at the run's measured surface
+    assert out["inputs"]["fill_mass_kg"] == res.drain["fill_mass"]
+    assert out["inputs"]["fill_height_m"] == pytest.approx(res.drain["filled_surface"], rel=1e-9)
+    for theory, pct in out["vs_dem_percent"].items():
+        got = out["theories"][theory]["time_to_empty_s"]
+        assert pct == pytest.approx(100 * (got - t) / t, rel=1e-12)
+    assert "dem" not in out["left_out"]
+    assert main(["empty", "--dem", f"reference:{name}"]) == 0
+    text = capsys.readouterr().out
+    assert "DEM " in text and "t_empty vs DEM: nsd " in text
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--mu", "0.3"], "--mu: with --dem the silo"),
+        (["--fill-mass", "1"], "--fill-mass: with --dem"),
+        (["--bin-height", "0.2"], "--bin-height: with --dem"),
+    ],
+)
+def test_empty_dem_refuses_what_the_run_already_fixes(capsys, argv, words):
+    from hopperflow.cli import main
+
+    assert main(["empty", "--dem", "reference:silo-cone-n12000-mu0.3-w0", *argv]) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1
+
+
+def test_empty_dem_refuses_a_run_that_is_not_a_silo_drain(capsys):
+    from hopperflow.cli import main
+    from hopperflow.dem import reference
+
+    hopper_run = reference.names()[0]
+    assert main(["empty", "--dem", f"reference:{hopper_run}"]) == 2
+    err = capsys.readouterr().err
+    assert "not a silo drained to the end" in err and err.count("\n") == 1

@@ -164,6 +164,9 @@ class Emptying:
         theory's time to empty is set against.
     dem_name : str or None
         Where the DEM drain was read from.
+    dem_wall : dict or None
+        The DEM's bin wall stresses by depth (its ``drain["wall"]``: ``filled`` and
+        ``discharge``), drawn beside Janssen's.
     """
 
     hopper: object
@@ -177,6 +180,7 @@ class Emptying:
     radial_stress: tuple | None = None
     dem: Discharge | None = None
     dem_name: str | None = None
+    dem_wall: dict | None = None
 
     def __repr__(self) -> str:  # one line per theory, not every curve's array
         rows = "".join(f"\n  {n}: {d!r}" for n, d in self.theories.items())
@@ -220,6 +224,7 @@ class Emptying:
             if self.dem is None
             else {"source": self.dem_name, **self.dem.to_dict(curves)},
             "vs_dem_percent": self.versus_dem(),
+            "dem_wall": self.dem_wall,
         }
 
     def versus_dem(self) -> dict | None:
@@ -248,7 +253,8 @@ def with_dem(result, name: str = "", material=None, **options) -> Emptying:
     e = empty(hopper, grains.replace(**(material or {})), fill_mass=mass, **options)
     left = {k: v for k, v in e.left_out.items() if k != "dem"}  # it is the measured row
     return dataclasses.replace(e, left_out=left, dem=drain.as_discharge(result),
-                               dem_name=name or None)  # fmt: skip
+                               dem_name=name or None,
+                               dem_wall=result.drain.get("wall"))  # fmt: skip
 
 
 def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
@@ -751,7 +757,7 @@ def figure(e: Emptying):
         for n, d in e.theories.items():
             ax.plot(d.time, d.mass, **THEORIES[n].style)
         if e.dem is not None:
-            ax.plot(e.dem.time, e.dem.mass, **THEORIES["dem"].style)
+            ax.plot(e.dem.time, e.dem.mass, color="black", lw=1.8, label="DEM (drained)")
         if e.hopper.bin is not None and e.fill_height > e.hopper.transition_height:
             ax.axhline(
                 float(silo.mass(e.hopper, e.material, e.hopper.transition_height)),
@@ -777,6 +783,7 @@ def _draw_stresses(ax, e: Emptying) -> None:
     ax.plot(j.wall_normal / 1e3, j.depth, color="black", ls="--", label=r"$K\sigma_v$ (wall)")
     ax.plot(e.material.bulk_density * e.hopper.g * j.depth / 1e3, j.depth, color="0.6",
             ls=":", label=r"$\rho_b g z$")  # fmt: skip
+    _draw_dem_wall(ax, e.dem_wall)
     if e.radial_stress is not None:
         depth, sigma = e.radial_stress
         ax.plot(sigma / 1e3, depth, color=THEORIES["nsd"].color,
@@ -786,6 +793,21 @@ def _draw_stresses(ax, e: Emptying) -> None:
            title=f"K = {j.K:.3g}, " + r"$\mu_w$" + f" = {j.wall_friction:g}")  # fmt: skip
     ax.invert_yaxis()
     ax.legend(fontsize="x-small")
+
+
+def _draw_dem_wall(ax, wall) -> None:
+    """The DEM's wall normal stress by depth: settled (open circles) and discharging."""
+    if not wall:
+        return
+    f = wall["filled"]
+    keep = [i for i, z in enumerate(f["depth"]) if z > 0]
+    ax.plot([f["sigma_w"][i] / 1e3 for i in keep], [f["depth"][i] for i in keep], "o",
+            mfc="none", color="black", ms=3, label=r"DEM $\sigma_w$, filled")  # fmt: skip
+    d = wall.get("discharge")
+    if d and d["depth"]:
+        ax.errorbar([v / 1e3 for v in d["sigma_w"]], d["depth"],
+                    xerr=[v / 1e3 for v in d["sigma_w_err"]], fmt=".", color="black", ms=3,
+                    lw=0.6, label=r"DEM $\sigma_w$, discharging")  # fmt: skip
 
 
 def claim_report(out):

@@ -259,8 +259,8 @@ def silo_of(result):
 def as_discharge(result):
     """A drain run's emptying as a :class:`hopperflow.empty.Discharge`: the mass left and
     the measured surface against time, the rate of its windows, the time to empty; the
-    initial rate is the run's steady-window ``W``. InputError for a run that clogged or
-    did not empty."""
+    initial rate is that of its second window (the first holds the outlet's opening).
+    InputError for a run that clogged or did not empty."""
     from ..empty import Discharge
     from ..errors import InputError
 
@@ -280,9 +280,11 @@ def as_discharge(result):
         fill_height=np.asarray(ts["surface_height"][:end], dtype=float),
         rate=rate,
         time_to_empty=tte,
-        initial_rate=float(result.W if result.W is not None else rows["W"][0]),
+        initial_rate=float(rows["W"][min(1, len(rows["W"]) - 1)]),
         mean_rate=d["fill_mass"] / tte,
-        notes=("measured (DEM drain); W0 its steady-window rate, the surface from the grains",),
+        notes=(
+            "measured (DEM drain); W0 over its second rate window; the surface from the grains",
+        ),
     )
 
 
