@@ -252,9 +252,38 @@ def with_dem(result, name: str = "", material=None, **options) -> Emptying:
     hopper, grains, mass = drain.silo_of(result)
     e = empty(hopper, grains.replace(**(material or {})), fill_mass=mass, **options)
     left = {k: v for k, v in e.left_out.items() if k != "dem"}  # it is the measured row
-    return dataclasses.replace(e, left_out=left, dem=drain.as_discharge(result),
+    return dataclasses.replace(e, left_out=left, dem=_dem_discharge(result),
                                dem_name=name or None,
                                dem_wall=result.drain.get("wall"))  # fmt: skip
+
+
+def _dem_discharge(result) -> Discharge:
+    """A drain run's emptying as a :class:`hopperflow.empty.Discharge`: the mass left and
+    the measured surface against time, the rate of its windows, the time to empty; the
+    initial rate is that of its second window (the first holds the outlet's opening).
+    InputError for a run that clogged or did not empty."""
+    d, ts = result.drain, result.timeseries
+    if not d.get("emptied"):
+        why = (f"clogged at t = {d['clogged_at']:.3g} s" if d.get("clogged_at") is not None
+               else "did not empty within its --time")  # fmt: skip
+        raise InputError(f"the DEM run {why}: it has no time to empty")
+    t, left = ts["t"], d["fill_mass"] - ts["discharged_mass"]
+    end = int(np.searchsorted(ts["discharged_mass"], ts["discharged_mass"][-1])) + 1
+    rows = d.get("rate") or {"t": [0.0], "W": [result.W or 0.0]}
+    rate = np.interp(t[:end], rows["t"], rows["W"])
+    tte = float(d["time_to_empty"])
+    return Discharge(
+        time=np.asarray(t[:end], dtype=float),
+        mass=np.maximum(np.asarray(left[:end], dtype=float), 0.0),
+        fill_height=np.asarray(ts["surface_height"][:end], dtype=float),
+        rate=rate,
+        time_to_empty=tte,
+        initial_rate=float(rows["W"][min(1, len(rows["W"]) - 1)]),
+        mean_rate=d["fill_mass"] / tte,
+        notes=(
+            "measured (DEM drain); W0 over its second rate window; the surface from the grains",
+        ),
+    )
 
 
 def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,

@@ -80,6 +80,17 @@ def add_parser(sub) -> None:
         default=None,
         help="also write the mass-time figure and the curves (empty.json)",
     )
+    _add_dem(p)
+    p.add_argument("--format", default=None, help="figure formats with --out (default png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(
+        run=run,
+        references=references,
+        spellings={"fill_mass": "--fill-mass", "janssen_K": "--janssen-k"},
+    )
+
+
+def _add_dem(p) -> None:
     p.add_argument(
         "--dem",
         metavar="RUN",
@@ -87,13 +98,6 @@ def add_parser(sub) -> None:
         help="a DEM drain of a silo run to the end (a run directory or reference:NAME): "
         "its silo, grains, fill and settled bulk density are the theories', and its "
         "mass against time is set beside theirs",
-    )
-    p.add_argument("--format", default=None, help="figure formats with --out (default png)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(
-        run=run,
-        references=references,
-        spellings={"fill_mass": "--fill-mass", "janssen_K": "--janssen-k"},
     )
 
 

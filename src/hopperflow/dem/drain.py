@@ -166,18 +166,28 @@ def analyse(raw, series) -> dict:
         },
     }
     if "surface_height" in series:
-        left = fill - mass
-        rows = rate_against_fill(t, mass, series["surface_height"], left)
-        out["rate"] = rows
-        top = p.transition_height
-        D = p.outlet
-        out["head"] = {
-            "bin": None if top is None else head_dependence(rows, top, math.inf),
-            "hopper": head_dependence(rows, D, top if top is not None else math.inf),
-        }
+        out.update(rates(p, series, fill))
     if p.bin is not None and raw.wall_filled is not None:
         out["wall"] = _wall_profiles(raw, p, series)
     return out
+
+
+def rates(p, series, fill: float) -> dict:
+    """``{"rate": ..., "head": ...}`` of a drain's time series: the rate against the fill
+    (:func:`rate_against_fill`) and its head dependence with the surface in the bin and in
+    the hopper (above the outlet's size; :func:`head_dependence`), the first window (the
+    outlet's opening) left out of both fits."""
+    t, mass = series["t"], series["discharged_mass"]
+    rows = rate_against_fill(t, mass, series["surface_height"], fill - mass)
+    later = {k: v[1:] for k, v in rows.items()}
+    top = p.transition_height
+    return {
+        "rate": rows,
+        "head": {
+            "bin": None if top is None else head_dependence(later, top, math.inf),
+            "hopper": head_dependence(later, p.outlet, top if top is not None else math.inf),
+        },
+    }
 
 
 def _wall_profiles(raw, p, series) -> dict:
@@ -256,46 +266,14 @@ def silo_of(result):
     return hopper, material, d["fill_mass"]
 
 
-def as_discharge(result):
-    """A drain run's emptying as a :class:`hopperflow.empty.Discharge`: the mass left and
-    the measured surface against time, the rate of its windows, the time to empty; the
-    initial rate is that of its second window (the first holds the outlet's opening).
-    InputError for a run that clogged or did not empty."""
-    from ..empty import Discharge
-    from ..errors import InputError
-
-    d, ts = result.drain, result.timeseries
-    if not d.get("emptied"):
-        why = (f"clogged at t = {d['clogged_at']:.3g} s" if d.get("clogged_at") is not None
-               else "did not empty within its --time")  # fmt: skip
-        raise InputError(f"the DEM run {why}: it has no time to empty")
-    t, left = ts["t"], d["fill_mass"] - ts["discharged_mass"]
-    end = int(np.searchsorted(ts["discharged_mass"], ts["discharged_mass"][-1])) + 1
-    rows = d.get("rate") or {"t": [0.0], "W": [result.W or 0.0]}
-    rate = np.interp(t[:end], rows["t"], rows["W"])
-    tte = float(d["time_to_empty"])
-    return Discharge(
-        time=np.asarray(t[:end], dtype=float),
-        mass=np.maximum(np.asarray(left[:end], dtype=float), 0.0),
-        fill_height=np.asarray(ts["surface_height"][:end], dtype=float),
-        rate=rate,
-        time_to_empty=tte,
-        initial_rate=float(rows["W"][min(1, len(rows["W"]) - 1)]),
-        mean_rate=d["fill_mass"] / tte,
-        notes=(
-            "measured (DEM drain); W0 over its second rate window; the surface from the grains",
-        ),
-    )
-
-
 __all__ = [
     "RATE_WINDOW",
     "SURFACE_CELL",
     "WALL_BAND",
     "analyse",
-    "as_discharge",
     "head_dependence",
     "rate_against_fill",
+    "rates",
     "silo_of",
     "surface_height",
     "wall_area",

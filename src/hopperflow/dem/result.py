@@ -127,15 +127,7 @@ def analyse(raw, versions: dict) -> DEMResult:
     """Turn a :class:`~hopperflow.dem.simulation.RawRun` into a :class:`DEMResult`."""
     p: DEMInputs = raw.inputs
     series = _series(raw, p)
-    empty = DEMResult(
-        p, None, None, None, None, None, None, None, None, None, None, None,
-        {}, series, raw.timings, versions, raw.complete, raw.status,
-    )  # fmt: skip
-    empty.history = list(getattr(raw, "history", []))
-    if p.protocol == "drain" and len(raw.t):
-        from . import drain
-
-        empty.drain = drain.analyse(raw, series)
+    empty = _unmeasured(raw, series, versions)
     if len(raw.t) < 4 or series["discharged"][-1] == 0:
         empty.notes.append("too short a record for a rate: nothing was analysed")
         if raw.complete:
@@ -190,6 +182,21 @@ def analyse(raw, versions: dict) -> DEMResult:
         drain=empty.drain,
     )
     return _with_fields(out, raw, pick)
+
+
+def _unmeasured(raw, series, versions) -> DEMResult:
+    """The result with no rate yet: the record, its history and a drain run's emptying."""
+    p = raw.inputs
+    out = DEMResult(
+        p, None, None, None, None, None, None, None, None, None, None, None,
+        {}, series, raw.timings, versions, raw.complete, raw.status,
+    )  # fmt: skip
+    out.history = list(getattr(raw, "history", []))
+    if p.protocol == "drain" and len(raw.t):
+        from . import drain
+
+        out.drain = drain.analyse(raw, series)
+    return out
 
 
 def _series(raw, p: DEMInputs) -> dict:
