@@ -335,3 +335,20 @@ def test_empty_dem_refuses_a_run_that_is_not_a_silo_drain(capsys):
     assert main(["empty", "--dem", f"reference:{hopper_run}"]) == 2
     err = capsys.readouterr().err
     assert "not a silo drained to the end" in err and err.count("\n") == 1
+
+
+@needs_dem
+def test_a_periodic_slot_under_its_bin_drains_and_both_bin_walls_carry_the_fill(tmp_path):
+    out = tmp_path / "slot"
+    argv = [*RUN[:9], "--outlet-width", "0.032", "--geometry", "wedge", "--particle-diameter",
+            "0.004", "--bin-width", "0.06", "--bin-height", "0.04", "--particles", "1000",
+            "--protocol", "drain", "--time", "2", "--out", str(out)]  # fmt: skip
+    done = subprocess.run(argv, env=_env(), timeout=600, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    res = dem.load(out)
+    d, ts = res.drain, res.timeseries
+    assert d["emptied"] and res.inputs.geometry == "wedge"
+    assert np.allclose(ts["discharged_mass"] + ts["total_mass"], d["fill_mass"], rtol=1e-9)
+    wall = d["wall"]["filled"]
+    inside = np.asarray(wall["depth"]) > 2 * res.inputs.particle_diameter
+    assert np.all(np.asarray(wall["sigma_w"])[inside] > 0)
