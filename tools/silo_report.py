@@ -69,7 +69,9 @@ def main() -> None:
         scale = 100 * p.bin / fit["W_mean"]
         theirs = [f"{per_bin_width(e.theories[n], lo, hi, p.bin):+.1f}" for n in HEAD]
         mine = f"{fit['slope'] * scale:+.1f} ± {fit['slope_err'] * scale:.1f}"
-        heads.append([f"`{name}`", f"{fit['W_mean']:.3f}", mine, *theirs])
+        low = d["head"]["hopper"]
+        last = f"{low['W_mean']:.3f} ({low['W_mean'] / fit['W_mean']:.0%})" if low else "–"
+        heads.append([f"`{name}`", f"{fit['W_mean']:.3f}", mine, last, *theirs])
         vs = e.versus_dem()
         times.append([f"`{name}`", f"{delta:.1f}", f"{e.dem.time_to_empty:.2f}"]
                      + [f"{vs[n]:+.0f} %" if n in vs else "–" for n in THEORIES])  # fmt: skip
@@ -93,7 +95,8 @@ def main() -> None:
     print(table(["run", "μ", "μw", "surface [m]", "ρb [kg/m³]", "t_empty [s]",
                  "t50 / t90 [s]", "W0 [kg/s]", "wall time [s]"], runs))  # fmt: skip
     print()
-    print(table(["run", "DEM W in the bin [kg/s]", "DEM [% per D_b]", *HEAD], heads))
+    print(table(["run", "DEM W in the bin [kg/s]", "DEM [% per D_b]",
+                 "DEM W in the hopper [kg/s]", *HEAD], heads))  # fmt: skip
     print()
     print(table(["run", "δ [deg]", "DEM t_empty [s]", *THEORIES], times))
     print()

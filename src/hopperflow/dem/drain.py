@@ -175,8 +175,8 @@ def analyse(raw, series) -> dict:
 def rates(p, series, fill: float) -> dict:
     """``{"rate": ..., "head": ...}`` of a drain's time series: the rate against the fill
     (:func:`rate_against_fill`) and its head dependence with the surface in the bin and in
-    the hopper (above the outlet's size; :func:`head_dependence`), the first window (the
-    outlet's opening) left out of both fits."""
+    the hopper section (:func:`head_dependence`; the hopper's down to the last window, the
+    emptying's end), the first window (the outlet's opening) left out of both fits."""
     t, mass = series["t"], series["discharged_mass"]
     rows = rate_against_fill(t, mass, series["surface_height"], fill - mass)
     later = {k: v[1:] for k, v in rows.items()}
@@ -185,7 +185,7 @@ def rates(p, series, fill: float) -> dict:
         "rate": rows,
         "head": {
             "bin": None if top is None else head_dependence(later, top, math.inf),
-            "hopper": head_dependence(later, p.outlet, top if top is not None else math.inf),
+            "hopper": head_dependence(later, 0.0, top if top is not None else math.inf),
         },
     }
 
