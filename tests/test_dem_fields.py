@@ -160,3 +160,28 @@ def test_columns_round_trip_to_the_grid():
     np.testing.assert_allclose(r_e, grid.r_edges[:-1] / p.r0, rtol=1e-9)
     np.testing.assert_allclose(t_e, np.degrees(grid.theta_edges), rtol=1e-9)
     np.testing.assert_array_equal(vals, maps["K"][:-1])
+
+
+def test_cells_smaller_than_a_few_particles_are_left_out_of_the_maps():
+    # by the outlet of a narrow cone a cell holds one or two particles, binned whole by
+    # their centres: their "solids fraction" can exceed 1 and would make the run directory
+    # unreadable; such cells are not written
+    import warnings
+
+    import numpy as np
+
+    from hopperflow.dem import DEMInputs, fields
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the narrow outlet's jam warning
+        p = DEMInputs(mu=0.3, alpha_deg=30, outlet=0.014, particle_diameter=0.004)
+    grid = fields.grid_for(p, 4 * p.r0)
+    small = grid.volumes < fields.MIN_CELL_PARTICLES * p.mean_particle_volume()
+    assert small.any() and not small.all()
+    maps = {}
+    for q in fields.QUANTITIES:
+        maps[q] = np.full(grid.shape, 0.5)
+        maps[q + "_err"] = np.full(grid.shape, 0.01)
+    maps["phi"][small] = 1.05
+    cols = fields.columns(grid, maps, p)
+    assert len(cols["phi"]) == int((~small).sum()) and np.all(cols["phi"] < 1)

@@ -48,6 +48,10 @@ def _raise_on_nan():
         (dict(fill="random"), "filled packed"),
         (dict(height=0.3), "give the bin height"),
         (dict(clog_time=0.0), "clog time"),
+        (dict(clog_time=0.02), "shorter than a grain takes to fall clear"),
+        (dict(clog_time=True), "clog time must be a number"),
+        (dict(bin=True), "must be a length"),
+        (dict(bin_height=0.01, particles=2500), "stand above the silo's top"),
     ],
 )
 def test_a_silo_that_makes_no_sense_is_refused_in_one_line(kw, words):
@@ -72,7 +76,7 @@ def test_the_silo_volume_is_the_hopper_sections_then_the_bins():
 
 @pytest.mark.parametrize("geometry", ["cone", "wedge"])
 def test_the_packed_fill_stands_inside_the_hopper_and_the_bin(geometry):
-    p = silo_inputs(geometry=geometry, particles=3000)
+    p = silo_inputs(geometry=geometry, particles=3000, bin_height=0.08)
     x = random_packing(p, np.random.default_rng(3))
     assert len(x) == 3000
     z = x[:, 2]
@@ -166,9 +170,12 @@ def test_a_run_directory_with_a_non_finite_drain_number_is_refused(tmp_path):
     path = tmp_path / "result.json"
     good = {"inputs": silo_inputs().to_dict(), "complete": False, "status": "running",
             "timings": {}, "versions": {}}  # fmt: skip
+    ok = {"fill_mass": 1.0, "mass_left": 0}
     for bad, words in (({"fill_mass": 1.0, "mass_left": -1}, "mass_left"),
                        ({"fill_mass": 1.0, "mass_left": 0, "rate": {"W": ["x"]}}, "not a number"),
-                       ("drained", "not an object")):  # fmt: skip
+                       ("drained", "not an object"),
+                       ({**ok, "time_to_empty": -0.4}, "negative"),
+                       ({**ok, "emptied": True}, "no time_to_empty")):  # fmt: skip
         path.write_text(json.dumps({**good, "drain": bad}))
         with pytest.raises(InputError, match=words):
             validate.check_result_json(path)
@@ -352,3 +359,31 @@ def test_a_periodic_slot_under_its_bin_drains_and_both_bin_walls_carry_the_fill(
     wall = d["wall"]["filled"]
     inside = np.asarray(wall["depth"]) > 2 * res.inputs.particle_diameter
     assert np.all(np.asarray(wall["sigma_w"])[inside] > 0)
+
+
+def test_a_clog_time_is_a_drain_runs_only():
+    with pytest.raises(InputError, match="the clog time is a drain run's"):
+        dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 0.3})
+    p = silo_inputs()
+    assert p.clog_after == 1.0 and p.to_dict()["clog_time"] == 1.0
+    rain = dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500})
+    assert rain.to_dict()["clog_time"] is None and rain.clog_after == 1.0
+
+
+def test_with_dem_refuses_a_fill_or_silo_of_its_own():
+    from hopperflow.empty import with_dem
+
+    run = dem.load("reference:silo-cone-n12000-mu0.3-w0")
+    with pytest.raises(InputError, match="fill_mass: with a DEM drain"):
+        with_dem(run, fill_mass=3.0)
+
+
+def test_empty_dem_says_an_unfinished_run_is_to_be_continued():
+    import dataclasses
+
+    from hopperflow.empty import with_dem
+
+    run = dem.load("reference:silo-cone-n12000-mu0.3-w0")
+    cut = dataclasses.replace(run, complete=False, status="interrupted (SIGINT)")
+    with pytest.raises(InputError, match=r"not finished .* continues it"):
+        with_dem(cut)

@@ -111,6 +111,12 @@ DEM_KEYS = (
     Key("timestep_s", "timestep", "s", help="(default: Hertz contact time / 15)"),
     Key("wall_height_m", "height", "m", help="walls above the outlet (from the count)"),
     Key("periodic_depth_m", "periodic_depth", "m", help="a wedge's periodic depth (8 d)"),
+    Key(
+        "clog_time_s",
+        "clog_time",
+        "s",
+        help="a drain run discharging nothing this long ends as clogged (1)",
+    ),
 )
 CONTINUUM_KEYS = (
     Key("wall", "wall", "", TEXT, '"no-slip" or "coulomb" (default: from the wall friction)'),

@@ -249,6 +249,11 @@ def with_dem(result, name: str = "", material=None, **options) -> Emptying:
 
     from .dem import drain
 
+    fixed = sorted(set(options) & {"hopper", "fill_mass", "fill_height"})
+    if fixed:
+        raise InputError(
+            f"{fixed[0]}: with a DEM drain the silo and the fill are the run's; leave it out"
+        )
     hopper, grains, mass = drain.silo_of(result)
     e = empty(hopper, grains.replace(**(material or {})), fill_mass=mass, **options)
     left = {k: v for k, v in e.left_out.items() if k != "dem"}  # it is the measured row
@@ -757,10 +762,9 @@ def format_text(e: Emptying, at=None) -> str:
             f"{n:<16}{d.time_to_empty:>12.5g}{d.initial_rate:>12.5g}"
             f"{d.mean_rate:>12.5g}{left}  " + "; ".join(d.notes)
         )
+    dashes = "".join(f"{'-':>16}" for _ in at)
     for n, why in e.left_out.items():
-        lines.append(
-            f"{n:<16}{'-':>12}{'-':>12}{'-':>12}{'-' * bool(at):>{16 * len(at)}}  left out: {why}"
-        )
+        lines.append(f"{n:<16}{'-':>12}{'-':>12}{'-':>12}{dashes}  left out: {why}")
     if e.dem is not None:
         d = e.dem
         left = "".join(f"{float(d.mass_at(t)):>16.5g}" for t in at)

@@ -354,7 +354,9 @@ def _print(res, hopper_rate=None) -> None:
     if res.drain:
         _print_drain(res)
     bins = len(res.profiles.get("r_over_r0", ()))
-    if res.r1_hat is None:
+    if p.bin is not None:
+        print(f"profiles in {bins} bins of the hopper section")
+    elif res.r1_hat is None:
         print(f"free surface: not measured (see the note); profiles in {bins} bins")
     else:
         print(f"free surface r1/r0 = {res.r1_hat:.3f}; profiles in {bins} bins")
@@ -377,6 +379,9 @@ def _print_drain(res) -> None:
     fill = f"drain: {d['fill_mass']:.4g} kg"
     if d.get("filled_surface") is not None:
         fill += f" filled to {d['filled_surface']:.4g} m"
+        if p.bin is not None:  # the bulk density the theories get (empty --dem)
+            rho = d["fill_mass"] / p.volume_below(d["filled_surface"])
+            fill += f" (settled bulk density {rho:.0f} kg/m^3)"
     times = d["time_to_fraction"]
     parts = [f"{float(q):.0%} in {v:.3g} s" for q, v in times.items() if v is not None]
     if d["emptied"]:
@@ -388,6 +393,8 @@ def _print_drain(res) -> None:
     print(f"{fill}; {end}" + (f" ({', '.join(parts)})" if parts else ""))
     for where, fit in (d.get("head") or {}).items():
         if fit is None:
+            if where == "bin" and p.bin is not None:
+                print("  surface in the bin: too few 0.1 s windows there for a rate line")
             continue
         per = fit["slope"] * (p.bin if p.bin is not None else p.outlet) / fit["W_mean"]
         size = "bin" if p.bin is not None else "outlet"
@@ -397,9 +404,13 @@ def _print_drain(res) -> None:
             f"{size} width of head; {fit['windows']} windows)"
         )
     wall = d.get("wall")
-    if wall:
-        f = wall["filled"]
-        k = max(range(len(f["sigma_w"])), key=f["sigma_w"].__getitem__)
+    f = (wall or {}).get("filled", {})
+    inside = [i for i, z in enumerate(f.get("depth", [])) if z > 0 and f["sigma_w"][i] > 0]
+    if not inside:
+        if p.bin is not None:
+            print("  bin wall: the settled fill does not reach the bin")
+    else:
+        k = max(inside, key=f["sigma_w"].__getitem__)
         line = (
             f"  bin wall: settled sigma_w up to {f['sigma_w'][k]:.4g} Pa at "
             f"{f['depth'][k]:.3g} m below the surface"

@@ -340,15 +340,32 @@ def save_figure_to(fig, target) -> None:
     save_figure_file(fig, target)
 
 
+def _drain_summary(name: str) -> dict:
+    """One silo drain of the stored set: its inputs and how it emptied."""
+    from ..dem import load
+    from ..dem import reference as R
+
+    res = load(R.PREFIX + name)
+    p, d = res.inputs, res.drain
+    return {
+        "name": name, "geometry": p.geometry, "particles": p.particles, "mu": p.mu,
+        "wall_friction": p.mu_wall, "bin": p.bin, "bin_height": p.bin_height,
+        "fill_mass": d["fill_mass"], "time_to_empty": d["time_to_empty"],
+        "command": R.silo_index()["runs"].get(name, {}).get("command"),
+    }  # fmt: skip
+
+
 def reference(args) -> int:
     from ..dem import reference as R
     from ..dem.result import reference_summary
 
     rows = [reference_summary(n) for n in R.names()]
+    drains = [_drain_summary(n) for n in R.silo_names()]
     if args.json:
-        print_json({"runs": rows, "campaigns": R.index().get("campaigns", [])})
+        print_json({"runs": rows, "campaigns": R.index().get("campaigns", []),
+                    "silo_drains": drains})  # fmt: skip
         return 0
-    if not rows:
+    if not rows and not drains:
         print("no reference runs are installed")
         return 0
     for r in rows:
@@ -361,5 +378,11 @@ def reference(args) -> int:
             f"wall {r['wall_friction']:g}, seed {r['seed']}: W = {r['W']:.4g} +- "
             f"{r['W_err']:.2g} {unit}, C = {r['C']:.4f} (k = 1.5), {r['C_no_annulus']:.4f} "
             f"(k = 0), r1/r0 = {r1}, phi = {r['phi_bulk']:.3f}{kz}"
+        )
+    for r in drains:
+        print(
+            f"reference:{r['name']}: silo drain, {r['geometry']} N = {r['particles']}, "
+            f"mu = {r['mu']:g}, wall {r['wall_friction']:g}: {r['fill_mass']:.4g} kg "
+            f"emptied in {r['time_to_empty']:.3g} s"
         )
     return 0

@@ -134,7 +134,7 @@ def _with_dem(args, options):
     given += ["--case"] * (getattr(args, "case", None) is not None)
     given += ["--fill-mass"] * (args.fill_mass is not None)
     if given:
-        allowed = ", ".join([*MODEL_CONSTANTS, "--material"])
+        allowed = ", ".join([*MODEL_CONSTANTS, "--material", "--janssen-k", "--last-phase"])
         raise InputError(
             f"{given[0]}: with --dem the silo, the grains and the fill are the DEM run's; "
             f"leave it out (allowed beside it: {allowed})"

@@ -253,6 +253,11 @@ def silo_of(result):
     from ..errors import InputError
 
     d, p = result.drain, result.inputs
+    if not result.complete:
+        raise InputError(
+            f"the DEM run is not finished ({result.status}); the same hopperflow dem run "
+            "command continues it"
+        )
     if not d or p.bin is None or d.get("filled_surface") is None:
         raise InputError(
             "the DEM run is not a silo drained to the end (a run of dem run --protocol "

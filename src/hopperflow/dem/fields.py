@@ -238,13 +238,21 @@ CELL_COLUMNS = ("r_over_r0", "theta_deg", "r_lo_over_r0", "r_hi_over_r0", "theta
                 "theta_hi_deg")  # fmt: skip
 
 
+#: Cells smaller than this many (mean) particle volumes are left out of the maps: a
+#: particle is binned whole by its centre, so the solids fraction of a cell that holds
+#: one or two of them is not one (it can exceed 1 by the outlet of a narrow cone).
+MIN_CELL_PARTICLES = 4.0
+
+
 def columns(grid: Grid, maps: dict, p) -> dict:
     """The maps as the columns of ``fields.csv``: one row per cell that held particles
-    (``r`` over ``r0``, ``theta`` in degrees), each quantity with ``_err``."""
+    and holds at least :data:`MIN_CELL_PARTICLES` particle volumes (``r`` over ``r0``,
+    ``theta`` in degrees), each quantity with ``_err``."""
     nr, nt = grid.shape
     r, th = np.asarray(grid.r_edges) / p.r0, np.degrees(grid.theta_edges)
     i, j = np.meshgrid(np.arange(nr), np.arange(nt), indexing="ij")
-    keep = np.isfinite(maps["phi"]) & (maps["phi"] > 0)
+    big = grid.volumes >= MIN_CELL_PARTICLES * p.mean_particle_volume()
+    keep = np.isfinite(maps["phi"]) & (maps["phi"] > 0) & big
     out = {
         "r_over_r0": (0.5 * (r[:-1] + r[1:]))[i][keep],
         "theta_deg": (0.5 * (th[:-1] + th[1:]))[j][keep],

@@ -162,9 +162,9 @@ class DEMInputs(HopperShape):
     bin_height : float or None
         The bin's height above the hopper section [m]. The simulated bin wall reaches
         higher where the loose packed fill needs it (the settled fill is reported).
-    clog_time : float
+    clog_time : float or None
         A drain run that has discharged nothing for this long while particles remain
-        above the outlet ends as clogged [s].
+        above the outlet ends as clogged [s] (None: 1 s; a drain's only).
     """
 
     mu: float
@@ -195,7 +195,7 @@ class DEMInputs(HopperShape):
     checkpoint_interval: float | None = None
     bin: float | None = None
     bin_height: float | None = None
-    clog_time: float = 1.0
+    clog_time: float | None = None
     _checked: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -318,14 +318,16 @@ class DEMInputs(HopperShape):
     def _check_bin(self) -> None:
         """A silo's bin: both its size and height, wider than the outlet, drained, packed."""
         what = "bin diameter" if self.geometry == "cone" else "bin width"
-        _Checks.positive("clog time", self.clog_time, " s")
+        self._check_clog_time()
         if self.bin is None and self.bin_height is None:
             return
         if self.bin is None or self.bin_height is None:
             given, missing = (what, "bin height") if self.bin is not None else ("bin height", what)
             raise InputError(f"a silo's {given} needs its {missing} too")
-        _Checks.positive(what, self.bin, " m")
-        _Checks.positive("bin height", self.bin_height, " m")
+        for label, v in ((what, self.bin), ("bin height", self.bin_height)):
+            if isinstance(v, bool):
+                raise InputError(f"{label} must be a length in m; got {v!r}")
+            _Checks.positive(label, v, " m")
         if self.bin <= self.outlet + 2 * self.d_max:
             raise InputError(
                 f"the {what} ({self.bin:g} m) must exceed the outlet ({self.outlet:g} m) by "
@@ -342,6 +344,45 @@ class DEMInputs(HopperShape):
                 "a silo's walls are its hopper section and bin: give the bin height, not the "
                 "wall height"
             )
+        top = self.transition_height + self.bin_height
+        holds = math.floor(self.volume_below(top) * MIN_BED_FRACTION / self.mean_particle_volume())
+        if self.particles > holds:
+            raise InputError(
+                f"{self.particles} particles settled at a solids fraction of "
+                f"{MIN_BED_FRACTION:g} stand above the silo's top ({top:.4g} m above the "
+                f"outlet); allowed: at most {holds} particles, or a taller bin"
+            )
+
+    def _check_clog_time(self) -> None:
+        """A drain's only, and long enough for a grain to fall clear of the outlet."""
+        if self.clog_time is None:
+            return
+        if isinstance(self.clog_time, bool):
+            raise InputError(f"clog time must be a number of seconds; got {self.clog_time!r}")
+        if self.protocol != "drain":
+            raise InputError(
+                f"the clog time is a drain run's; protocol {self.protocol!r} recycles every "
+                "particle (allowed: leave it out, or --protocol drain)"
+            )
+        c = _Checks.positive("clog time", self.clog_time, " s")
+        low = self.min_clog_time
+        if c < low:
+            raise InputError(
+                f"clog time {c:g} s is shorter than a grain takes to fall clear of the outlet "
+                f"and be counted; allowed: at least {low:.3g} s"
+            )
+
+    @property
+    def min_clog_time(self) -> float:
+        """The shortest clog time [s]: five recycle intervals, and four times the fall
+        from the outlet to where a grain is counted as gone (3 diameters below it)."""
+        fall = math.sqrt(2 * 3.0 * self.d_max / self.g)
+        return max(5 * self.recycle_interval, 4 * fall)
+
+    @property
+    def clog_after(self) -> float:
+        """The clog time used [s]: ``clog_time``, else 1 s."""
+        return 1.0 if self.clog_time is None else float(self.clog_time)
 
     @property
     def transition_height(self) -> float | None:
@@ -515,6 +556,7 @@ class DEMInputs(HopperShape):
             wall_friction=self.mu_wall,
             timestep=self.dt,
             height=self.wall_height if self.bin is None else None,
+            clog_time=self.clog_after if self.protocol == "drain" else None,
             periodic_depth=self.slot if self.geometry == "wedge" else None,
             fill=self.fill_method,
         )

@@ -137,11 +137,11 @@ def analyse(raw, versions: dict) -> DEMResult:
             )
         return empty
     t, mass = series["t"], series["discharged_mass"]
-    win = measure.window(t, mass)
+    win = measure.window(*_drain_cut(p, series, raw.opening_mass))
     t0, t1, steady = win.t0, win.t1, win.steady
     rate = measure.discharge_rate(t, mass, (t0, t1))
     st = np.asarray(raw.sample_t)
-    pick = st >= t0 - 1e-12
+    pick = (st >= t0 - 1e-12) & (st <= t1 + 1e-12)
     samples = np.asarray(raw.samples)[pick] if len(raw.samples) else np.empty((0,))
     if len(samples) < 2:
         if raw.complete:
@@ -182,6 +182,27 @@ def analyse(raw, versions: dict) -> DEMResult:
         drain=empty.drain,
     )
     return _with_fields(out, raw, pick)
+
+
+#: A drain's steady window is sought in the record before this fraction of its fill left.
+DRAIN_WINDOW_FRACTION = 0.8
+
+
+def _drain_cut(p: DEMInputs, series, fill: float):
+    """``(t, mass)`` in which a steady window is sought: the whole record, but a drain's
+    only before :data:`DRAIN_WINDOW_FRACTION` of its fill left, and a silo's only while
+    its surface is in the bin (the end of a drain, or the time after a clog, is not
+    steady)."""
+    t, mass = series["t"], series["discharged_mass"]
+    if p.protocol != "drain":
+        return t, mass
+    end = int(np.searchsorted(mass, DRAIN_WINDOW_FRACTION * fill))
+    end = min(end, int(np.searchsorted(mass, mass[-1])))  # a clog: the last exit
+    if p.bin is not None and "surface_height" in series:
+        below = np.nonzero(series["surface_height"] < p.transition_height)[0]
+        end = min(end, int(below[0]) if len(below) else end)
+    end = max(end, 2)
+    return t[: end + 1], mass[: end + 1]
 
 
 def _unmeasured(raw, series, versions) -> DEMResult:
@@ -307,7 +328,7 @@ def reanalyse_bulk(result: DEMResult) -> DEMResult | None:
 
 def _notes(raw, stop: int, win) -> list:
     notes = []
-    if stop < MIN_PROFILE_BINS:
+    if stop < MIN_PROFILE_BINS and raw.inputs.bin is None:  # a silo's surface is its bin's
         notes.append(
             f"no measured free surface: only {stop} radial bins below it carry stress "
             f"(at least {MIN_PROFILE_BINS} needed); r1/r0 is not reported"

@@ -646,7 +646,7 @@ class HopperSimulation:
     def _clogged(self) -> bool:
         """Nothing has left for ``clog_time`` while particles remain above the outlet."""
         p, d = self.p, self.raw.discharged
-        n = max(1, round(p.clog_time / p.recycle_interval))
+        n = max(1, round(p.clog_after / p.recycle_interval))
         if len(d) <= n or d[-1] != d[-1 - n]:
             return False
         i = len(d) - 1

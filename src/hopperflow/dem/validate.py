@@ -142,6 +142,11 @@ def _check_drain(path: Path, block) -> None:
     for key in ("fill_mass", "mass_left"):
         if not isinstance(block.get(key), _NUMBER) or block[key] < 0:
             raise _bad(path, f"drain.{key} is missing or negative")
+    for key in ("time_to_empty", "clogged_at", "filled_surface"):
+        if block.get(key) is not None and block[key] < 0:
+            raise _bad(path, f"drain.{key} = {block[key]!r} is negative")
+    if block.get("emptied") and block.get("time_to_empty") is None:
+        raise _bad(path, "drain: emptied, but no time_to_empty")
 
 
 def _table(path: Path, required) -> dict:
