@@ -59,11 +59,15 @@ NOT_INTEGRATED = {
     "jenike": "gives no rate (Jenike's mass-flow check)",
     "rough-nsd": "a rough-wall rate over the fill is not integrated in this version",
     "rough-no-nsd": "a rough-wall rate over the fill is not integrated in this version",
-    "continuum": "the continuum's quasi-steady sequence is not implemented in this version",
-    "continuum-nsd": "the continuum's quasi-steady sequence is not implemented in this version",
-    "continuum-no-nsd": "the continuum's quasi-steady sequence is not implemented in this version",
     "dem": "a DEM drain run is not compared in this version",
 }
+#: The continuum's rows, by the model each solves, and its sequence's most solves.
+CONTINUUM = {"continuum": "mu-i", "continuum-nsd": "nsd", "continuum-no-nsd": "no-nsd"}
+MAX_CONTINUUM_SOLVES = 8
+#: What ``continuum_options`` may hold besides ``solves`` and ``warm``: the solver's
+#: numerics (:class:`~hopperflow.continuum.ContinuumInputs`).
+CONTINUUM_NUMERICS = ("mesh_size", "mesh_growth", "eps", "rtol", "eta_min", "eta_min_start",
+                      "params", "mu")  # fmt: skip
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
 _MU_I_NODES = (0.02, 0.25, 1.0)  # of r1 - 1, relative to the top's
 
@@ -88,6 +92,10 @@ class Discharge:
         ``W`` at the initial fill, and the fill mass over the time to empty [kg/s].
     notes : tuple of str
         How the rate was taken over the fill.
+    solves : tuple of dict
+        The continuum's steady solves (fill height, domain height, surcharge, W,
+        converged, warm start, stages, Newton iterations, seconds, reason); empty for
+        the other theories.
     """
 
     time: np.ndarray
@@ -98,6 +106,7 @@ class Discharge:
     initial_rate: float
     mean_rate: float
     notes: tuple[str, ...] = ()
+    solves: tuple = ()
 
     def __repr__(self) -> str:  # the curves' hundreds of points left to the attributes
         return (
@@ -113,6 +122,8 @@ class Discharge:
             "mean_rate_kg_s": self.mean_rate,
             "notes": list(self.notes),
         }
+        if self.solves:
+            out["solves"] = [dict(s) for s in self.solves]
         if curves:
             out.update(
                 time_s=self.time.tolist(),
@@ -213,7 +224,8 @@ class Emptying:
 
 
 def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
-          last_phase="constant", janssen_K=None, rtol=1e-6) -> Emptying:  # fmt: skip
+          last_phase="constant", janssen_K=None, rtol=1e-6, continuum=False,
+          continuum_options=None) -> Emptying:  # fmt: skip
     """Mass against time and the time to empty, for every theory that gives a rate.
 
     Parameters
@@ -236,6 +248,13 @@ def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
         Janssen's stress ratio (default Jaky's ``1 - sin(delta)``).
     rtol : float
         Relative tolerance of the time to empty, in [1e-10, 1e-2].
+    continuum : bool
+        Add the 2-D continuum's rows (the continuum extra on Python >= 3.12; slow: a
+        sequence of steady finite-element solves per row, see :func:`continuum_fills`).
+    continuum_options : dict, optional
+        ``solves`` (at most :data:`MAX_CONTINUUM_SOLVES`, the default), ``warm`` (start
+        each solve from the previous one's field; default True) and the solver's
+        numerics (:data:`CONTINUUM_NUMERICS`, e.g. ``mesh_size``).
 
     Returns
     -------
@@ -254,6 +273,7 @@ def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
         hopper, material, fill_mass, fill_height, theories, last_phase, rtol, janssen_K
     )
     ctx = _Context.of(hopper, material, h0, janssen_K)
+    ctx.continuum = _continuum_options(continuum, continuum_options)
     found, left_out = {}, {}
     for n in names:
         why = _reason(n, ctx)
@@ -369,6 +389,7 @@ class _Context:
     K: float | None
     notes: tuple = ()
     _funnel: bool | None = None
+    continuum: dict | None = None  # the continuum's options, where its rows are asked for
 
     @classmethod
     def of(cls, hopper, material, h0, janssen_K):
@@ -486,6 +507,8 @@ def _janssen_K(hopper, material, given):
 def _reason(n, ctx) -> str | None:
     if n in NOT_INTEGRATED:
         return NOT_INTEGRATED[n]
+    if n in CONTINUUM and ctx.continuum is None:
+        return f"not asked for ({source('continuum')}: a sequence of 2-D finite-element solves)"
     why = THEORIES[n].reason(ctx.basis.hopper, ctx.basis.material)
     if why is None and n in (*RADIAL, "mu-i") and ctx.funnel():
         return "funnel flow by Jenike's check: the radial flow it assumes may not form"
@@ -498,6 +521,8 @@ def _rate_of_fill(n, ctx, last_phase):
         return _correlation_rate(n, ctx, last_phase)
     if n == "mu-i":
         return _mu_i_rate(ctx)
+    if n in CONTINUUM:
+        return _continuum_rate(n, ctx)
     return _radial_rate(n, ctx)
 
 
@@ -616,6 +641,120 @@ def _mu_i_rate(ctx):
     return W, (*notes, mat.mu_i.describe(), *([f"phi = {b.phi:g}, {phi}"] if phi else []))
 
 
+def _continuum_options(asked, options) -> dict | None:
+    """The continuum's options, checked (None: its rows not asked for)."""
+    if not asked:
+        if options:
+            raise InputError("continuum_options apply with continuum=True (--continuum)")
+        return None
+    opts = dict(options or {})
+    unknown = set(opts) - {"solves", "warm", *CONTINUUM_NUMERICS}
+    if unknown:
+        raise InputError(
+            f"unknown continuum option {sorted(unknown)[0]!r}; allowed: solves, warm, "
+            + ", ".join(CONTINUUM_NUMERICS)
+        )
+    n = opts.setdefault("solves", MAX_CONTINUUM_SOLVES)
+    if not (isinstance(n, int) and 2 <= n <= MAX_CONTINUUM_SOLVES):
+        raise InputError(
+            f"the continuum's solves must be a whole number in [2, {MAX_CONTINUUM_SOLVES}]; "
+            f"got {n!r}"
+        )
+    opts["warm"] = bool(opts.get("warm", True))
+    return opts
+
+
+def continuum_fills(ctx, solves=MAX_CONTINUUM_SOLVES) -> list[tuple[float, float, float]]:
+    """The continuum's quasi-steady sequence: ``(fill height, domain height, surcharge
+    [Pa])`` per solve, highest fill first, at most ``solves``.
+
+    With the surface in the bin and its stress known: the initial fill and the bin's
+    half-way fill (one solve with ``solves`` = 3), each solved on the hopper section with
+    Janssen's vertical stress at the transition (:meth:`_Context.top_stress`, as the
+    radial rows) as its top's normal stress. Then the hopper section, from its top (or the
+    initial fill) down to one outlet size above the outlet, spaced geometrically in the
+    height (denser near the end, where W changes with the fill), each the domain up to the
+    surface with a stress-free top. Without the bin's stress the bin is not solved: the
+    rate there is the transition's (as the radial rows take it).
+    """
+    hp, top = ctx.hopper, ctx.top
+    lo = max(hp.outlet / 2, min(hp.outlet, top / 2))
+    s = ctx.top_stress(ctx.h0) if ctx.in_bin else None
+    n_bin = min(2, solves - 2) if s is not None else 0
+    bin_fills = [ctx.h0, (ctx.h0 + top) / 2][:n_bin]
+    scale = ctx.basis.rho_b * hp.g * ctx.basis.r0  # top_stress's unit
+    out = [(h, top, float(ctx.top_stress(h)) * scale) for h in bin_fills]
+    out += [(float(h), float(h), 0.0) for h in np.geomspace(top, lo, solves - n_bin)]
+    return out
+
+
+def _continuum_rate(n, ctx):
+    """``W(h)`` of the continuum's quasi-steady sequence (:func:`continuum_fills`),
+    monotone cubic (PCHIP) between its converged solves, held beyond them."""
+    from scipy.interpolate import PchipInterpolator
+
+    from . import plausibility
+    from .continuum import ContinuumInputs
+    from .continuum.sequence import solve_sequence
+
+    opts = dict(ctx.continuum)
+    solves, warm = opts.pop("solves"), opts.pop("warm")
+    fills = continuum_fills(ctx, solves)
+    model = CONTINUUM[n]
+    b = ctx.basis
+    if model != "mu-i":
+        opts = {"model": model, **opts}
+    try:
+        with plausibility.quiet({"fill_height"}):  # the sequence's own fills
+            inputs = [ContinuumInputs.from_domain(b.hopper.replace(fill_height=hd), b.material,
+                                                  surcharge=s, mesh_study=(), **opts)
+                      for _, hd, s in fills]  # fmt: skip
+    except InputError as exc:
+        raise NotApplicable(str(exc)) from None
+    records = solve_sequence(inputs, warm=warm)
+    ext = ctx.hopper.slot_length if ctx.hopper.geometry.per_length else 1.0
+    done = sorted((h, r.W * ext) for (h, _, _), r in zip(fills, records, strict=True)
+                  if r.converged)  # fmt: skip
+    table = tuple({"fill_height_m": h, **r.to_dict()} for (h, _, _), r in zip(fills, records))
+    if len(done) < 2:
+        first = next((r.reason for r in records if not r.converged), "")
+        raise NotApplicable(f"{len(done)} of {len(records)} continuum solves converged (2 "
+                            f"needed): {first}")  # fmt: skip
+    hs, Ws = (np.array(v) for v in zip(*done, strict=True))
+    spline = PchipInterpolator(hs, Ws, extrapolate=False)
+
+    def W(h):
+        return spline(np.clip(np.asarray(h, dtype=float), hs[0], hs[-1]))
+
+    return W, _continuum_notes(ctx, inputs[0], records, fills, hs), table
+
+
+def _continuum_notes(ctx, P, records, fills, hs) -> tuple[str, ...]:
+    hp = ctx.hopper
+    warm = sum(r.warm for r in records)
+    below = float(silo.mass(hp, ctx.material, hs[0])) / float(silo.mass(hp, ctx.material, ctx.h0))
+    rheology = "mu(I)" if P.model == "mu-i" else f"{P.model} (mu = {P.mu:g})"
+    notes = [
+        f"quasi-steady: W from {len(hs)} steady 2-D {rheology} solves at h = "
+        + ", ".join(f"{h:.3g}" for h in hs[::-1])
+        + f" m ({warm} started from the previous solve's field), monotone cubic (PCHIP) "
+        "in h between them",
+        f"below h = {hs[0]:.3g} m ({100 * below:.2g} % of the fill) W held at its value",
+        f"{P.wall} walls" + (f" (mu_w = {P.wall_friction:g})" if P.wall == "coulomb" else ""),
+    ]
+    if ctx.in_bin:
+        notes.append(
+            "in the bin: the hopper section with Janssen's vertical stress at the transition "
+            "as its top's normal stress"
+            if fills[0][2] > 0
+            else "in the bin: the transition's W (the bin's stress not known)"
+        )
+    bad = [f"{h:.3g} m" for (h, _, _), r in zip(fills, records, strict=True) if not r.converged]
+    if bad:
+        notes.append("not converged, left out: h = " + ", ".join(bad))
+    return tuple(notes)
+
+
 def _phases(ctx):
     """The fill's phases, top first: ``(h_hi, h_lo)``."""
     if ctx.hopper.bin is not None and ctx.h0 > ctx.top:
@@ -634,7 +773,7 @@ def _cells(W, ctx, lo, hi, n):
 
 
 def _integrate(rate, ctx, M0, rtol):
-    W, notes = rate
+    W, notes, *solves = rate  # (the continuum's solves third)
     times, heights = [np.zeros(1)], [np.array([ctx.h0])]
     for hi, lo in _phases(ctx):
         n, prev = 8, None
@@ -654,7 +793,8 @@ def _integrate(rate, ctx, M0, rtol):
     M = np.asarray(silo.mass(ctx.hopper, ctx.material, h), dtype=float)
     Wh = W(np.maximum(h, 1e-9 * ctx.hopper.r0))
     T = float(t[-1])
-    return Discharge(t, M, h, np.asarray(Wh, dtype=float), T, float(Wh[0]), M0 / T, notes)
+    return Discharge(t, M, h, np.asarray(Wh, dtype=float), T, float(Wh[0]), M0 / T, notes,
+                     *solves)  # fmt: skip
 
 
 # ------------------------------------------------------------------- output
@@ -764,11 +904,15 @@ def write_report(e: Emptying, out, formats=("png",)) -> list:
 
 
 __all__ = [
+    "CONTINUUM",
+    "CONTINUUM_NUMERICS",
     "CORRELATIONS",
     "LAST_PHASES",
+    "MAX_CONTINUUM_SOLVES",
     "RADIAL",
     "Discharge",
     "Emptying",
+    "continuum_fills",
     "empty",
     "figure",
     "format_text",

@@ -383,6 +383,11 @@ class FabricSolver(HopperSolver):
         self.phase = "measurements"
         return FabricFields(self)
 
+    def warm_constants(self) -> None:
+        """The fabric transported and coupled (theta = 1), as at the end of :meth:`solve`."""
+        self.theta.value = 1.0
+        self.transport.value = 1.0
+
     def solve(self) -> Solution:
         P = self.p
         sol = self.solution

@@ -315,9 +315,11 @@ class HopperSolver:
             * r
             * dx
         )
-        s_hat = P.surcharge / (P.rho_b * P.g * P.half)
-        if s_hat:
-            F += s_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
+        if getattr(self, "surcharge_hat", None) is None:  # a Constant: one compiled form for
+            # every surcharge (the quasi-steady sequence's solves share the JIT's cache)
+            s_hat = P.surcharge / (P.rho_b * P.g * P.half)
+            self.surcharge_hat = self.dolfinx.fem.Constant(self.mesh, self.PETSc.ScalarType(s_hat))
+        F += self.surcharge_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
         return F
 
     def _coulomb_terms(self, u, p, v, q, eta, pp, r, uf=None):
@@ -613,6 +615,36 @@ class HopperSolver:
         if self.progress is not None and self.comm.rank == 0:
             self.progress(st)
 
+    def transfer(self, other) -> None:
+        """Take ``other``'s solution (a solver of the same model on another mesh, in the
+        same units: the previous fill of a quasi-steady sequence) as this one's iterate,
+        each sub-field interpolated at this mesh's nodes (DOLFINx's non-matching
+        interpolation; a node outside ``other``'s mesh takes 0)."""
+        fem = self.dolfinx.fem
+        cells = np.arange(self.mesh.topology.index_map(2).size_local, dtype=np.int32)
+        for i in range(self.W.num_sub_spaces):
+            V_to, to_w = self.W.sub(i).collapse()
+            V_from, from_w = other.W.sub(i).collapse()
+            src, dst = fem.Function(V_from), fem.Function(V_to)
+            src.x.array[:] = other.w.x.array[from_w]
+            data = fem.create_interpolation_data(V_to, V_from, cells, padding=1e-8)
+            dst.interpolate_nonmatching(src, cells, data)
+            self.w.x.array[to_w] = dst.x.array
+        self.w.x.scatter_forward()
+
+    def warm_constants(self) -> None:
+        """The continuation's parameters at their final values, other than eps and
+        eta_min (none for mu(I); the fabric's coupling on for the microstructural model)."""
+
+    def solve_from(self, previous, eps: float) -> Solution:
+        """The steady solve started from ``previous`` (a converged solver of the same model,
+        the previous fill of a quasi-steady sequence) instead of the Stokes guess: at the
+        final ``eta_min``, one stage at the eps stage before ``eps`` (where ``previous``
+        stopped), then the eps stages down until W changes by less than ``rtol`` (the cold
+        solve's test, here at the final eta_min). No Stokes guess, no coupling stages, no
+        eta_min halvings (so no extrapolation to eta_min = 0)."""
+        return _warm_start(self, previous, eps)
+
     def solve(self) -> Solution:
         P = self.p
         sol = self.solution
@@ -654,6 +686,40 @@ class HopperSolver:
         finally:
             sol.timings = {"mesh_s": self.t_mesh, "solve_s": time.perf_counter() - t0}
         return sol
+
+
+def _warm_start(solver, previous, eps: float) -> Solution:
+    """:meth:`HopperSolver.solve_from`, the schedule (a function: the solvers share it)."""
+    P, sol = solver.p, solver.solution
+    t0 = time.perf_counter()
+    solver.phase = "the previous solve's field, interpolated"
+    solver.transfer(previous)
+    solver.warm_constants()
+    problem = solver._newton("hopperflow_warm_")
+    try:
+        above = [e for e in P.eps if e > eps * (1 + 1e-12)]
+        e_prev = above[-1] if above else eps
+        prev = solver._step(problem, "eps", e_prev, P.eta_min)
+        sol.stages.append(prev)
+        solver._report(prev)
+        if not prev.converged:
+            raise NotConverged(
+                f"Newton did not converge at eps = {e_prev:g} from the previous solve's field",
+                sol.stages,
+            )
+        for e in (e for e in P.eps if e < e_prev * (1 - 1e-12)):
+            st = solver._continue(
+                problem, "eps", e_prev, e, lambda t: t, lambda t: P.eta_min, sol.stages
+            )
+            change = abs(st.W - prev.W) / abs(prev.W)
+            prev, e_prev = st, e
+            if change < P.rtol:
+                sol.eps_converged = e
+                break
+        solver.eps_final = e_prev
+    finally:
+        sol.timings = {"mesh_s": solver.t_mesh, "solve_s": time.perf_counter() - t0}
+    return sol
 
 
 def extrapolate_eta_min(stages) -> dict:
