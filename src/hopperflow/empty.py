@@ -713,9 +713,9 @@ def _continuum_rate(n, ctx):
         raise NotApplicable(str(exc)) from None
     records = solve_sequence(inputs, warm=warm)
     ext = ctx.hopper.slot_length if ctx.hopper.geometry.per_length else 1.0
-    done = sorted((h, r.W * ext) for (h, _, _), r in zip(fills, records, strict=True)
-                  if r.converged)  # fmt: skip
-    table = tuple({"fill_height_m": h, **r.to_dict()} for (h, _, _), r in zip(fills, records))
+    pairs = list(zip((f[0] for f in fills), records, strict=True))
+    done = sorted((h, r.W * ext) for h, r in pairs if r.converged)
+    table = tuple({"fill_height_m": h, **r.to_dict()} for h, r in pairs)
     if len(done) < 2:
         first = next((r.reason for r in records if not r.converged), "")
         raise NotApplicable(f"{len(done)} of {len(records)} continuum solves converged (2 "

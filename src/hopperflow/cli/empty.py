@@ -80,32 +80,72 @@ def add_parser(sub) -> None:
         default=None,
         help="also write the mass-time figure and the curves (empty.json)",
     )
+    p.add_argument(
+        "--continuum",
+        nargs="*",
+        default=None,
+        metavar="MODEL",
+        help="add the 2-D continuum's quasi-steady sequence (at most 8 steady solves per "
+        "model, each from the previous one's field; the continuum extra, Python >= 3.12; "
+        "slow) for the models named: mu-i (alone the default), nsd, no-nsd",
+    )
+    p.add_argument(
+        "--mesh-size",
+        type=number,
+        default=None,
+        metavar="M",
+        help="with --continuum: the element size at the outlet [m] (default: the outlet's "
+        "half-width / 24 for mu-i, / 16 for nsd and no-nsd)",
+    )
     p.add_argument("--format", default=None, help="figure formats with --out (default png)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(
         run=run,
         references=references,
-        spellings={"fill_mass": "--fill-mass", "janssen_K": "--janssen-k"},
+        spellings=SPELLINGS,
     )
+
+
+#: How empty's own options are spelled in the reasons it gives.
+SPELLINGS = {"fill_mass": "--fill-mass", "janssen_K": "--janssen-k", "continuum": "--continuum"}
 
 
 def references(args) -> list[str]:
     """What the theories that give a rate over the fill cite, and Janssen's bin."""
-    from ..empty import NOT_INTEGRATED
+    from ..empty import CONTINUUM, NOT_INTEGRATED
     from ..theories import THEORIES
 
     keys = ["janssen_1895", "nedderman_1992", "jaky_1944"]
+    asked = _continuum_rows(args)
     for name, entry in THEORIES.items():
-        if name not in NOT_INTEGRATED:
+        if name not in NOT_INTEGRATED and (name not in CONTINUUM or name in asked):
             keys += [k for k in entry.references if k not in keys]
     return keys
 
 
+def _continuum_rows(args) -> list[str]:
+    """The continuum's rows ``--continuum`` asks for (``[]`` without it)."""
+    from ..empty import CONTINUUM
+
+    if args.continuum is None:
+        if args.mesh_size is not None:
+            raise InputError("--mesh-size applies with --continuum (the continuum's solves)")
+        return []
+    models = args.continuum or ["mu-i"]
+    rows = {model: row for row, model in CONTINUUM.items()}
+    for m in models:
+        if m not in rows:
+            raise InputError(f"--continuum {m}: unknown model; allowed: " + ", ".join(rows))
+    return [rows[m] for m in dict.fromkeys(models)]
+
+
 def run(args) -> int:
     from .. import empty as E
+    from ..theories import THEORIES
 
     if args.format is not None and args.out is None:
         raise InputError("--format applies with --out (the figure); leave it out")
+    rows = _continuum_rows(args)
     fmts = claimed = None
     if args.out is not None:
         from .figures import formats
@@ -117,12 +157,18 @@ def run(args) -> int:
         for t in args.at:
             if t < 0:
                 raise InputError(f"--at {t:g}: a time must be >= 0 s (from the start)")
+    # without --continuum its rows say they were not asked for; with it, the models named
+    names = [n for n in THEORIES if n not in E.CONTINUUM or n in rows] if rows else None
+    options = {} if args.mesh_size is None else {"mesh_size": args.mesh_size}
     e = E.empty(
         hopper,
         material,
         fill_mass=args.fill_mass,
+        theories=names,
         last_phase=args.last_phase,
         janssen_K=args.janssen_k,
+        continuum=bool(rows),
+        continuum_options=options or None,
     )
     written = E.write_report(e, claimed, fmts) if args.out is not None else []
     if args.json:
