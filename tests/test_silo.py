@@ -137,7 +137,7 @@ def test_every_rate_command_takes_the_bin(capsys):
         assert code == 2 and err.count("\n") == 1 and "--bin-diameter" in err
 
 
-@pytest.mark.parametrize("command", [["dem", "run", "--out", "run"], ["continuum", "--out", "c"]])
+@pytest.mark.parametrize("command", [["dem", "run", "--out", "run"]])
 def test_simulations_refuse_a_bin_they_cannot_build(tmp_path, capsys, monkeypatch, command):
     monkeypatch.chdir(tmp_path)
     case = tmp_path / "silo.toml"
@@ -199,3 +199,24 @@ def test_the_limit_is_shown_with_the_digits_that_tell_it_from_the_fill():
     assert silo.beyond(1.0000001, 1.0) == ("1.0000001", "1")
     with pytest.raises(InputError, match=r"its top is 0\.445492 m above the outlet"):
         CONE.replace(fill_height=0.4455)
+
+
+@pytest.mark.parametrize(
+    ("fill", "extra", "words"),
+    [
+        (0.3, [], "needs the wall friction (--wall-friction), or give --surcharge"),
+        (0.3, ["--wall-friction", "0.3"], "needs --delta (Jaky's K) or --janssen-k"),
+        (0.1, ["--janssen-k", "0.5"], "--janssen-k applies with the fill in a silo's bin"),
+    ],
+)
+def test_continuum_on_a_silo_needs_the_bins_stress_in_one_line(tmp_path, capsys, fill, extra,
+                                                              words):  # fmt: skip
+    """A fill in the bin: the hopper section is solved under Janssen's stress at the
+    transition, which needs the wall friction and K (refused before any solve, on any
+    Python)."""
+    case = tmp_path / "silo.toml"
+    case.write_text(to_toml(to_case(CONE.replace(fill_height=fill), BEADS)))
+    out = tmp_path / "c"
+    code = main(["continuum", "--case", str(case), "--out", str(out), *extra])
+    _, err = capsys.readouterr()
+    assert code == 2 and words in err and err.count("\n") == 1 and not out.exists()

@@ -3,6 +3,7 @@ or the microstructural model (``--model nsd|no-nsd --mu``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 from ..errors import InputError
@@ -23,8 +24,10 @@ def add_parser(sub) -> None:
     _options.add(
         p, "--geometry", "--alpha", "--outlet-diameter", "--outlet-width", "--fill-height",
         "--r1", "--particle-diameter", "--particle-density", "--solids-fraction",
-        "--wall-friction", "--phi-w", "--g", "--mu", "--material",
+        "--wall-friction", "--phi-w", "--g", "--mu", "--material", *_options.SILO, "--delta",
         help={
+            "--delta": "effective angle of internal friction [deg]: Janssen's K = 1 - sin "
+            "delta (Jaky) in a silo's bin",
             "--fill-height": "the material's (and the walls') top above the outlet [m]",
             "--r1": "or where that top meets the walls, over the arch radius r0",
             "--particle-density": "grain density [kg/m^3] (default 2500)",
@@ -43,7 +46,18 @@ def add_parser(sub) -> None:
         help="wall (default: coulomb with a wall friction, else no-slip)",
     )  # fmt: skip
     p.add_argument(
-        "--surcharge", type=number, default=None, help="top normal stress [Pa] (default 0)"
+        "--surcharge",
+        type=number,
+        default=None,
+        help="top normal stress [Pa] (default 0; with the fill in a silo's bin, Janssen's "
+        "vertical stress at the hopper's top, which this replaces)",
+    )
+    p.add_argument(
+        "--janssen-k",
+        type=number,
+        default=None,
+        metavar="K",
+        help="Janssen's stress ratio in a silo's bin (default Jaky's 1 - sin delta)",
     )
     p.add_argument(
         "--mesh-size",
@@ -146,15 +160,62 @@ def inputs_of(args):
     from ..continuum import ContinuumInputs
 
     hopper, material, extras = _options.domain_of(args, required=REQUIRED)
-    _options.refuse_bin(hopper, "continuum")
     numerics = dict(extras.get("continuum", {}))
     numerics.update({k: getattr(args, k) for k in NUMERICS if getattr(args, k) is not None})
     if args.wall == "no-slip" and args.wall_friction is not None:
         raise InputError("--wall-friction applies to a Coulomb wall (--wall coulomb)")
+    in_bin = hopper.bin is not None and hopper.fill_height > hopper.transition_height
+    if args.janssen_k is not None and not in_bin:
+        raise InputError("--janssen-k applies with the fill in a silo's bin (Janssen's stress)")
+    section = hopper.replace(fill_height=hopper.transition_height) if in_bin else hopper
     inputs = ContinuumInputs.from_domain(
-        hopper, material, **numerics, **_model_inputs(args, material)
+        section, material, **numerics, **_model_inputs(args, material)
     )
+    if in_bin and "surcharge" not in numerics:
+        inputs = dataclasses.replace(
+            inputs, surcharge=_janssen_at_transition(hopper, material, inputs, args.janssen_k)
+        )
     return inputs, hopper, material, numerics
+
+
+def _janssen_at_transition(hopper, material, inputs, K) -> float:
+    """Janssen's vertical stress [Pa] at the hopper's top under the fill in the bin (the
+    solve's bulk density; K given or Jaky's), refused in one line where not known."""
+    from ..stress_field.janssen import jaky_K, janssen
+
+    why = "the fill stands in the bin: the hopper section's top carries Janssen's stress"
+    if hopper.wall_friction is None:
+        raise InputError(f"{why}, which needs the wall friction (--wall-friction), or give "
+                         "--surcharge")  # fmt: skip
+    if K is None and material.delta_deg is None:
+        raise InputError(f"{why}, which needs --delta (Jaky's K) or --janssen-k, or give "
+                         "--surcharge")  # fmt: skip
+    K = jaky_K(material.delta_deg) if K is None else K
+    depth = hopper.fill_height - hopper.transition_height
+    s = janssen(depth, inputs.rho_b, hopper.bin, hopper.wall_friction, K,
+                hopper.geometry.axisymmetric, hopper.g)  # fmt: skip
+    return float(s.vertical)
+
+
+def silo_note(hopper, inputs, numerics) -> str | None:
+    """What the solve took of a silo's bin (None without a bin)."""
+    if hopper.bin is None:
+        return None
+    top = hopper.transition_height
+    if hopper.fill_height <= top:
+        return (
+            f"the fill stands in the hopper section (its top at {top:.4g} m): the bin plays no part"
+        )
+    where = (
+        "the --surcharge given"
+        if "surcharge" in numerics
+        else "Janssen's vertical stress at the transition"
+    )
+    return (
+        f"the fill's surface at {hopper.fill_height:.4g} m stands in the bin: solved the hopper "
+        f"section (up to its top at {top:.4g} m) with {where}, {inputs.surcharge:.4g} Pa, as its "
+        "top's normal stress (the bin's own flow not solved)"
+    )
 
 
 def dem_runs(args, inputs) -> tuple:
@@ -239,7 +300,7 @@ def run(args) -> int:
     if args.json:
         _print_json(res, hopper, material, numerics)
         return 0
-    _print_summary(res, args, material)
+    _print_summary(res, args, hopper, material, numerics)
     return 0
 
 
@@ -275,10 +336,16 @@ def _print_json(res, hopper, material, numerics) -> None:
     data = res.to_json()
     data["inputs"]["case"] = to_case(hopper, material, {"continuum": numerics})
     data["inputs"]["phi_source"] = material.solids_fraction_source
+    if hopper.bin is not None:
+        data["inputs"]["silo"] = {
+            "fill_height_m": hopper.fill_height,
+            "transition_height_m": hopper.transition_height,
+            "note": silo_note(hopper, res.inputs, numerics),
+        }
     print_json(data)
 
 
-def _print_summary(res, args, material) -> None:
+def _print_summary(res, args, hopper, material, numerics) -> None:
     P = res.inputs
     unit = "kg/(s m)" if P.geometry == "wedge" else "kg/s"
     ex = res.eta_min_extrapolated
@@ -316,7 +383,8 @@ def _print_summary(res, args, material) -> None:
         state = "" if row["converged"] else " (not converged)"
         print(f"mesh study: h = {row['mesh_size']:.3g} m, {row['dofs']} dofs: {W}{state}")
     phi = material.solids_fraction_source
-    for n in [*res.notes, *([f"phi = {P.phi:g}, {phi}"] if phi else [])]:
+    silo = [silo_note(hopper, P, numerics)] if hopper.bin is not None else []
+    for n in [*silo, *res.notes, *([f"phi = {P.phi:g}, {phi}"] if phi else [])]:
         print(f"note: {n}")
     if args.out is not None:
         print(f"wrote {args.out}")
