@@ -12,6 +12,7 @@ from scipy.integrate import quad
 from hopperflow import Hopper, InputError, Material, PlausibilityWarning, silo
 from hopperflow.cli import main
 from hopperflow.compare import compare
+from hopperflow.continuum import available as continuum_available
 from hopperflow.empty import empty
 from hopperflow.radial import flow_rate
 
@@ -329,3 +330,40 @@ def test_help_gives_no_default_fill(capsys):
         main(["empty", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "(default 10)" not in out and "no default" in out
+
+
+def test_continuum_options_are_checked_in_one_line():
+    for kw, words in [
+        ({"continuum_options": {"mesh_size": 0.004}}, "apply with continuum=True"),
+        ({"continuum": True, "continuum_options": {"solves": 9}}, r"whole number in \[2, 8\]"),
+        ({"continuum": True, "continuum_options": {"solves": 1}}, r"whole number in \[2, 8\]"),
+        ({"continuum": True, "continuum_options": {"mesh": 1}}, "unknown continuum option"),
+    ]:
+        with pytest.raises(InputError, match=words) as err:
+            empty(SILO, BEADS, fill_mass=1.0, theories=["beverloo"], **kw)
+        assert "\n" not in str(err.value)
+
+
+def test_the_continuum_rows_are_opt_in(capsys):
+    e = empty(SILO, BEADS, fill_mass=1.0, theories=["beverloo", "continuum", "continuum-nsd"])
+    for row in ("continuum", "continuum-nsd"):
+        assert e.left_out[row].startswith("not asked for") and "\n" not in e.left_out[row]
+    code = main([*BASE, "--fill-mass", "1", "--continuum", "mu"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--continuum mu: unknown model; allowed: mu-i, nsd, no-nsd" in err
+    code = main([*BASE, "--fill-mass", "1", "--mesh-size", "0.004"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--mesh-size applies with --continuum" in err and err.count("\n") == 1
+
+
+@pytest.mark.skipif(continuum_available(), reason="the continuum extra is installed here")
+def test_without_the_continuum_extra_its_rows_say_so_in_one_line(capsys):
+    e = empty(SILO, BEADS, fill_mass=1.0, theories=["beverloo", "continuum"], continuum=True)
+    why = e.left_out["continuum"]
+    assert "needs Python >= 3.12 and the continuum extra" in why and "\n" not in why
+    code = main([*BASE, "--fill-mass", "1", "--continuum", "nsd", "--mesh-size", "0.004"])
+    out, err = capsys.readouterr()
+    assert code == 0 and "Traceback" not in err
+    row = next(line for line in out.splitlines() if line.startswith("continuum-nsd"))
+    assert "left out: needs Python >= 3.12" in row
+    assert not any(line.startswith("continuum ") for line in out.splitlines())  # not asked

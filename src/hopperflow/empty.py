@@ -691,8 +691,6 @@ def continuum_fills(ctx, solves=MAX_CONTINUUM_SOLVES) -> list[tuple[float, float
 def _continuum_rate(n, ctx):
     """``W(h)`` of the continuum's quasi-steady sequence (:func:`continuum_fills`),
     monotone cubic (PCHIP) between its converged solves, held beyond them."""
-    from scipy.interpolate import PchipInterpolator
-
     from . import plausibility
     from .continuum import ContinuumInputs
     from .continuum.sequence import solve_sequence
@@ -720,13 +718,23 @@ def _continuum_rate(n, ctx):
         first = next((r.reason for r in records if not r.converged), "")
         raise NotApplicable(f"{len(done)} of {len(records)} continuum solves converged (2 "
                             f"needed): {first}")  # fmt: skip
-    hs, Ws = (np.array(v) for v in zip(*done, strict=True))
-    spline = PchipInterpolator(hs, Ws, extrapolate=False)
-
-    def W(h):
-        return spline(np.clip(np.asarray(h, dtype=float), hs[0], hs[-1]))
-
+    W = rate_between(*zip(*done, strict=True))
+    hs = np.array([h for h, _ in done])
     return W, _continuum_notes(ctx, inputs[0], records, fills, hs), table
+
+
+def rate_between(heights, rates):
+    """``W(h)`` through the solves' ``(heights, rates)``: a monotone cubic (PCHIP,
+    Fritsch & Carlson 1980, SIAM J. Numer. Anal. 17, 238, doi:10.1137/0717021) in ``h``,
+    monotone between two solves and never beyond their rates, held at the end values
+    outside them; vectorised."""
+    from scipy.interpolate import PchipInterpolator
+
+    h, W = np.asarray(heights, dtype=float), np.asarray(rates, dtype=float)
+    order = np.argsort(h)
+    h, W = h[order], W[order]
+    spline = PchipInterpolator(h, W, extrapolate=False)
+    return lambda x: spline(np.clip(np.asarray(x, dtype=float), h[0], h[-1]))
 
 
 def _continuum_notes(ctx, P, records, fills, hs) -> tuple[str, ...]:
@@ -916,5 +924,6 @@ __all__ = [
     "empty",
     "figure",
     "format_text",
+    "rate_between",
     "write_report",
 ]
