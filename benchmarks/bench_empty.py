@@ -10,10 +10,20 @@
 The times to empty of (a) and (b) are compared. The silo: a 30-degree cone, outlet
 32 mm, a cylinder of 0.2 m x 0.3 m, 12 kg of 4 mm beads (mu = 0.3, delta = 30 deg,
 mu_w = 0.3).
+
+    python benchmarks/bench_empty.py --continuum      (Python 3.12 with the extra)
+
+(c) the continuum's quasi-steady sequence (at most 8 steady solves) for mu(I) at its
+default mesh and the microstructural model with NSD at a coarser one (8 elements across
+the outlet's half-width), 2 mm beads (16 across the outlet): each solve started from the
+previous one's field (warm, the default) and each from the Stokes guess (cold), side by
+side in one run, after one solve that compiles the forms (the JIT's cache is then warm
+for both).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -74,5 +84,36 @@ def main():
           "faster")  # fmt: skip
 
 
+CONTINUUM = [("continuum", {}), ("continuum-nsd", {"mesh_size": 0.002})]
+
+
+def continuum_sequences():
+    from hopperflow.continuum._engine import modules
+
+    modules()  # the extra, or one line naming what is missing
+
+    beads = BEADS.replace(particle_diameter=0.002)
+    for row, numerics in CONTINUUM:
+        runs = {}
+        for warm in (None, True, False):  # None: compiles the forms, not counted
+            opts = {**numerics, "warm": bool(warm), "solves": 2 if warm is None else 8}
+            start = time.perf_counter()
+            e = empty(SILO, beads, fill_mass=12.0, theories=[row], continuum=True,
+                      continuum_options=opts)  # fmt: skip
+            runs[warm] = (time.perf_counter() - start, e.theories[row])
+        (t_w, d_w), (t_c, d_c) = runs[True], runs[False]
+        dW = max(abs(a["W"] / b["W"] - 1) for a, b in zip(d_w.solves, d_c.solves, strict=True))
+        for name, t, d in (("warm", t_w, d_w), ("cold", t_c, d_c)):
+            its = sum(s["newton_iterations"] for s in d.solves)
+            stages = sum(s["stages"] for s in d.solves)
+            print(f"(c) {row:<14} {name}: {len(d.solves)} solves, {stages} stages, {its} Newton "
+                  f"iterations, {t:.1f} s; t_empty = {d.time_to_empty:.5g} s")  # fmt: skip
+        print(f"    warm / cold wall time {t_w / t_c:.2f}; W warm against cold within {dW:.1e}; "
+              f"t_empty within {abs(d_w.time_to_empty / d_c.time_to_empty - 1):.1e}")  # fmt: skip
+
+
 if __name__ == "__main__":
-    main()
+    if "--continuum" in sys.argv[1:]:
+        continuum_sequences()
+    else:
+        main()

@@ -32,6 +32,7 @@ from ._engine import EXTRA, available, install_hint
 from .inputs import MODELS, ContinuumInputs
 from .radial_fabric import RadialFabric, fabric_in_radial_flow
 from .result import ContinuumResult, load, well_posed_window
+from .sequence import SequenceSolve, solve_sequence
 
 __all__ = [
     "EXTRA",
@@ -39,11 +40,13 @@ __all__ = [
     "ContinuumInputs",
     "ContinuumResult",
     "RadialFabric",
+    "SequenceSolve",
     "available",
     "fabric_in_radial_flow",
     "install_hint",
     "load",
     "solve",
+    "solve_sequence",
     "well_posed_window",
 ]
 
