@@ -102,12 +102,19 @@ def continuum_sequences():
                       continuum_options=opts)  # fmt: skip
             runs[warm] = (time.perf_counter() - start, e.theories[row])
         (t_w, d_w), (t_c, d_c) = runs[True], runs[False]
-        dW = max(abs(a["W"] / b["W"] - 1) for a, b in zip(d_w.solves, d_c.solves, strict=True))
+        pairs = list(zip(d_w.solves, d_c.solves, strict=True))
+        for a, b in pairs:
+            print(f"    h = {a['fill_height_m']:.4g} m: W {a['W']} / {b['W']}, Newton "
+                  f"{a['newton_iterations']} / {b['newton_iterations']}, "
+                  f"{a['seconds']:.1f} / {b['seconds']:.1f} s (warm / cold)")  # fmt: skip
+        dW = max(abs(a["W"] / b["W"] - 1) for a, b in pairs if a["W"] and b["W"])
         for name, t, d in (("warm", t_w, d_w), ("cold", t_c, d_c)):
             its = sum(s["newton_iterations"] for s in d.solves)
             stages = sum(s["stages"] for s in d.solves)
-            print(f"(c) {row:<14} {name}: {len(d.solves)} solves, {stages} stages, {its} Newton "
-                  f"iterations, {t:.1f} s; t_empty = {d.time_to_empty:.5g} s")  # fmt: skip
+            ok = sum(s["converged"] for s in d.solves)
+            print(f"(c) {row:<14} {name}: {len(d.solves)} solves ({ok} converged), {stages} "
+                  f"stages, {its} Newton iterations, {t:.1f} s; t_empty = "
+                  f"{d.time_to_empty:.5g} s")  # fmt: skip
         print(f"    warm / cold wall time {t_w / t_c:.2f}; W warm against cold within {dW:.1e}; "
               f"t_empty within {abs(d_w.time_to_empty / d_c.time_to_empty - 1):.1e}")  # fmt: skip
 

@@ -248,13 +248,9 @@ def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
         Janssen's stress ratio (default Jaky's ``1 - sin(delta)``).
     rtol : float
         Relative tolerance of the time to empty, in [1e-10, 1e-2].
-    continuum : bool
-        Add the 2-D continuum's rows (the continuum extra on Python >= 3.12; slow: a
-        sequence of steady finite-element solves per row, see :func:`continuum_fills`).
-    continuum_options : dict, optional
-        ``solves`` (at most :data:`MAX_CONTINUUM_SOLVES`, the default), ``warm`` (start
-        each solve from the previous one's field; default True) and the solver's
-        numerics (:data:`CONTINUUM_NUMERICS`, e.g. ``mesh_size``).
+    continuum, continuum_options : bool, dict
+        Add the 2-D continuum's slow rows (:func:`continuum_fills`; Python >= 3.12 and its
+        extra), with ``solves`` (<= 8), ``warm`` (True) and :data:`CONTINUUM_NUMERICS`.
 
     Returns
     -------

@@ -80,6 +80,17 @@ def add_parser(sub) -> None:
         default=None,
         help="also write the mass-time figure and the curves (empty.json)",
     )
+    _add_continuum_options(p)
+    p.add_argument("--format", default=None, help="figure formats with --out (default png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(
+        run=run,
+        references=references,
+        spellings=SPELLINGS,
+    )
+
+
+def _add_continuum_options(p) -> None:
     p.add_argument(
         "--continuum",
         nargs="*",
@@ -96,13 +107,6 @@ def add_parser(sub) -> None:
         metavar="M",
         help="with --continuum: the element size at the outlet [m] (default: the outlet's "
         "half-width / 24 for mu-i, / 16 for nsd and no-nsd)",
-    )
-    p.add_argument("--format", default=None, help="figure formats with --out (default png)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(
-        run=run,
-        references=references,
-        spellings=SPELLINGS,
     )
 
 
