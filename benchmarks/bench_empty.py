@@ -95,8 +95,8 @@ def continuum_sequences():
     beads = BEADS.replace(particle_diameter=0.002)
     for row, numerics in CONTINUUM:
         runs = {}
-        for warm in (None, True, False):  # None: compiles the forms, not counted
-            opts = {**numerics, "warm": bool(warm), "solves": 2 if warm is None else 8}
+        for warm in (None, True, False):  # None: compiles the forms (both paths), not counted
+            opts = {**numerics, "warm": warm is not False, "solves": 3 if warm is None else 8}
             start = time.perf_counter()
             e = empty(SILO, beads, fill_mass=12.0, theories=[row], continuum=True,
                       continuum_options=opts)  # fmt: skip

@@ -346,7 +346,7 @@ class FabricSolver(HopperSolver):
             * r
             * dx
         )
-        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx
+        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx + self.top_load(v)
         bcs = self.bcs
         if self.p.wall == "coulomb":
             fem = self.dolfinx.fem

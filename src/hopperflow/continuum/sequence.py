@@ -5,9 +5,11 @@ The fill's surface falls slowly against the time a grain takes to cross the hopp
 the rate at each fill is taken as the steady rate of that fill (the quasi-steady
 assumption of every emptying theory; Nedderman, *Statics and Kinematics of Granular
 Materials*, Cambridge University Press, 1992, ch. 10). The solves run from the highest
-fill down: the next, shorter domain lies inside the previous one, so the previous
-solution is interpolated onto the new mesh (DOLFINx's non-matching interpolation, Baratta
-et al. 2023, doi:10.5281/zenodo.10447666) and the solve starts there, at the final
+fill down: the previous solution is interpolated onto the new, shorter mesh (DOLFINx's
+non-matching interpolation, Baratta et al. 2023, doi:10.5281/zenodo.10447666; the new
+mesh stretched in height into the old domain, top to top, the outlet's neighbourhood
+kept: :meth:`~hopperflow.continuum.solver.HopperSolver.transfer`) and the solve starts
+there, at the final
 ``eta_min`` and one eps stage above where the previous solve stopped
 (:meth:`~hopperflow.continuum.solver.HopperSolver.solve_from`), instead of the Stokes
 guess and the whole continuation. Where that start fails the solve is repeated from the

@@ -322,6 +322,12 @@ class HopperSolver:
         F += self.surcharge_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * r * self.ds(TOP)
         return F
 
+    def top_load(self, v):
+        """The surcharge's work on the test function ``v`` as a load (the right-hand side
+        of the Stokes guess, so that the guess carries the top's stress too)."""
+        ufl = self.ufl
+        return -self.surcharge_hat * ufl.dot(ufl.FacetNormal(self.mesh), v) * self.r * self.ds(TOP)
+
     def _coulomb_terms(self, u, p, v, q, eta, pp, r, uf=None):
         ufl = self.ufl
         n = ufl.FacetNormal(self.mesh)
@@ -443,7 +449,7 @@ class HopperSolver:
             * r
             * dx
         )
-        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx
+        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx + self.top_load(v)
         bcs = self.bcs
         if self.p.wall == "coulomb":  # the first guess with no-slip walls
             fem = self.dolfinx.fem
@@ -619,17 +625,27 @@ class HopperSolver:
         """Take ``other``'s solution (a solver of the same model on another mesh, in the
         same units: the previous fill of a quasi-steady sequence) as this one's iterate,
         each sub-field interpolated at this mesh's nodes (DOLFINx's non-matching
-        interpolation; a node outside ``other``'s mesh takes 0)."""
+        interpolation), the nodes first moved into ``other``'s domain by a stretch in
+        height that keeps the outlet's neighbourhood and takes the top to the top
+        (:func:`_stretch_to`): the free surface's stress-free state where it belongs
+        (a cut of the taller solve puts its overburden on the new top, which Newton at the
+        final eta_min does not recover from)."""
         fem = self.dolfinx.fem
         cells = np.arange(self.mesh.topology.index_map(2).size_local, dtype=np.int32)
-        for i in range(self.W.num_sub_spaces):
-            V_to, to_w = self.W.sub(i).collapse()
-            V_from, from_w = other.W.sub(i).collapse()
-            src, dst = fem.Function(V_from), fem.Function(V_to)
-            src.x.array[:] = other.w.x.array[from_w]
-            data = fem.create_interpolation_data(V_to, V_from, cells, padding=1e-8)
-            dst.interpolate_nonmatching(src, cells, data)
-            self.w.x.array[to_w] = dst.x.array
+        x = self.mesh.geometry.x
+        kept = x.copy()
+        try:
+            _stretch_to(x, self.H, other.H, math.tan(self.p.alpha))
+            for i in range(self.W.num_sub_spaces):
+                V_to, to_w = self.W.sub(i).collapse()
+                V_from, from_w = other.W.sub(i).collapse()
+                src, dst = fem.Function(V_from), fem.Function(V_to)
+                src.x.array[:] = other.w.x.array[from_w]
+                data = fem.create_interpolation_data(V_to, V_from, cells, padding=1e-8)
+                dst.interpolate_nonmatching(src, cells, data)
+                self.w.x.array[to_w] = dst.x.array
+        finally:
+            x[:] = kept
         self.w.x.scatter_forward()
 
     def warm_constants(self) -> None:
@@ -688,6 +704,18 @@ class HopperSolver:
         return sol
 
 
+def _stretch_to(x, H: float, H_from: float, tan_alpha: float) -> None:
+    """Move the points ``x`` (N, 3) of a hopper of height ``H`` into one of height
+    ``H_from`` (the same walls), in place: ``z' = z + (H_from - H)(z/H)^2`` (the outlet's
+    neighbourhood kept, the top taken to the top) and ``x`` scaled with the width."""
+    if abs(H_from - H) <= 1e-12 * H:
+        return
+    z = x[:, 1].copy()
+    zp = z + (H_from - H) * (z / H) ** 2
+    x[:, 0] *= (1 + zp * tan_alpha) / (1 + z * tan_alpha)
+    x[:, 1] = zp
+
+
 def _warm_start(solver, previous, eps: float) -> Solution:
     """:meth:`HopperSolver.solve_from`, the schedule (a function: the solvers share it)."""
     P, sol = solver.p, solver.solution
@@ -708,9 +736,8 @@ def _warm_start(solver, previous, eps: float) -> Solution:
                 sol.stages,
             )
         for e in (e for e in P.eps if e < e_prev * (1 - 1e-12)):
-            st = solver._continue(
-                problem, "eps", e_prev, e, lambda t: t, lambda t: P.eta_min, sol.stages
-            )
+            st = solver._continue(problem, "eps", e_prev, e, lambda t: t, lambda t: P.eta_min,
+                                  sol.stages)  # fmt: skip
             change = abs(st.W - prev.W) / abs(prev.W)
             prev, e_prev = st, e
             if change < P.rtol:
