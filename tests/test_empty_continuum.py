@@ -55,9 +55,12 @@ def test_the_sequence_solves_at_most_8_fills_from_the_top_down(emptying):
     assert len(fills) == MAX_CONTINUUM_SOLVES == 8
     assert fills[0] == pytest.approx(emptying.fill_height) and np.all(np.diff(fills) < 0)
     assert all(s["converged"] for s in d.solves)
-    # every solve after the first started from the previous one's field
-    assert [s["warm"] for s in d.solves] == [False] + [True] * 7
-    assert sum(s["stages"] for s in d.solves[1:]) < 7 * d.solves[0]["stages"]
+    # one solve from the Stokes guess, the transition's (stress-free); every other from
+    # an earlier one's field: the bin's with the surcharge raised, the hopper's downwards
+    cold = [s for s in d.solves if not s["warm"]]
+    assert len(cold) == 1 and cold[0]["fill_height_m"] == pytest.approx(SILO.transition_height)
+    assert cold[0]["surcharge_pa"] == 0.0
+    assert sum(s["stages"] for s in d.solves if s["warm"]) < 7 * cold[0]["stages"]
 
 
 def test_in_the_bin_the_top_carries_janssens_stress_at_the_transition(emptying):
@@ -116,35 +119,26 @@ def test_the_warm_start_changes_the_cost_not_the_rate():
 def test_an_unconverged_solve_is_left_out_and_too_few_leave_the_row_out(monkeypatch):
     import hopperflow.continuum.sequence as seq
 
-    def fake(n_bad):
-        def solve(inputs, warm=True):
+    def fake(is_bad):
+        def solve(inputs, warm=True, starts=None):
             out = []
-            for i, P in enumerate(inputs):
-                bad = i < n_bad
-                out.append(
-                    SequenceSolve(
-                        P.height,
-                        P.surcharge,
-                        None if bad else 1.0 + P.height,
-                        not bad,
-                        False,
-                        1,
-                        1,
-                        0.0,
-                        "Newton failed" * bad,
-                    )
-                )
-            return out  # fmt: skip
+            for i, P in enumerate(inputs):  # in the order solved
+                bad = is_bad(i, P, max(p.surcharge for p in inputs))
+                W = None if bad else 1.0 + P.height
+                out.append(SequenceSolve(P.height, P.surcharge, W, not bad, False, 1, 1, 0.0,
+                                         "Newton failed" * bad))  # fmt: skip
+            return out
 
         return solve
 
-    monkeypatch.setattr(seq, "solve_sequence", fake(1))
+    # the initial fill's solve (the largest surcharge) fails
+    monkeypatch.setattr(seq, "solve_sequence", fake(lambda i, P, top: P.surcharge == top))
     e = empty(SILO, BEADS, fill_mass=12.0, theories=["continuum"], continuum=True)
     d = e.theories["continuum"]
     assert any("not converged, left out: h = 0.345 m" in n for n in d.notes)
     first_good = d.solves[1]["W"]
     assert d.initial_rate == pytest.approx(first_good)  # held from the highest converged
-    monkeypatch.setattr(seq, "solve_sequence", fake(7))
+    monkeypatch.setattr(seq, "solve_sequence", fake(lambda i, P, top: i > 0))
     e = empty(SILO, BEADS, fill_mass=12.0, theories=["continuum"], continuum=True)
     assert "1 of 8 continuum solves converged" in e.left_out["continuum"]
     assert "Newton failed" in e.left_out["continuum"] and "continuum" not in e.theories
@@ -165,3 +159,26 @@ def test_cli_json_gives_the_solves(capsys):
     M0 = data["inputs"]["fill_mass_kg"]
     W = [s["W"] for s in row["solves"]]
     assert M0 / max(W) <= row["time_to_empty_s"] <= M0 / min(W)
+
+
+CONTINUUM_SILO = ["continuum", "--alpha", "30", "--outlet-diameter", "0.032",
+                  "--particle-diameter", "0.002", "--bin-diameter", "0.2", "--bin-height", "0.3",
+                  "--wall-friction", "0.3", "--mesh-size", "0.004", "--json"]  # fmt: skip
+
+
+def test_continuum_on_a_silo_solves_the_hopper_section_under_janssens_stress(capsys):
+    code = main([*CONTINUUM_SILO, "--fill-height", "0.3", "--delta", "30"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    P = data["inputs"]
+    top = SILO.transition_height
+    assert P["height"] == pytest.approx(top) and P["silo"]["fill_height_m"] == 0.3
+    rho_b = P["phi"] * P["density"]
+    want = janssen(0.3 - top, rho_b, SILO.bin, 0.3, float(jaky_K(30.0)), True, SILO.g).vertical
+    assert P["surcharge"] == pytest.approx(float(want), rel=1e-12)
+    assert "Janssen's vertical stress at the transition" in P["silo"]["note"]
+    code = main([*CONTINUUM_SILO, "--fill-height", "0.3", "--surcharge", "100"])
+    out, _ = capsys.readouterr()
+    P = json.loads(out)["inputs"]
+    assert code == 0 and P["surcharge"] == 100.0 and "--surcharge given" in P["silo"]["note"]

@@ -705,7 +705,9 @@ def _continuum_rate(n, ctx):
                       for _, hd, s in fills]  # fmt: skip
     except InputError as exc:
         raise NotApplicable(str(exc)) from None
-    records = solve_sequence(inputs, warm=warm)
+    order, starts = _solve_order(fills)
+    solved = solve_sequence([inputs[k] for k in order], warm=warm, starts=starts)
+    records = [solved[order.index(k)] for k in range(len(fills))]
     ext = ctx.hopper.slot_length if ctx.hopper.geometry.per_length else 1.0
     pairs = list(zip((f[0] for f in fills), records, strict=True))
     done = sorted((h, r.W * ext) for h, r in pairs if r.converged)
@@ -731,6 +733,18 @@ def rate_between(heights, rates):
     h, W = h[order], W[order]
     spline = PchipInterpolator(h, W, extrapolate=False)
     return lambda x: spline(np.clip(np.asarray(x, dtype=float), h[0], h[-1]))
+
+
+def _solve_order(fills):
+    """The order the fills are solved in, and the solve each starts from: with fills in
+    the bin, the transition's (stress-free) first, then the bin's upwards (the surcharge
+    raised from one solve to the next: a continuation the Stokes guess does without),
+    then the hopper section's downwards from the transition's."""
+    n_bin = sum(1 for f in fills if f[2] > 0)
+    order = [n_bin, *range(n_bin - 1, -1, -1), *range(n_bin + 1, len(fills))]
+    starts = [None, *range(n_bin)]
+    starts += [0 if k == n_bin + 1 else order.index(k - 1) for k in order[n_bin + 1 :]]
+    return order, starts
 
 
 def _continuum_notes(ctx, P, records, fills, hs) -> tuple[str, ...]:

@@ -75,10 +75,12 @@ class SequenceSolve:
         }
 
 
-def solve_sequence(inputs, *, warm: bool = True, comm=None) -> list[SequenceSolve]:
-    """Solve each of ``inputs`` (:class:`ContinuumInputs` of one model, highest fill
-    first), each from the previous converged solve's field with ``warm`` (else each from
-    the Stokes guess, the cold sequence). Returns one :class:`SequenceSolve` per input."""
+def solve_sequence(inputs, *, warm: bool = True, starts=None, comm=None) -> list[SequenceSolve]:
+    """Solve each of ``inputs`` (:class:`ContinuumInputs` of one model) in turn, each from
+    the field of an earlier converged solve with ``warm`` (else each from the Stokes
+    guess, the cold sequence): ``starts[i]``, the index of the solve ``i`` starts from
+    (``None``: the Stokes guess; default the one before), or the last converged one where
+    that did not converge. Returns one :class:`SequenceSolve` per input, in order."""
     from .._signals import Interrupts
     from ..errors import InputError
     from ._engine import modules
@@ -88,15 +90,20 @@ def solve_sequence(inputs, *, warm: bool = True, comm=None) -> list[SequenceSolv
         raise InputError("solve_sequence takes a list of ContinuumInputs")
     if len({p.model for p in inputs}) > 1:
         raise InputError("a sequence's solves share one model")
+    starts = [i - 1 if i else None for i in range(len(inputs))] if starts is None else starts
+    if len(starts) != len(inputs) or any(j is not None and not 0 <= j < i
+                                         for i, j in enumerate(starts)):  # fmt: skip
+        raise InputError("starts must give, per solve, an earlier solve's index or None")
     MPI = modules()[4]
     comm = MPI.COMM_WORLD if comm is None else comm
-    out, previous = [], None
+    out, done, last = [], {}, None
     with Interrupts(comm) as intr:
-        for P in inputs:
-            record, solver = _one(P, previous if warm else None, comm, intr)
+        for i, P in enumerate(inputs):
+            previous = None if not warm or starts[i] is None else done.get(starts[i], last)
+            record, solver = _one(P, previous, comm, intr)
             out.append(record)
             if record.converged:
-                previous = solver
+                done[i] = last = solver
     return out
 
 
