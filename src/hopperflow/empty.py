@@ -755,7 +755,7 @@ def _continuum_notes(ctx, P, records, fills, hs) -> tuple[str, ...]:
     notes = [
         f"quasi-steady: W from {len(hs)} steady 2-D {rheology} solves at h = "
         + ", ".join(f"{h:.3g}" for h in hs[::-1])
-        + f" m ({warm} started from the previous solve's field), monotone cubic (PCHIP) "
+        + f" m ({warm} started from an earlier solve's field), monotone cubic (PCHIP) "
         "in h between them",
         f"below h = {hs[0]:.3g} m ({100 * below:.2g} % of the fill) W held at its value",
         f"{P.wall} walls" + (f" (mu_w = {P.wall_friction:g})" if P.wall == "coulomb" else ""),

@@ -4,8 +4,9 @@ solve started from the previous one's field.
 The fill's surface falls slowly against the time a grain takes to cross the hopper, so
 the rate at each fill is taken as the steady rate of that fill (the quasi-steady
 assumption of every emptying theory; Nedderman, *Statics and Kinematics of Granular
-Materials*, Cambridge University Press, 1992, ch. 10). The solves run from the highest
-fill down: the previous solution is interpolated onto the new, shorter mesh (DOLFINx's
+Materials*, Cambridge University Press, 1992, ch. 10). A solve starts from an earlier
+one's field (by default the one before; ``starts`` picks it): the same mesh with another
+surcharge, or a shorter one, onto which that solution is interpolated (DOLFINx's
 non-matching interpolation, Baratta et al. 2023, doi:10.5281/zenodo.10447666; the new
 mesh stretched in height into the old domain, top to top, the outlet's neighbourhood
 kept: :meth:`~hopperflow.continuum.solver.HopperSolver.transfer`) and the solve starts
