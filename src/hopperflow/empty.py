@@ -93,9 +93,9 @@ class Discharge:
     notes : tuple of str
         How the rate was taken over the fill.
     solves : tuple of dict
-        The continuum's steady solves (fill height, domain height, surcharge, W,
-        converged, warm start, stages, Newton iterations, seconds, reason); empty for
-        the other theories.
+        The continuum's steady solves (fill height, domain height, surcharge, W [kg/s,
+        over the slot length of a wedge], converged, warm start, stages, Newton
+        iterations, seconds, reason); empty for the other theories.
     """
 
     time: np.ndarray
@@ -711,7 +711,7 @@ def _continuum_rate(n, ctx):
     ext = ctx.hopper.slot_length if ctx.hopper.geometry.per_length else 1.0
     pairs = list(zip((f[0] for f in fills), records, strict=True))
     done = sorted((h, r.W * ext) for h, r in pairs if r.converged)
-    table = tuple({"fill_height_m": h, **r.to_dict()} for h, r in pairs)
+    table = tuple({"fill_height_m": h, **r.to_dict(), "W": r.W and r.W * ext} for h, r in pairs)
     if len(done) < 2:
         first = next((r.reason for r in records if not r.converged), "")
         raise NotApplicable(f"{len(done)} of {len(records)} continuum solves converged (2 "
