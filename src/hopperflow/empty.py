@@ -59,7 +59,7 @@ NOT_INTEGRATED = {
     "jenike": "gives no rate (Jenike's mass-flow check)",
     "rough-nsd": "a rough-wall rate over the fill is not integrated in this version",
     "rough-no-nsd": "a rough-wall rate over the fill is not integrated in this version",
-    "dem": "a DEM drain run is not compared in this version",
+    "dem": "a DEM drain run is measured, not integrated: give it with --dem RUN",
 }
 #: The continuum's rows, by the model each solves, and its sequence's most solves.
 CONTINUUM = {"continuum": "mu-i", "continuum-nsd": "nsd", "continuum-no-nsd": "no-nsd"}
@@ -170,6 +170,14 @@ class Emptying:
         ``(depth, sigma_rr)`` [m, Pa] of the microstructural (NSD) radial field in the
         hopper under the bin's stress at the initial fill, the depth below the surface
         where each sphere ``r`` meets the hopper's wall (None where it is not computed).
+    dem : Discharge or None
+        A DEM drain of this silo and fill, measured (:func:`with_dem`), that every
+        theory's time to empty is set against.
+    dem_name : str or None
+        Where the DEM drain was read from.
+    dem_wall : dict or None
+        The DEM's bin wall stresses by depth (its ``drain["wall"]``: ``filled`` and
+        ``discharge``), drawn beside Janssen's.
     """
 
     hopper: object
@@ -181,6 +189,9 @@ class Emptying:
     janssen: object | None = None
     notes: tuple[str, ...] = ()
     radial_stress: tuple | None = None
+    dem: Discharge | None = None
+    dem_name: str | None = None
+    dem_wall: dict | None = None
 
     def __repr__(self) -> str:  # one line per theory, not every curve's array
         rows = "".join(f"\n  {n}: {d!r}" for n, d in self.theories.items())
@@ -220,7 +231,70 @@ class Emptying:
                 "sigma_rr_pa": self.radial_stress[1].tolist(),
             },
             "notes": list(self.notes),
+            "dem": None
+            if self.dem is None
+            else {"source": self.dem_name, **self.dem.to_dict(curves)},
+            "vs_dem_percent": self.versus_dem(),
+            "dem_wall": self.dem_wall,
         }
+
+    def versus_dem(self) -> dict | None:
+        """Each theory's time to empty against the DEM's, in per cent (None without one)."""
+        if self.dem is None:
+            return None
+        t = self.dem.time_to_empty
+        return {n: 100 * (d.time_to_empty - t) / t for n, d in self.theories.items()}
+
+
+def with_dem(result, name: str = "", material=None, **options) -> Emptying:
+    """Every theory's emptying of a DEM drain's silo from its fill, with the DEM's own.
+
+    ``result`` is a :class:`~hopperflow.dem.DEMResult` of a silo drained to the end; the
+    theories get its silo, grains and fill, at the bulk density of its settled fill
+    (:func:`hopperflow.dem.drain.silo_of`); ``material`` a dict of the theories'
+    constants the run has no part in (``internal_friction_angle_deg``, ``beverloo_c``,
+    ``mu_i``, ...). ``options`` go to :func:`empty` (not the hopper, material or fill);
+    ``name`` says where the run was read from.
+    """
+    import dataclasses
+
+    from .dem import drain
+
+    hopper, grains, mass = drain.silo_of(result)
+    e = empty(hopper, grains.replace(**(material or {})), fill_mass=mass, **options)
+    left = {k: v for k, v in e.left_out.items() if k != "dem"}  # it is the measured row
+    return dataclasses.replace(e, left_out=left, dem=_dem_discharge(result),
+                               dem_name=name or None,
+                               dem_wall=result.drain.get("wall"))  # fmt: skip
+
+
+def _dem_discharge(result) -> Discharge:
+    """A drain run's emptying as a :class:`hopperflow.empty.Discharge`: the mass left and
+    the measured surface against time, the rate of its windows, the time to empty; the
+    initial rate is that of its second window (the first holds the outlet's opening).
+    InputError for a run that clogged or did not empty."""
+    d, ts = result.drain, result.timeseries
+    if not d.get("emptied"):
+        why = (f"clogged at t = {d['clogged_at']:.3g} s" if d.get("clogged_at") is not None
+               else "did not empty within its --time")  # fmt: skip
+        raise InputError(f"the DEM run {why}: it has no time to empty")
+    t, left = ts["t"], d["fill_mass"] - ts["discharged_mass"]
+    end = int(np.searchsorted(ts["discharged_mass"], ts["discharged_mass"][-1])) + 1
+    rows = d.get("rate") or {"t": [0.0], "W": [result.W or 0.0]}
+    rate = np.interp(t[:end], rows["t"], rows["W"])
+    tte = float(d["time_to_empty"])
+    return Discharge(
+        time=np.asarray(t[:end], dtype=float),
+        mass=np.maximum(np.asarray(left[:end], dtype=float), 0.0),
+        fill_height=np.asarray(ts["surface_height"][:end], dtype=float),
+        rate=rate,
+        time_to_empty=tte,
+        initial_rate=float(rows["W"][min(1, len(rows["W"]) - 1)]),
+        mean_rate=d["fill_mass"] / tte,
+        notes=(
+            "measured (DEM drain); W0 over its second rate window; the surface from the grains",
+        ),
+    )
 
 
 def empty(hopper, material, *, fill_mass=None, fill_height=None, theories=None,
@@ -845,6 +919,15 @@ def format_text(e: Emptying, at=None) -> str:
         lines.append(
             f"{n:<16}{'-':>12}{'-':>12}{'-':>12}{'-' * bool(at):>{16 * len(at)}}  left out: {why}"
         )
+    if e.dem is not None:
+        d = e.dem
+        left = "".join(f"{float(d.mass_at(t)):>16.5g}" for t in at)
+        lines.append(
+            f"{'DEM':<16}{d.time_to_empty:>12.5g}{d.initial_rate:>12.5g}{d.mean_rate:>12.5g}"
+            f"{left}  {e.dem_name or 'measured'}"
+        )
+        vs = e.versus_dem()
+        lines.append("t_empty vs DEM: " + ", ".join(f"{n} {v:+.0f} %" for n, v in vs.items()))
     return "\n".join([*lines, "notes: " + "; ".join(e.notes)])
 
 
@@ -860,6 +943,8 @@ def figure(e: Emptying):
         ax, ax2 = fig.subplots(2, 1, height_ratios=(1.3, 1))
         for n, d in e.theories.items():
             ax.plot(d.time, d.mass, **THEORIES[n].style)
+        if e.dem is not None:
+            ax.plot(e.dem.time, e.dem.mass, color="black", lw=1.8, label="DEM (drained)")
         if e.hopper.bin is not None and e.fill_height > e.hopper.transition_height:
             ax.axhline(
                 float(silo.mass(e.hopper, e.material, e.hopper.transition_height)),
@@ -885,6 +970,7 @@ def _draw_stresses(ax, e: Emptying) -> None:
     ax.plot(j.wall_normal / 1e3, j.depth, color="black", ls="--", label=r"$K\sigma_v$ (wall)")
     ax.plot(e.material.bulk_density * e.hopper.g * j.depth / 1e3, j.depth, color="0.6",
             ls=":", label=r"$\rho_b g z$")  # fmt: skip
+    _draw_dem_wall(ax, e.dem_wall)
     if e.radial_stress is not None:
         depth, sigma = e.radial_stress
         ax.plot(sigma / 1e3, depth, color=THEORIES["nsd"].color,
@@ -894,6 +980,21 @@ def _draw_stresses(ax, e: Emptying) -> None:
            title=f"K = {j.K:.3g}, " + r"$\mu_w$" + f" = {j.wall_friction:g}")  # fmt: skip
     ax.invert_yaxis()
     ax.legend(fontsize="x-small")
+
+
+def _draw_dem_wall(ax, wall) -> None:
+    """The DEM's wall normal stress by depth: settled (open circles) and discharging."""
+    if not wall:
+        return
+    f = wall["filled"]
+    keep = [i for i, z in enumerate(f["depth"]) if z > 0]
+    ax.plot([f["sigma_w"][i] / 1e3 for i in keep], [f["depth"][i] for i in keep], "o",
+            mfc="none", color="black", ms=3, label=r"DEM $\sigma_w$, filled")  # fmt: skip
+    d = wall.get("discharge")
+    if d and d["depth"]:
+        ax.errorbar([v / 1e3 for v in d["sigma_w"]], d["depth"],
+                    xerr=[v / 1e3 for v in d["sigma_w_err"]], fmt=".", color="black", ms=3,
+                    lw=0.6, label=r"DEM $\sigma_w$, discharging")  # fmt: skip
 
 
 def claim_report(out):
@@ -935,5 +1036,6 @@ __all__ = [
     "figure",
     "format_text",
     "rate_between",
+    "with_dem",
     "write_report",
 ]

@@ -81,6 +81,7 @@ def add_parser(sub) -> None:
         help="also write the mass-time figure and the curves (empty.json)",
     )
     _add_continuum_options(p)
+    _add_dem(p)
     p.add_argument("--format", default=None, help="figure formats with --out (default png)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(
@@ -114,6 +115,17 @@ def _add_continuum_options(p) -> None:
 SPELLINGS = {"fill_mass": "--fill-mass", "janssen_K": "--janssen-k", "continuum": "--continuum"}
 
 
+def _add_dem(p) -> None:
+    p.add_argument(
+        "--dem",
+        metavar="RUN",
+        default=None,
+        help="a DEM drain of a silo run to the end (a run directory or reference:NAME): "
+        "its silo, grains, fill and settled bulk density are the theories', and its "
+        "mass against time is set beside theirs",
+    )
+
+
 def references(args) -> list[str]:
     """What the theories that give a rate over the fill cite, and Janssen's bin."""
     from ..empty import CONTINUUM, NOT_INTEGRATED
@@ -143,6 +155,43 @@ def _continuum_rows(args) -> list[str]:
     return [rows[m] for m in dict.fromkeys(models)]
 
 
+#: The model constants ``--dem`` takes beside the run (they are no part of it).
+MODEL_CONSTANTS = {
+    "--delta": "internal_friction_angle_deg",
+    "--beta-d": "stagnant_zone_angle_deg",
+    "--beverloo-c": "beverloo_c",
+    "--beverloo-k": "beverloo_k",
+}
+
+
+def _with_dem(args, options):
+    """The DEM drain's silo, grains and fill, every theory beside it: none of them may be
+    given again (they would not be the run's); the theories' constants may."""
+    from .. import dem
+    from .. import empty as E
+    from ..case import material_set_kwargs
+
+    fixed = [f for f in FLAGS if f not in MODEL_CONSTANTS and f != "--material"]
+    given = [f for f in fixed if getattr(args, _dest(f), None) is not None]
+    given += ["--case"] * (getattr(args, "case", None) is not None)
+    given += ["--fill-mass"] * (args.fill_mass is not None)
+    if given:
+        allowed = ", ".join([*MODEL_CONSTANTS, "--material"])
+        raise InputError(
+            f"{given[0]}: with --dem the silo, the grains and the fill are the DEM run's; "
+            f"leave it out (allowed beside it: {allowed})"
+        )
+    constants = {k: getattr(args, _dest(f)) for f, k in MODEL_CONSTANTS.items()
+                 if getattr(args, _dest(f), None) is not None}  # fmt: skip
+    if args.material is not None:
+        constants["mu_i"] = material_set_kwargs(args.material, {"solids_fraction": 1})["mu_i"]
+    return E.with_dem(dem.load(args.dem), args.dem, material=constants, **options)
+
+
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
 def run(args) -> int:
     from .. import empty as E
     from ..theories import THEORIES
@@ -156,24 +205,21 @@ def run(args) -> int:
 
         fmts = formats(args.format or "png")
         claimed = E.claim_report(args.out)  # a bad --out refused before the work
-    hopper, material, _ = _options.domain_of(args, required=REQUIRED)
     if args.at is not None:
         for t in args.at:
             if t < 0:
                 raise InputError(f"--at {t:g}: a time must be >= 0 s (from the start)")
     # without --continuum its rows say they were not asked for; with it, the models named
     names = [n for n in THEORIES if n not in E.CONTINUUM or n in rows] if rows else None
-    options = {} if args.mesh_size is None else {"mesh_size": args.mesh_size}
-    e = E.empty(
-        hopper,
-        material,
-        fill_mass=args.fill_mass,
-        theories=names,
-        last_phase=args.last_phase,
-        janssen_K=args.janssen_k,
-        continuum=bool(rows),
-        continuum_options=options or None,
-    )
+    options = {"last_phase": args.last_phase, "janssen_K": args.janssen_k, "theories": names,
+               "continuum": bool(rows),
+               "continuum_options": None if args.mesh_size is None
+               else {"mesh_size": args.mesh_size}}  # fmt: skip
+    if args.dem is not None:
+        e = _with_dem(args, options)
+    else:
+        hopper, material, _ = _options.domain_of(args, required=REQUIRED)
+        e = E.empty(hopper, material, fill_mass=args.fill_mass, **options)
     written = E.write_report(e, claimed, fmts) if args.out is not None else []
     if args.json:
         out = e.to_dict()
