@@ -84,11 +84,7 @@ def add_parser(sub) -> None:
     _add_dem(p)
     p.add_argument("--format", default=None, help="figure formats with --out (default png)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(
-        run=run,
-        references=references,
-        spellings=SPELLINGS,
-    )
+    p.set_defaults(run=run, references=references, spellings=SPELLINGS)
 
 
 def _add_continuum_options(p) -> None:
