@@ -740,7 +740,7 @@ def continuum_fills(ctx, solves=MAX_CONTINUUM_SOLVES) -> list[tuple[float, float
 
     With the surface in the bin and its stress known: the initial fill and the bin's
     half-way fill (one solve with ``solves`` = 3), each solved on the hopper section with
-    Janssen's vertical stress at the transition (:meth:`_Context.top_stress`, as the
+    Janssen's vertical stress at the transition (``_Context.top_stress``, as the
     radial rows) as its top's normal stress. Then the hopper section, from its top (or the
     initial fill) down to one outlet size above the outlet, spaced geometrically in the
     height (denser near the end, where W changes with the fill), each the domain up to the
