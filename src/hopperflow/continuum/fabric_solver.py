@@ -346,7 +346,7 @@ class FabricSolver(HopperSolver):
             * r
             * dx
         )
-        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx
+        L = ufl.inner(ufl.as_vector([0.0, -1.0]), v) * r * dx + self.top_load(v)
         bcs = self.bcs
         if self.p.wall == "coulomb":
             fem = self.dolfinx.fem
@@ -382,6 +382,11 @@ class FabricSolver(HopperSolver):
     def fields(self):
         self.phase = "measurements"
         return FabricFields(self)
+
+    def warm_constants(self) -> None:
+        """The fabric transported and coupled (theta = 1), as at the end of :meth:`solve`."""
+        self.theta.value = 1.0
+        self.transport.value = 1.0
 
     def solve(self) -> Solution:
         P = self.p
