@@ -237,16 +237,6 @@ def domain_of(args, defaults=None, required=(), given_out=None):
     return built
 
 
-def refuse_bin(hopper, command: str) -> None:
-    """A simulation that builds its own hopper (``dem run``, ``continuum``) has no bin
-    (a silo) yet: a case file that gives one is refused, not silently ignored."""
-    if hopper.bin is not None:
-        raise InputError(
-            f"{_names.source('bin_height')}: {command} simulates the hopper section only (no "
-            "bin yet); a silo's bin is for compare, discharge and empty"
-        )
-
-
 def _merge(fields, given: dict, defaults: dict):
     """The file's tables less what the options override (one form of a pair replacing the
     other), the defaults added to ``given`` where nothing gives a field, and the labels of
