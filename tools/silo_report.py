@@ -1,6 +1,6 @@
 """The tables of docs/validation/silo.md, from the stored silo drains.
 
-    python tools/silo_report.py
+    python tools/silo_report.py [--continuum]
 
 Reads every stored silo drain (hopperflow.validation.silo; no LAMMPS needed), sets every
 theory beside it with :func:`hopperflow.empty.with_dem` (the run's silo, grains and fill
@@ -8,11 +8,14 @@ at its settled bulk density; the grains' own mu(I) from the shear cell, ``--mate
 dem-hertz-muMU``, and delta from their steady friction, sin(delta) = mu_s), and prints
 Markdown tables: the runs; the rate's dependence on the head in the bin, the DEM's and
 each theory's over the same heights; each theory's time to empty against the DEM's; the
-bin wall's normal stress beside Janssen's. Nothing is fitted to the drains.
+bin wall's normal stress beside Janssen's. With ``--continuum`` (the continuum extra,
+Python >= 3.12; about a minute a drain) the 2-D continuum's quasi-steady rows too, mu(I)
+and the microstructural model with NSD. Nothing is fitted to the drains.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 
 import numpy as np
@@ -50,6 +53,13 @@ def janssen(rho, g, D, mu_w, K, z):
 
 
 def main() -> None:
+    global THEORIES, HEAD
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--continuum", action="store_true", help="add the continuum's rows")
+    continuum = parser.parse_args().continuum
+    if continuum:
+        THEORIES = (*THEORIES, "continuum", "continuum-nsd")
+        HEAD = (*HEAD, "continuum", "continuum-nsd")
     index = reference.silo_index()["runs"]
     runs, heads, times, walls = [], [], [], []
     for name in reference.silo_names():
@@ -58,7 +68,7 @@ def main() -> None:
         m = sets.load(SETS[p.mu])
         delta = math.degrees(math.asin(m.mu_i.mu_s))
         e = with_dem(res, name, material={"mu_i": m.mu_i, "internal_friction_angle_deg": delta},
-                     theories=THEORIES)  # fmt: skip
+                     theories=THEORIES, continuum=continuum)  # fmt: skip
         rho = d["fill_mass"] / p.volume_below(d["filled_surface"])
         f = d["time_to_fraction"]
         runs.append([f"`{name}`", f"{p.mu:g}", f"{p.mu_wall:g}", f"{d['filled_surface']:.4f}",
@@ -67,7 +77,8 @@ def main() -> None:
         fit = d["head"]["bin"]
         lo, hi = fit["h_range"]
         scale = 100 * p.bin / fit["W_mean"]
-        theirs = [f"{per_bin_width(e.theories[n], lo, hi, p.bin):+.1f}" for n in HEAD]
+        theirs = [f"{per_bin_width(e.theories[n], lo, hi, p.bin):+.1f}" if n in e.theories
+                  else "–" for n in HEAD]  # fmt: skip
         mine = f"{fit['slope'] * scale:+.1f} ± {fit['slope_err'] * scale:.1f}"
         low = d["head"]["hopper"]
         last = f"{low['W_mean']:.3f} ({low['W_mean'] / fit['W_mean']:.0%})" if low else "–"
