@@ -52,14 +52,35 @@ def janssen(rho, g, D, mu_w, K, z):
     return rho * g * D / (4 * mu_w * K) * (1 - np.exp(-4 * mu_w * K * z / D))
 
 
+def wall_rows(name, p, d, rho, delta) -> list:
+    """The bin wall's normal stress near 0.04 and 0.08 m deep, settled and discharging,
+    beside Janssen's with Jaky's K (the run's wall friction, the settled bulk density)."""
+    K = float(jaky_K(delta))
+    rows = []
+    for state in ("filled", "discharge"):
+        w = d["wall"].get(state)
+        if not w or not w["depth"]:
+            continue
+        z, s, tau = (np.asarray(w[k]) for k in ("depth", "sigma_w", "tau_w"))
+        for depth in (0.04, 0.08):
+            i = int(np.argmin(abs(z - depth)))
+            if abs(z[i] - depth) > 0.01:
+                continue
+            sv = janssen(rho, p.g, p.bin, p.mu_wall, K, z[i])
+            err = f" ± {w['sigma_w_err'][i]:.0f}" if state == "discharge" else ""
+            rows.append([f"`{name}`", "settled" if state == "filled" else "discharging",
+                         f"{z[i]:.3f}", f"{s[i]:.0f}{err}", f"{K * sv:.0f}", f"{sv:.0f}",
+                         f"{rho * p.g * z[i]:.0f}", f"{s[i] / sv:.2f}",
+                         f"{tau[i] / s[i]:.2f}"])  # fmt: skip
+    return rows
+
+
 def main() -> None:
-    global THEORIES, HEAD
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--continuum", action="store_true", help="add the continuum's rows")
     continuum = parser.parse_args().continuum
-    if continuum:
-        THEORIES = (*THEORIES, "continuum", "continuum-nsd")
-        HEAD = (*HEAD, "continuum", "continuum-nsd")
+    extra = ("continuum", "continuum-nsd") if continuum else ()
+    theories, head = (*THEORIES, *extra), (*HEAD, *extra)
     index = reference.silo_index()["runs"]
     runs, heads, times, walls = [], [], [], []
     for name in reference.silo_names():
@@ -68,7 +89,7 @@ def main() -> None:
         m = sets.load(SETS[p.mu])
         delta = math.degrees(math.asin(m.mu_i.mu_s))
         e = with_dem(res, name, material={"mu_i": m.mu_i, "internal_friction_angle_deg": delta},
-                     theories=THEORIES, continuum=continuum)  # fmt: skip
+                     theories=theories, continuum=continuum)  # fmt: skip
         rho = d["fill_mass"] / p.volume_below(d["filled_surface"])
         f = d["time_to_fraction"]
         runs.append([f"`{name}`", f"{p.mu:g}", f"{p.mu_wall:g}", f"{d['filled_surface']:.4f}",
@@ -78,38 +99,22 @@ def main() -> None:
         lo, hi = fit["h_range"]
         scale = 100 * p.bin / fit["W_mean"]
         theirs = [f"{per_bin_width(e.theories[n], lo, hi, p.bin):+.1f}" if n in e.theories
-                  else "–" for n in HEAD]  # fmt: skip
+                  else "–" for n in head]  # fmt: skip
         mine = f"{fit['slope'] * scale:+.1f} ± {fit['slope_err'] * scale:.1f}"
         low = d["head"]["hopper"]
         last = f"{low['W_mean']:.3f} ({low['W_mean'] / fit['W_mean']:.0%})" if low else "–"
         heads.append([f"`{name}`", f"{fit['W_mean']:.3f}", mine, last, *theirs])
         vs = e.versus_dem()
         times.append([f"`{name}`", f"{delta:.1f}", f"{e.dem.time_to_empty:.2f}"]
-                     + [f"{vs[n]:+.0f} %" if n in vs else "–" for n in THEORIES])  # fmt: skip
-        K = float(jaky_K(delta))
-        wall = d["wall"]
-        for state in ("filled", "discharge"):
-            w = wall.get(state)
-            if not w or not w["depth"]:
-                continue
-            z, s, tau = (np.asarray(w[k]) for k in ("depth", "sigma_w", "tau_w"))
-            for depth in (0.04, 0.08):
-                i = int(np.argmin(abs(z - depth)))
-                if abs(z[i] - depth) > 0.01:
-                    continue
-                sv = janssen(rho, p.g, p.bin, p.mu_wall, K, z[i])
-                err = f" ± {w['sigma_w_err'][i]:.0f}" if state == "discharge" else ""
-                walls.append([f"`{name}`", "settled" if state == "filled" else "discharging",
-                              f"{z[i]:.3f}", f"{s[i]:.0f}{err}", f"{K * sv:.0f}", f"{sv:.0f}",
-                              f"{rho * p.g * z[i]:.0f}", f"{s[i] / sv:.2f}",
-                              f"{tau[i] / s[i]:.2f}"])  # fmt: skip
+                     + [f"{vs[n]:+.0f} %" if n in vs else "–" for n in theories])  # fmt: skip
+        walls += wall_rows(name, p, d, rho, delta)
     print(table(["run", "μ", "μw", "surface [m]", "ρb [kg/m³]", "t_empty [s]",
                  "t50 / t90 [s]", "W0 [kg/s]", "wall time [s]"], runs))  # fmt: skip
     print()
     print(table(["run", "DEM W in the bin [kg/s]", "DEM [% per D_b]",
-                 "DEM W in the hopper [kg/s]", *HEAD], heads))  # fmt: skip
+                 "DEM W in the hopper [kg/s]", *head], heads))  # fmt: skip
     print()
-    print(table(["run", "δ [deg]", "DEM t_empty [s]", *THEORIES], times))
+    print(table(["run", "δ [deg]", "DEM t_empty [s]", *theories], times))
     print()
     cols = ["run", "state", "depth [m]", "DEM σw [Pa]", "Janssen Kσv [Pa]", "Janssen σv [Pa]",
             "ρb g z [Pa]", "DEM σw / Janssen σv", "DEM τw/σw"]  # fmt: skip
