@@ -5,7 +5,7 @@ DEM runs' hopper (D_o = B = 8 d, d = 4 mm) and a tall one (H = 5 D_o).
 
     python benchmarks/continuum_matrix.py [--mesh-factor 1] [--out matrix.json]
         [--hoppers dem,tall] [--geometries cone,wedge] [--models mu-i,nsd,no-nsd]
-        [--table | --findings]
+        [--only PATTERNS [--again]] [--table | --findings]
 
 Needs Python >= 3.12 and the continuum extra. A campaign, not a test: each case is solved
 in this process with :func:`hopperflow.continuum.solve` (the default eps schedule and
@@ -14,14 +14,17 @@ written to ``--out`` as it comes (a case already there is not solved again), and
 table printed: converged or not, C with its uncertainty, the eps reached, the Newton
 iterations and the solver's time; ``--findings`` prints, from the same rows, C by wall
 condition beside the radial model's C of the same hopper, with the shares of the radial
-model's over-prediction due to the computed flow and to the walls. Nothing is tuned: the
-tables are what comes out.
+model's over-prediction due to the computed flow and to the walls. ``--only`` picks
+cases by their keys (``--again`` solves them anew); each row records the commit it was
+solved at. Nothing is tuned: the tables are what comes out.
 """
 
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
+import subprocess
 import time
 from pathlib import Path
 
@@ -160,6 +163,16 @@ def findings(done) -> str:
     return "\n".join(rows)
 
 
+def _commit() -> str | None:
+    """The checkout's commit the row was solved at (None outside a git checkout)."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, cwd=Path(__file__).parent, check=True)  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return out.stdout.strip() or None
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mesh-factor", type=float, default=1.0)
@@ -167,6 +180,11 @@ def main() -> None:
     ap.add_argument("--hoppers", default="dem,tall")
     ap.add_argument("--geometries", default="cone,wedge")
     ap.add_argument("--models", default="mu-i,nsd,no-nsd")
+    ap.add_argument("--only", default="",
+                    help="only the cases whose key matches one of these comma-separated "
+                    "patterns (fnmatch: 'dem/wedge/*,tall/*/nsd/mu1/*')")  # fmt: skip
+    ap.add_argument("--again", action="store_true",
+                    help="solve the cases selected again, replacing their rows")  # fmt: skip
     ap.add_argument("--table", action="store_true", help="only print the table of --out")
     ap.add_argument("--findings", action="store_true",
                     help="only print the findings table of --out")  # fmt: skip
@@ -179,8 +197,11 @@ def main() -> None:
     if a.findings:
         print(findings(done))
         return
+    only = [p for p in a.only.split(",") if p]
     for key, case in [] if a.table else todo:
-        if key in done:
+        if only and not any(fnmatch.fnmatchcase(key, p) for p in only):
+            continue
+        if key in done and not a.again:
             continue
         t0 = time.perf_counter()
         try:
@@ -191,6 +212,7 @@ def main() -> None:
                 done[key] = {"converged": False, "status": f"failed: {exc}"}
         if res is not None:
             done[key] = row_of(res, time.perf_counter() - t0)
+        done[key]["commit"] = _commit()
         print(f"{key}: {done[key]['status'][:100]}, {time.perf_counter() - t0:.0f} s", flush=True)
         store.write_text(json.dumps(done, indent=1) + "\n")
     print(table(done))

@@ -333,6 +333,23 @@ def test_the_rate_dependence_slows_the_discharge_and_is_stored(coarse_nsd, tmp_p
     assert "rate_dependence" not in res.inputs.to_dict()  # a quasi-static solve: as before
 
 
+def test_the_mesh_studys_coarser_mesh_is_its_own_cold_solve_at_the_same_regularisation(
+    coarse_nsd,
+):
+    # started from the solve's field interpolated, at its last eps and eta_min: the W the
+    # coarser mesh's own solve from the Stokes guess gives there (its eps schedule run to
+    # the same eps, every stage: rtol 1e-9)
+    res, _ = coarse_nsd
+    row = res.mesh_study[1]
+    assert row["start"] == "interpolated" and row["eps_last"] == res.eps_final
+    assert row["eta_min"] == res.mesh_study[0]["eta_min"]
+    eps = tuple(e for e in res.inputs.eps if e >= row["eps_last"])
+    at = dict(eps=eps, rtol=1e-9, eta_min=row["eta_min"], mesh_study=())
+    cold = solve(ContinuumInputs(**COARSE, model="nsd", mu=0.3, mesh_size=row["mesh_size"], **at))
+    assert cold.stages[-1]["eps"] == row["eps_last"] and cold.stages[-1]["converged"]
+    assert cold.W == pytest.approx(row["W"], rel=1e-7)
+
+
 def test_W_is_converged_in_eps_below_the_converged_stage(coarse_nsd):
     res, _ = coarse_nsd
     eps = [s["eps"] for s in res.stages if s["kind"] == "eps"]

@@ -54,6 +54,33 @@ def test_pseudo_transient_reaches_the_continuations_solution_where_newton_fails(
     assert W == pytest.approx(ref.W, rel=1e-9)
 
 
+def test_a_newton_that_stops_on_a_small_step_away_from_a_solution_has_not_converged():
+    # a trust region whose radius is tiny stops on a small step (PETSc's SNORM_RELATIVE)
+    # at once, its residual that of the Stokes guess: not converged (as the collapsed
+    # radius of a real stage, which stopped so at residuals of 2e-5..1e-4)
+    from hopperflow.continuum.robust import residual_norm
+    from hopperflow.continuum.solver import SMALL_STEP_RESIDUAL
+
+    s = HopperSolver(ContinuumInputs(**COARSE))  # (it loads MPI before DOLFINx)
+    from dolfinx.fem.petsc import NonlinearProblem
+    from petsc4py import PETSc
+
+    s.stokes()
+    s.eps.value, s.eta_min.value = 0.3, 1e-2
+    opts = {**s.newton_options(), "snes_type": "newtontr", "snes_tr_delta0": 1e-14}
+    opts.pop("snes_linesearch_type")
+    tiny = NonlinearProblem(s.F, s.w, bcs=s.bcs, petsc_options_prefix="test_tiny_tr_",
+                            petsc_options=opts)  # fmt: skip
+    ok, its = s._solve_with(tiny)
+    small_step = PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE
+    assert tiny.solver.getConvergedReason() == small_step and its == 1
+    assert tiny.solver.getFunctionNorm() > 1e3 * SMALL_STEP_RESIDUAL
+    assert not ok
+    # the stage's own Newton from there converges, far below the bound
+    ok, _ = s._solve_with(s._newton("test_tiny_then_ls_"))
+    assert ok and residual_norm(s) < 1e-3 * SMALL_STEP_RESIDUAL
+
+
 def test_the_predictor_changes_the_path_not_the_solution():
     on = solve(ContinuumInputs(**COARSE), fields=False)
     off = solve(ContinuumInputs(**COARSE, predictor=False), fields=False)
@@ -77,6 +104,9 @@ def test_every_result_carries_its_measured_errors(capsys):
     assert u["total"] == pytest.approx(np.sqrt(sum(u[k] ** 2 for k in ("eps", "eta_min", "mesh"))))
     assert u["mesh_study"]["meshes"] == 3
     assert u["mesh_study"]["method"]
+    # the coarser meshes started from the solve's field at its last eps and eta_min
+    assert [r["start"] for r in res.mesh_study[1:]] == ["interpolated"] * 2
+    assert {r["eps_last"] for r in res.mesh_study} == {res.eps_final}
     # the command line says them beside C
     args = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
             "--particle-diameter", "0.001", "--mesh-size", str(0.01 / 12)]  # fmt: skip
@@ -84,6 +114,28 @@ def test_every_result_carries_its_measured_errors(capsys):
     out = capsys.readouterr().out
     line = next(x for x in out.splitlines() if x.startswith("numerical error:"))
     assert "eps" in line and "eta_min" in line and "mesh" in line and "wall leak" in line
+
+
+def test_a_coarser_mesh_that_does_not_converge_from_the_solves_field_is_solved_cold(
+    monkeypatch,
+):
+    # the Stokes guess and the whole schedule, as the solve's own: the same W here (the
+    # schedule settles at the same eps on every mesh of this hopper)
+    from hopperflow.continuum.solver import NotConverged
+
+    P = ContinuumInputs(**{**COARSE, "mesh_study": None})
+    warm = solve(P, fields=False)
+
+    def refuse(self, other):
+        raise NotConverged("refused by the test", [])
+
+    monkeypatch.setattr(HopperSolver, "solve_at", refuse)
+    cold = solve(P, fields=False)
+    assert [r["start"] for r in cold.mesh_study[1:]] == ["stokes"] * 2
+    for a, b in zip(warm.mesh_study, cold.mesh_study, strict=True):
+        assert a["eps_last"] == b["eps_last"] and a["eta_min"] == b["eta_min"]
+        assert b["W"] == pytest.approx(a["W"], rel=1e-7)
+    assert cold.uncertainty["mesh"] == pytest.approx(warm.uncertainty["mesh"], rel=1e-5)
 
 
 def _coarse_matrix():

@@ -98,6 +98,15 @@ def test_rows_that_cannot_count_are_left_out_not_raised_on():
     for r, f, floor in zip(rows, (1.0, 1.5, 2.25), (0.00125, 0.00125, 0.005), strict=True):
         r.update(factor=f, eta_min=floor)
     assert mesh_error(rows)["meshes"] == 2
+    # ... and one whose eps schedule settled at another eps (a cold solve's own
+    # schedule), at its floor or extrapolated to eta_min = 0 alike
+    rows = _rows(h, [1.0, 1.01, 1.015])
+    for r, f, eps in zip(rows, (1.0, 1.5, 2.25), (0.01, 0.01, 0.005), strict=True):
+        r.update(factor=f, eta_min=0.00125, eps_last=eps, W_eta_min_0=r["W"] + 0.1)
+    assert mesh_error(rows)["meshes"] == 2
+    rows[1]["eta_min"] = rows[2]["eta_min"] = 0.0025
+    m = mesh_error(rows)
+    assert m["meshes"] == 2 and "extrapolated to eta_min = 0" in m["method"]
 
 
 def test_meshes_at_different_floors_are_compared_at_eta_min_zero():

@@ -145,7 +145,7 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
     rows = [_study_row(inputs, 1.0, solver, solver.solution, failure)]
     if failure is not None:
         return rows
-    from .solver import NotConverged, Stage
+    from .solver import Stage
 
     # the coarser meshes go down to the floor this mesh reached, no further: where its
     # halvings stopped short, their W is then at the same floor (comparable)
@@ -156,15 +156,13 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
         t0 = time.perf_counter()
         err = None
         try:
-            coarse = make_solver(P, comm, None, intr)
-            sol = coarse.solve()
-        except NotConverged as exc:
-            sol, err = coarse.solution, exc
+            coarse, sol, err, start = _coarse_solve(P, solver, comm, intr)
         except BaseException:
             if not intr.pending:  # not a signal: an error of the study is the solve's
                 raise
             return rows  # a signal: the meshes done so far (run() keeps the solve)
         row = _study_row(P, factor, coarse, sol, err)
+        row["start"] = start
         rows.append(row)
         if progress is not None and comm.rank == 0:
             progress(
@@ -173,6 +171,26 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
                     time.perf_counter() - t0)
             )  # fmt: skip
     return rows
+
+
+def _coarse_solve(P, solver, comm, intr):
+    """One coarser mesh of the study: solved at the solve's own last regularisation from
+    its field interpolated (:meth:`~.solver.HopperSolver.solve_at`: one Newton stage, all
+    meshes at the same eps and eta_min); where that fails, from the Stokes guess through
+    the whole schedule, as the solve itself. Returns the solver, its solution, its
+    failure (None) and how it started ("interpolated" or "stokes")."""
+    from .solver import NotConverged
+
+    coarse = make_solver(P, comm, None, intr)
+    try:
+        return coarse, coarse.solve_at(solver), None, "interpolated"
+    except NotConverged:
+        pass
+    coarse = make_solver(P, comm, None, intr)
+    try:
+        return coarse, coarse.solve(), None, "stokes"
+    except NotConverged as exc:
+        return coarse, coarse.solution, exc, "stokes"
 
 
 def _study_row(P, factor, solver, sol, failure) -> dict:
@@ -191,6 +209,7 @@ def _study_row(P, factor, solver, sol, failure) -> dict:
         "cells": int(sol.cells),
         "converged": bool(ok),
         "eps": sol.eps_converged,
+        "eps_last": last.eps if last else None,
         "W": finite_or_none(last.W) if last else None,
         "C": finite_or_none(last.C) if last else None,
         "W_eta_min_0": finite_or_none(ex.get("W")),

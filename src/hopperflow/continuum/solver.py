@@ -67,6 +67,13 @@ MIN_ETA_MIN_STAGES = 1
 #: eta_min error the longer extrapolation.
 ETA_MIN_UP = (2.0, 4.0)
 PRESSURE_SMOOTHING = 1e-6  # the p_+ smoothing, in units of rho_b g R
+#: A Newton solve that stops on a small step (PETSc's SNORM_RELATIVE) counts as converged
+#: only where its residual is within this of zero (1000 times ``snes_atol``): a trust
+#: region whose radius has collapsed stops on a small step too, far from a solution.
+#: Measured on the DEM runs' slot and cone: the trust region stopped so at residuals of
+#: 2e-5 to 1.3e-4 (the W reported then moved by up to 0.3 % between two such states of
+#: one mesh), where a converged stage ends at 1e-15 to 5e-11.
+SMALL_STEP_RESIDUAL = 1e-7
 
 
 class NotConverged(SolverError):
@@ -591,6 +598,11 @@ class HopperSolver:
             problem.solve()
             reason = problem.solver.getConvergedReason()
             its = problem.solver.getIterationNumber()
+            small_step = self.PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE
+            if reason == small_step and not (
+                problem.solver.getFunctionNorm() <= SMALL_STEP_RESIDUAL
+            ):
+                reason = -1  # stopped on a small step away from a solution: not converged
         except Exception:  # PETSc errors (a failed factorisation): a failed attempt
             reason, its = -1, problem.solver.getIterationNumber()
         self.interrupts.check()  # a signal stopped it (or came in a callback): raise it now
@@ -932,6 +944,60 @@ class HopperSolver:
         final eta_min). No Stokes guess, no coupling stages, no
         eta_min halvings (so no extrapolation to eta_min = 0)."""
         return _warm_start(self, previous, eps)
+
+    def solve_at(self, other) -> Solution:
+        """The solve at ``other``'s last converged regularisation (its eps and eta_min, and
+        the Coulomb wall law's eps where ``other`` held it), started from ``other``'s
+        field interpolated onto this mesh (:meth:`transfer`): ``other`` is a converged
+        solver of the same inputs on another mesh, as in the mesh study. First Newton at
+        that regularisation directly (without the slow fallbacks); where it fails, at the
+        same eps from the start of eta_min's halvings down to ``other``'s floor
+        (:meth:`_eta_min_stages`, every fallback; where they stop short, W's
+        extrapolation to eta_min = 0 is this mesh's own). No eps continuation, so every
+        mesh is solved at the same eps (a cold solve's own schedule can settle at another
+        eps on another mesh). Raises :class:`NotConverged` where that fails too (the
+        caller then solves from the Stokes guess)."""
+        done = [s for s in other.solution.stages if s.converged and s.kind != "stokes"]
+        if not done:
+            raise NotConverged("the solve to start from has no converged stage", [])
+        last, sol, P = done[-1], self.solution, self.p
+        t0 = time.perf_counter()
+        self.phase = "the finer mesh's field, interpolated"
+        self.transfer(other)
+        self.warm_constants()
+        self.wall_eps_floor = other.wall_eps_floor
+        problem = self._newton("hopperflow_at_")
+        start = self.w.x.array.copy()
+        at_start = last.eta_min >= P.eta_min_start * (1 - 1e-12)
+        try:
+            st = self._step(problem, "eps", last.eps, last.eta_min, last_resort=at_start)
+            sol.stages.append(st)
+            self._report(st)
+            if not st.converged and at_start:
+                raise NotConverged(
+                    f"Newton did not converge at eps = {last.eps:g}, eta_min = "
+                    f"{last.eta_min:g} from the finer mesh's field",
+                    sol.stages,
+                )
+            if not st.converged:
+                self._set(start)
+                st = self._step(problem, "eps", last.eps, P.eta_min_start)
+                sol.stages.append(st)
+                self._report(st)
+                if not st.converged:
+                    raise NotConverged(
+                        f"Newton did not converge at eps = {last.eps:g} from the finer "
+                        "mesh's field",
+                        sol.stages,
+                    )
+                self.ptc = False  # a coarser mesh's floor is its own, not worth Psi-tc's time
+                self._eta_min_stages(problem, last.eps, sol)
+            sol.eps_converged = other.solution.eps_converged
+            sol.wall_eps_held = other.solution.wall_eps_held
+            self.eps_final = last.eps
+        finally:
+            sol.timings = {"mesh_s": self.t_mesh, "solve_s": time.perf_counter() - t0}
+        return sol
 
     def solve(self) -> Solution:
         P = self.p
