@@ -157,6 +157,50 @@ def test_the_standard_cases_converge_at_a_coarse_mesh(case):
     assert np.isfinite(res.C) and 0.3 < res.C < 3.0
 
 
+def test_an_eps_stage_that_can_only_confirm_a_settled_W_stops_the_continuation(
+    tmp_path, monkeypatch
+):
+    # this hopper's W moves 0.30 % from eps = 0.1 to 0.03 and 0.076 % to 0.01 (under
+    # mu(I)'s rtol, 0.1 %, once): the stage to 0.003 can only confirm it. Made to fail,
+    # it is tried whole and in two pieces without the slow fallbacks, and the solve stops
+    # at 0.01 and says so; its eps error is still the larger of the last two changes
+    from hopperflow.continuum import solver as S
+    from hopperflow.continuum.uncertainty import eps_error
+
+    real, tried = S.HopperSolver._step, []
+
+    def failing_below(self, problem, kind, eps, eta_min, last_resort=True):
+        st = real(self, problem, kind, eps, eta_min, last_resort=False)
+        if kind == "eps" and eps < 0.009:
+            tried.append((eps, last_resort))
+            st.converged = False
+        return st
+
+    monkeypatch.setattr(S.HopperSolver, "_step", failing_below)
+    res = solve(ContinuumInputs(**COARSE), tmp_path / "stopped", fields=False)
+    assert res.converged, res.status
+    assert res.status == "converged, eps stopped at 0.01"
+    assert any(n.startswith("eps stopped at 0.01 (W changed by 0.076 %") for n in res.notes)
+    assert res.eps_final == 0.01 and res.inputs.rtol == 1e-3
+    assert tried == [(0.003, False), (pytest.approx(0.003**0.5 * 0.01**0.5), False)]
+    floors = [s["eta_min"] for s in res.stages if s["kind"] == "eta_min" and s["converged"]]
+    assert floors == [0.005, 0.0025, 0.00125]
+    assert {s["eps"] for s in res.stages if s["kind"] == "eta_min"} == {0.01}
+    assert res.uncertainty["eps"] == pytest.approx(eps_error(res.stages))
+    assert 2e-3 < res.uncertainty["eps"] < 4e-3  # the 0.30 % from 0.1 to 0.03
+    assert continuum.load(tmp_path / "stopped").to_json() == res.to_json()
+
+    # where W has not settled over one stage, a failure is a failure
+    def failing_from_0_03(self, problem, kind, eps, eta_min, last_resort=True):
+        st = real(self, problem, kind, eps, eta_min, last_resort=False)
+        st.converged = st.converged and not (kind == "eps" and eps < 0.05)
+        return st
+
+    monkeypatch.setattr(S.HopperSolver, "_step", failing_from_0_03)
+    with pytest.raises(S.NotConverged, match=r"eps stage 0\.03"):
+        S.HopperSolver(ContinuumInputs(**COARSE)).solve()
+
+
 def test_eta_min_halvings_that_fail_stop_at_the_floor_reached_and_say_so(tmp_path, monkeypatch):
     from hopperflow.continuum import solver as S
 

@@ -60,7 +60,6 @@ from .solver import (
     NotConverged,
     Solution,
     Stage,
-    eps_settled,
     strain_rate,
 )
 
@@ -429,16 +428,7 @@ class FabricSolver(HopperSolver):
         raise AssertionError("unreachable")
 
     def _eps_and_eta_min(self, problem, prev, sol) -> None:
-        P = self.p
-        em0 = P.eta_min_start
-        Ws, e_prev, back = [prev.W], P.eps[0], None
-        for e in P.eps[1:]:
-            kept = (e_prev, self.w.x.array.copy())
-            st = self._eps_stage(problem, e_prev, e, em0, sol)
-            Ws, e_prev, back = [*Ws, st.W], e, kept
-            if eps_settled(Ws, P.rtol):
-                sol.eps_converged = e
-                break
+        e_prev, back = self._eps_schedule(problem, prev, sol)
         self.eps_final = self._eta_min_from(problem, e_prev, back, sol)
 
 

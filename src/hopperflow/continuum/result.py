@@ -419,6 +419,8 @@ def profiles_figure(result: ContinuumResult, radial=None, dem=()):
     if fabric:
         panels.append(("A_rr", "A_rr"))
     label = "continuum mu(I), axis" if not fabric else f"continuum {result.inputs.model}, axis"
+    if result.inputs.rate_dependence:
+        label = label.replace(", axis", " with mu(I)'s rate dependence, axis")
     with rc_context(STYLE):
         rows = 2 if fabric else 1
         fig = Figure(figsize=(FIGURE_WIDTH, 2.5 * rows + 0.2), layout="constrained")

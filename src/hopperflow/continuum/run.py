@@ -220,6 +220,10 @@ def _study_row(P, factor, solver, sol, failure) -> dict:
 def _status(P, sol, failure) -> tuple[bool, str, list]:
     notes = []
     converged = failure is None and sol.eps_converged is not None
+    if failure is None and sol.eps_stopped:
+        notes.append(
+            f"{sol.eps_stopped}; its eps error is W's largest change over the last two eps stages"
+        )
     if failure is None and sol.eta_min_stopped:
         reached = "W extrapolated to eta_min = 0 from the floors reached"
         notes.append(f"{sol.eta_min_stopped}; {reached}")
@@ -244,6 +248,8 @@ def _status(P, sol, failure) -> tuple[bool, str, list]:
         if converged
         else ("unconverged: " + str(failure) if failure else "eps not converged")
     )
+    if converged and sol.eps_stopped:
+        status += f", {sol.eps_stopped.split(' (')[0]}"
     if converged and sol.eta_min_stopped:
         status += f", {sol.eta_min_stopped.split(':')[0]}"
     return converged, status, notes

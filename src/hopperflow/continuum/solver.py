@@ -54,6 +54,11 @@ NITSCHE_PENALTY = 100.0  # symmetric Nitsche needs a large enough penalty for P2
 PICARD_ITERATIONS = 40  # a round of the fallback: fixed-point steps before Newton again
 PICARD_ROUNDS = 2
 STEP_CUTS = 3  # a failed continuation step is retried in 2, 4 and 8 pieces
+#: An eps stage after one W settled over (it can only confirm it) is retried in 2 pieces,
+#: without the slow fallbacks: where that fails the continuation stops at the stage before
+#: (measured on the issue's tall slot with NSD: the confirming stage's 3 minutes of 8
+#: pieces, Picard and pseudo-transient continuation ended in failure all the same).
+CONFIRMING_CUTS = 1
 STALL_ITERATIONS = 10  # a Newton attempt still above half its first residual by then stops
 STALL_FRACTION = 0.5
 #: The eta_min halvings a solve needs before it may stop short of its target (with the
@@ -123,6 +128,9 @@ class Solution:
     #: where eta_min's stages failed at the last eps and ran at the eps stage before it:
     #: (the last eps, the eps they ran at, why they failed); None otherwise
     eps_back: tuple | None = None
+    #: why the eps continuation stopped at a stage W had settled over (one stage, not the
+    #: two of the test) instead of failing (None: it did not stop so)
+    eps_stopped: str | None = None
     timings: dict = field(default_factory=dict)
 
 
@@ -706,7 +714,9 @@ class HopperSolver:
         value, left, cuts, pieces = start, 1, 0, 0
         while True:
             t = target if left == 1 else value * (target / value) ** (1 / left)
-            st = self._step(problem, kind, eps_of(t), eta_of(t), last_resort=cuts >= STEP_CUTS)
+            limit = CONFIRMING_CUTS if self.confirming else STEP_CUTS
+            slow = cuts >= limit and not self.confirming
+            st = self._step(problem, kind, eps_of(t), eta_of(t), last_resort=slow)
             if st.converged:
                 value, left, pieces = t, left - 1, pieces + 1
                 if left == 0:
@@ -716,7 +726,7 @@ class HopperSolver:
                     return st
                 continue
             cuts += 1
-            if cuts > STEP_CUTS:
+            if cuts > limit:
                 st.seconds = time.perf_counter() - t0
                 stages.append(st)
                 self._report(st)
@@ -774,6 +784,8 @@ class HopperSolver:
     #: the Coulomb wall law's regularisation is held here once it has had to stop (0: it
     #: follows eps)
     wall_eps_floor = 0.0
+    #: True during an eps stage that can only confirm a settled W (:data:`CONFIRMING_CUTS`)
+    confirming = False
 
     def _regularise(self, eps: float) -> None:
         """eps at ``eps``, and the regularisations that follow it unless held (the
@@ -797,6 +809,47 @@ class HopperSolver:
             if not self._hold_wall_eps(e_prev, sol):
                 raise
             return stage()
+
+    def _eps_schedule(self, problem, first: Stage, sol) -> tuple:
+        """The eps stages after the first (``first``, at ``eps[0]``) at eta_min's start,
+        until W settles (:func:`eps_settled`: under ``rtol`` over two stages). A stage
+        after one W settled over can only confirm it: it is tried whole and in two
+        pieces, Newton and the trust region only (:data:`CONFIRMING_CUTS`), and where
+        that fails the continuation stops at the settled stage instead of failing
+        (``sol.eps_stopped``; the eps error is still W's largest change over the last two
+        stages). Measured on the issue's tall slot (NSD, mu = 0.3, no-slip walls): W
+        moved 1.25 % from eps = 0.1 to 0.03 and 0.15 % to 0.01, and no step towards
+        0.005 converges, with every fallback either. Returns the last eps and the stage
+        before it (its eps and solution: :meth:`_eta_min_from`'s way back)."""
+        P = self.p
+        Ws, e_prev, back = [first.W], P.eps[0], None
+        for e in P.eps[1:]:
+            kept = (e_prev, self.w.x.array.copy())
+            held = self.wall_eps_floor
+            self.confirming = eps_settled(Ws, P.rtol, stages=1)
+            try:
+                st = self._eps_stage(problem, e_prev, e, P.eta_min_start, sol)
+            except NotConverged as exc:
+                if not self.confirming:
+                    raise
+                self.wall_eps_floor, sol.wall_eps_held = held, held or None
+                self._regularise(e_prev)
+                sol.eps_converged = e_prev
+                change = 100 * abs(Ws[-1] / Ws[-2] - 1)
+                sol.eps_stopped = (
+                    f"eps stopped at {e_prev:g} (W changed by {change:.2g} % over the stage "
+                    f"before it, under rtol = {100 * P.rtol:g} %; the stage after it, tried "
+                    "whole and in two pieces without the slow fallbacks, did not converge): "
+                    + str(exc).split(" (reached")[0]
+                )
+                break
+            finally:
+                self.confirming = False
+            Ws, e_prev, back = [*Ws, st.W], e, kept
+            if eps_settled(Ws, P.rtol):
+                sol.eps_converged = e
+                break
+        return e_prev, back
 
     def _hold_wall_eps(self, eps: float, sol) -> bool:
         """After an eps stage failed with Coulomb walls: hold the wall law's
@@ -1020,14 +1073,7 @@ class HopperSolver:
                 )
             sol.stages.append(first)
             self._report(first)
-            Ws, e_prev, back = [first.W], P.eps[0], None
-            for e in P.eps[1:]:
-                kept = (e_prev, self.w.x.array.copy())
-                st = self._eps_stage(problem, e_prev, e, em0, sol)
-                Ws, e_prev, back = [*Ws, st.W], e, kept
-                if eps_settled(Ws, P.rtol):
-                    sol.eps_converged = e
-                    break
+            e_prev, back = self._eps_schedule(problem, first, sol)
             self._eta_min_from(problem, e_prev, back, sol)
         finally:
             sol.timings = {"mesh_s": self.t_mesh, "solve_s": time.perf_counter() - t0}

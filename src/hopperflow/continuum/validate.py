@@ -25,8 +25,12 @@ class _Bad(Exception):
         self.field, self.problem = field, problem
 
 
-#: The status of a solve whose eta_min halvings stopped short (and converged so far).
-STOPPED = re.compile(r"converged, eta_min stopped at [0-9.e+-]+ \(target [0-9.e+-]+\)")
+#: The status of a solve whose eps continuation or eta_min halvings stopped short (and
+#: converged so far).
+STOPPED = re.compile(
+    r"converged(, eps stopped at [0-9.e+-]+)?"
+    r"(, eta_min stopped at [0-9.e+-]+ \(target [0-9.e+-]+\))?"
+)
 
 
 def _number(field, v, *, none=False, positive=False, lo=None, hi=None):
