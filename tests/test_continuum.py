@@ -112,6 +112,18 @@ def test_the_microstructural_models_inputs():
         ContinuumInputs(**BASE, model="no-nsd", mu=1.5)
 
 
+def test_a_rate_dependence_from_grains_of_another_friction_is_said():
+    # the stored sets say the particle friction of the grains their mu(I) was measured on
+    from hopperflow.continuum.inputs import other_grains
+
+    said = other_grains("dem-hertz-mu0.1", 0.3)
+    assert "dem-hertz-mu0.1, measured on grains of particle friction 0.1" in said
+    assert said.endswith("the model is at mu = 0.3: two materials")
+    assert other_grains("dem-hertz-mu0.3", 0.3) is None
+    assert other_grains("", 0.3) is None  # the glass beads' literature fit: no set
+    assert other_grains("not-a-stored-set", 0.3) is None
+
+
 def test_the_nonlocal_fluiditys_inputs():
     """mu(I)'s nonlocal fluidity: its own eps stages, the length's cap by default the top's
     width, its inputs kept by the result's dict (and a local solve's dict as before)."""

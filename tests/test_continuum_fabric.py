@@ -529,5 +529,5 @@ def test_a_rate_dependence_measured_on_other_grains_is_warned(capsys, tmp_path):
             "--material", "dem-hertz-mu0.1", "--strict", "--out", str(tmp_path / "o")]  # fmt: skip
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert "measured on grains of particle friction 0.1" in err and "--mu 0.3" in err
+    assert "measured on grains of particle friction 0.1" in err and "mu = 0.3" in err
     assert len(err.strip().splitlines()) == 1 and not (tmp_path / "o").exists()

@@ -273,23 +273,14 @@ def _refuse_mu_i_variants(args, model: str) -> None:
 def _warn_other_grains(name, mu: float) -> None:
     """A warning where ``--material``'s mu(I) was measured on grains of another particle
     friction than the model's ``--mu`` (the rate dependence would mix two materials)."""
-    if not name:
-        return
-    import math
     import warnings
 
+    from ..continuum.inputs import other_grains
     from ..errors import PlausibilityWarning
-    from ..materials import sets
 
-    measured = sets.load(name).grains.get("particle_friction")
-    if measured is not None and not math.isclose(measured, mu, rel_tol=1e-9):
-        warnings.warn(
-            PlausibilityWarning(
-                f"--rate-dependence takes the mu(I) of {name}, measured on grains of particle "
-                f"friction {measured:g}, while the model is at --mu {mu:g}: two materials"
-            ),
-            stacklevel=2,
-        )
+    said = other_grains(name, mu)
+    if said is not None:
+        warnings.warn(PlausibilityWarning("--rate-dependence: " + said), stacklevel=2)
 
 
 def _delta_phi(args):

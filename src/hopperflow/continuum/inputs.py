@@ -580,6 +580,27 @@ class ContinuumInputs(HopperShape):
             return cls(**d)
 
 
+def other_grains(mu_i_name: str, mu: float) -> str | None:
+    """Where the material set ``mu_i_name``'s mu(I) was measured on grains of another
+    particle friction than the microstructural model's ``mu``, the sentence that says so
+    (the rate-dependent model then mixes two materials); None where they agree, or where
+    the set does not say (or there is no set)."""
+    if not mu_i_name:
+        return None
+    from ..materials import sets
+
+    try:
+        measured = sets.load(mu_i_name).grains.get("particle_friction")
+    except InputError:  # a name that is not a stored set (a literature fit)
+        return None
+    if measured is None or math.isclose(measured, mu, rel_tol=1e-9):
+        return None
+    return (
+        f"the rate dependence is the mu(I) of {mu_i_name}, measured on grains of particle "
+        f"friction {measured:g}, while the model is at mu = {mu:g}: two materials"
+    )
+
+
 def default_eps(inputs) -> tuple:
     """The eps stages of the inputs' model (``eps=None``)."""
     if getattr(inputs, "model", "mu-i") != "mu-i":

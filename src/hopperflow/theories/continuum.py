@@ -101,6 +101,10 @@ def _rheology(inputs, material) -> str:
     )
 
 
+#: The solve's notes a compare row repeats (how its continuation stopped, its dilatancy).
+SAID = ("eps stopped", "eta_min stopped", "dilatancy phi(I)")
+
+
 def _notes(res, inputs, b) -> tuple[str, ...]:
     from ..continuum.uncertainty import describe
 
@@ -112,8 +116,13 @@ def _notes(res, inputs, b) -> tuple[str, ...]:
         if ex.get("C") is not None
         else "no extrapolation",
         f"{res.dofs} dofs; {res.status}",
-        *(n for n in res.notes if n.startswith(("eta_min stopped", "dilatancy phi(I)"))),
+        *(n for n in res.notes if n.startswith(SAID)),
     ]
+    if inputs.rate_dependence:
+        from ..continuum.inputs import other_grains
+
+        said = other_grains(inputs.mu_i_name, inputs.mu)
+        notes.extend([] if said is None else [said])
     rigid = res.rigid_fraction if inputs.model != "mu-i" else None
     if rigid:
         notes.append(
