@@ -273,3 +273,15 @@ def test_compare_of_runs_with_and_without_outlet_profiles_draws_the_ones_that_ha
     assert sum("across the outlet" in t for t in titles) == 2  # v/v0 and phi
     title = fig.legends[0].get_title().get_text()
     assert "across the outlet: run 2 without outlet profiles" in title
+
+
+def test_compares_text_and_json_say_which_run_has_no_outlet_profiles(capsys):
+    old = next(n for n in reference.names() if not stored(n).outlet_profiles)
+    runs = [reference.PREFIX + "cone-D8d-n3000-mu0.3-w0-s1", reference.PREFIX + old]
+    assert main(["dem", "compare", *runs]) == 0
+    out = capsys.readouterr().out
+    assert out.count("across the outlet: no profiles (the run was recorded before") == 1
+    assert main(["dem", "compare", *runs, "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["runs"]
+    assert [r["outlet_profiles"] for r in rows] == [True, False]
+    assert "outlet" in rows[0] and "outlet" not in rows[1]

@@ -478,6 +478,9 @@ def compare(args) -> int:
             from ..dem.outlet import text
 
             print("\n".join("  " + line for line in text(row["outlet"])))
+        elif any(r["outlet_profiles"] for r in rows) and not row["outlet_profiles"]:
+            print("  across the outlet: no profiles (the run was recorded before they were; "
+                  "run it again to have them)")  # fmt: skip
         for n in row["notes"]:
             print(f"  note: {n}")
     if args.out is not None:

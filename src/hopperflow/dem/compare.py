@@ -313,6 +313,7 @@ def table(results, models=None, rough: bool = True, mu_i=()) -> list[dict]:
         }
         if res.inputs.geometry == "wedge":
             row["Kz"] = _kz_row(res, pr)
+        row["outlet_profiles"] = bool(res.outlet_profiles)
         if res.outlet:
             row["outlet"] = res.outlet
         rows.append(row)
