@@ -237,7 +237,7 @@ def _profile_panel(ax, q, i, results, preds) -> None:
             fmt="os^Dv<>"[j % 7],
             ms=2.5,
             color=colour,
-            mfc=colour if j == 0 else "white",
+            mfc=colour,  # DEM filled in every panel (models open in (C)); runs by shape
             elinewidth=0.6,
             capsize=1.0,
             label=f"DEM run {j + 1}" if several else _run_label(res),

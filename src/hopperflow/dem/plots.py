@@ -296,7 +296,7 @@ def outlet_across_panels(ax_v, ax_phi, runs, labels=None, scaled=False) -> None:
         lab = None if labels is None else labels[j]
         for ax, q, c, k, scale in ((ax_v, "v", "v0", "a", v0), (ax_phi, "phi", "phi0", "b", 1.0)):
             ax.errorbar(a["x_over_R"], a[q] / scale, yerr=a[q + "_err"] / scale, fmt=mk, ms=2.5,
-                        color=colour, mfc="white" if j else colour, elinewidth=0.6, capsize=1.0,
+                        color=colour, mfc=colour, elinewidth=0.6, capsize=1.0,
                         label=lab)  # fmt: skip
             if fit[c] is not None:
                 ax.plot(xs, _janda(xs, fit[c] / scale, fit[k]), color=colour, lw=0.8,
