@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import re
 import subprocess
 import time
 from pathlib import Path
@@ -87,11 +88,13 @@ def row_of(res, seconds) -> dict:
 
 def table(done) -> str:
     """Converged or not; C (the last converged stage's in brackets where the solve did
-    not converge) with its measured error; the eps reached; how the stages converged;
-    Newton iterations, dofs, the solve's and the mesh study's time."""
-    head = ("| case | converged | C | error [%] | eps | by | Newton | dofs | solve [s] "
-            "| mesh study [s] |")  # fmt: skip
-    rows = [head, "|" + "---|" * 10]
+    not converge) with its measured error; the eps reached; where the continuation
+    stopped short (eps, eta_min); how the stages converged;
+    Newton iterations, dofs, the solve's and the mesh study's time, the commit (– for
+    rows from before it was recorded)."""
+    head = ("| case | converged | C | error [%] | eps | stopped at | by | Newton | dofs "
+            "| solve [s] | mesh study [s] | commit |")  # fmt: skip
+    rows = [head, "|" + "---|" * 12]
     for key, r in done.items():
         total = (r.get("uncertainty") or {}).get("total") if r.get("converged") else None
         err = "–" if total is None else f"{100 * total:.2g}"
@@ -101,13 +104,21 @@ def table(done) -> str:
             c = "–" if r.get("C_last") is None else f"[{r['C_last']:.4f}]"
         rows.append(
             f"| {key} | {'yes' if r['converged'] else 'NO'} | {c} | {err} | "
-            f"{r.get('eps', '–')} | {', '.join(r.get('methods') or []) or '–'} | "
+            f"{r.get('eps', '–')} | {_stopped(r)} | {', '.join(r.get('methods') or []) or '–'} | "
             f"{r.get('newton', '–')} | {r.get('dofs', '–')} | "
-            f"{(r.get('solve_s') or 0):.0f} | {(r.get('mesh_study_s') or 0):.0f} |"
+            f"{(r.get('solve_s') or 0):.0f} | {(r.get('mesh_study_s') or 0):.0f} | "
+            f"{r.get('commit') or '–'} |"
         )
     ok = sum(r["converged"] for r in done.values())
     rows.append(f"\n{ok} of {len(done)} converged.")
     return "\n".join(rows)
+
+
+def _stopped(r) -> str:
+    """Where a converged solve's continuation stopped short, from its status: ``eps 0.01``
+    (its eps stages), ``eta_min 0.0025`` (its halvings); – where neither did."""
+    said = re.findall(r"(eps|eta_min) stopped at ([0-9.e+-]+)", r.get("status") or "")
+    return ", ".join(f"{k} {v}" for k, v in said) if r.get("converged") and said else "–"
 
 
 def _c(r) -> str:

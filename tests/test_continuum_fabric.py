@@ -341,7 +341,7 @@ def test_the_mesh_studys_coarser_mesh_is_its_own_cold_solve_at_the_same_regulari
     # the same eps, every stage: rtol 1e-9)
     res, _ = coarse_nsd
     row = res.mesh_study[1]
-    assert row["start"] == "interpolated" and row["eps_last"] == res.eps_final
+    assert "failure" not in row and row["eps_last"] == res.eps_final
     assert row["eta_min"] == res.mesh_study[0]["eta_min"]
     eps = tuple(e for e in res.inputs.eps if e >= row["eps_last"])
     at = dict(eps=eps, rtol=1e-9, eta_min=row["eta_min"], mesh_study=())

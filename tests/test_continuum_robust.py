@@ -104,9 +104,10 @@ def test_every_result_carries_its_measured_errors(capsys):
     assert u["total"] == pytest.approx(np.sqrt(sum(u[k] ** 2 for k in ("eps", "eta_min", "mesh"))))
     assert u["mesh_study"]["meshes"] == 3
     assert u["mesh_study"]["method"]
-    # the coarser meshes started from the solve's field at its last eps and eta_min
-    assert [r["start"] for r in res.mesh_study[1:]] == ["interpolated"] * 2
+    # the coarser meshes solved at the solve's last eps and eta_min (from its field)
+    assert not any("failure" in r for r in res.mesh_study)
     assert {r["eps_last"] for r in res.mesh_study} == {res.eps_final}
+    assert {r["eta_min"] for r in res.mesh_study} == {res.mesh_study[0]["eta_min"]}
     # the command line says them beside C
     args = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
             "--particle-diameter", "0.001", "--mesh-size", str(0.01 / 12)]  # fmt: skip
@@ -116,26 +117,57 @@ def test_every_result_carries_its_measured_errors(capsys):
     assert "eps" in line and "eta_min" in line and "mesh" in line and "wall leak" in line
 
 
-def test_a_coarser_mesh_that_does_not_converge_from_the_solves_field_is_solved_cold(
+def test_the_mesh_studys_coarser_meshes_are_their_own_solves_at_the_same_regularisation(
     monkeypatch,
 ):
-    # the Stokes guess and the whole schedule, as the solve's own: the same W here (the
-    # schedule settles at the same eps on every mesh of this hopper)
-    from hopperflow.continuum.solver import NotConverged
+    # each coarser mesh, started from the solve's field at its last eps and eta_min,
+    # gives the W of its own solve from the Stokes guess there (the schedule run to that
+    # eps, every stage: rtol 1e-9); where Newton fails at once, eta_min's halvings at that
+    # eps from their start reach the same W; where they fail too, the row is unconverged
+    # and says why, and the mesh error is from the other two meshes
+    import dataclasses
+
+    from hopperflow.continuum import solver as S
 
     P = ContinuumInputs(**{**COARSE, "mesh_study": None})
-    warm = solve(P, fields=False)
+    res = solve(P, fields=False)
+    for row in res.mesh_study[1:]:
+        eps = tuple(e for e in P.eps if e >= row["eps_last"])
+        at = dataclasses.replace(P, mesh_size=row["mesh_size"], mesh_study=(), eps=eps,
+                                 rtol=1e-9, eta_min=row["eta_min"])  # fmt: skip
+        cold = solve(at, fields=False)
+        assert cold.stages[-1]["eps"] == row["eps_last"]
+        assert cold.W == pytest.approx(row["W"], rel=1e-7)
+
+    real = S.HopperSolver._step
+
+    def at_once_fails(self, other):  # the direct attempt refused: the halvings' route
+        self._refuse_direct = True
+        return real_at(self, other)
+
+    def step(self, problem, kind, eps, eta_min, last_resort=True):
+        if getattr(self, "_refuse_direct", False) and eta_min < self.p.eta_min_start:
+            self._refuse_direct = False
+            return S.Stage(kind, eps, eta_min, False, 0, None, None, 0.0)
+        return real(self, problem, kind, eps, eta_min, last_resort)
+
+    real_at = S.HopperSolver.solve_at
+    monkeypatch.setattr(S.HopperSolver, "solve_at", at_once_fails)
+    monkeypatch.setattr(S.HopperSolver, "_step", step)
+    halved = solve(P, fields=False)
+    for a, b in zip(res.mesh_study, halved.mesh_study, strict=True):
+        assert b["eta_min"] == a["eta_min"] and b["W"] == pytest.approx(a["W"], rel=1e-7)
 
     def refuse(self, other):
-        raise NotConverged("refused by the test", [])
+        raise S.NotConverged("Newton did not converge (made to fail by the test)", [])
 
-    monkeypatch.setattr(HopperSolver, "solve_at", refuse)
-    cold = solve(P, fields=False)
-    assert [r["start"] for r in cold.mesh_study[1:]] == ["stokes"] * 2
-    for a, b in zip(warm.mesh_study, cold.mesh_study, strict=True):
-        assert a["eps_last"] == b["eps_last"] and a["eta_min"] == b["eta_min"]
-        assert b["W"] == pytest.approx(a["W"], rel=1e-7)
-    assert cold.uncertainty["mesh"] == pytest.approx(warm.uncertainty["mesh"], rel=1e-5)
+    monkeypatch.setattr(S.HopperSolver, "solve_at", refuse)
+    failed = solve(P, fields=False)
+    assert failed.converged and failed.W == res.W
+    assert [r["converged"] for r in failed.mesh_study] == [True, False, False]
+    assert failed.mesh_study[1]["failure"] == "Newton did not converge (made to fail by the test)"
+    assert failed.uncertainty["mesh_study"]["meshes"] == 1
+    assert "fewer than two meshes" in failed.uncertainty["mesh_study"]["method"]
 
 
 def _coarse_matrix():

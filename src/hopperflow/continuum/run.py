@@ -156,13 +156,14 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
         t0 = time.perf_counter()
         err = None
         try:
-            coarse, sol, err, start = _coarse_solve(P, solver, comm, intr)
+            coarse, sol, err = _coarse_solve(P, solver, comm, intr)
         except BaseException:
             if not intr.pending:  # not a signal: an error of the study is the solve's
                 raise
             return rows  # a signal: the meshes done so far (run() keeps the solve)
         row = _study_row(P, factor, coarse, sol, err)
-        row["start"] = start
+        if err is not None:
+            row["failure"] = str(err).split(" (reached")[0]
         rows.append(row)
         if progress is not None and comm.rank == 0:
             progress(
@@ -175,22 +176,20 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
 
 def _coarse_solve(P, solver, comm, intr):
     """One coarser mesh of the study: solved at the solve's own last regularisation from
-    its field interpolated (:meth:`~.solver.HopperSolver.solve_at`: one Newton stage, all
-    meshes at the same eps and eta_min); where that fails, from the Stokes guess through
-    the whole schedule, as the solve itself. Returns the solver, its solution, its
-    failure (None) and how it started ("interpolated" or "stokes")."""
+    its field interpolated (:meth:`~.solver.HopperSolver.solve_at`: one Newton stage, or
+    eta_min's halvings at that eps; all meshes at the same eps and eta_min). Where that
+    fails the mesh is left unconverged, its failure said in its row: a solve from the
+    Stokes guess through the whole schedule there was tried and measured, and it failed
+    too where this did (the tall smooth cone with NSD at mu = 0.1: twice 80 s at the eps
+    stage 0.01, the study 3 times the solve) while costing up to the solve's own time.
+    Returns the solver, its solution and its failure (None)."""
     from .solver import NotConverged
 
     coarse = make_solver(P, comm, None, intr)
     try:
-        return coarse, coarse.solve_at(solver), None, "interpolated"
-    except NotConverged:
-        pass
-    coarse = make_solver(P, comm, None, intr)
-    try:
-        return coarse, coarse.solve(), None, "stokes"
+        return coarse, coarse.solve_at(solver), None
     except NotConverged as exc:
-        return coarse, coarse.solution, exc, "stokes"
+        return coarse, coarse.solution, exc
 
 
 def _study_row(P, factor, solver, sol, failure) -> dict:

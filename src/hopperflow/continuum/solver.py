@@ -56,8 +56,9 @@ PICARD_ROUNDS = 2
 STEP_CUTS = 3  # a failed continuation step is retried in 2, 4 and 8 pieces
 #: An eps stage after one W settled over (it can only confirm it) is retried in 2 pieces,
 #: without the slow fallbacks: where that fails the continuation stops at the stage before
-#: (measured on the issue's tall slot with NSD: the confirming stage's 3 minutes of 8
-#: pieces, Picard and pseudo-transient continuation ended in failure all the same).
+#: (measured on the tall slot, H = 5 B, with NSD at mu = 0.3 and no-slip walls: the
+#: confirming stage's 3 minutes of 8 pieces, Picard and pseudo-transient continuation
+#: ended in failure all the same).
 CONFIRMING_CUTS = 1
 STALL_ITERATIONS = 10  # a Newton attempt still above half its first residual by then stops
 STALL_FRACTION = 0.5
@@ -817,7 +818,7 @@ class HopperSolver:
         pieces, Newton and the trust region only (:data:`CONFIRMING_CUTS`), and where
         that fails the continuation stops at the settled stage instead of failing
         (``sol.eps_stopped``; the eps error is still W's largest change over the last two
-        stages). Measured on the issue's tall slot (NSD, mu = 0.3, no-slip walls): W
+        stages). Measured on the tall slot (H = 5 B; NSD, mu = 0.3, no-slip walls): W
         moved 1.25 % from eps = 0.1 to 0.03 and 0.15 % to 0.01, and no step towards
         0.005 converges, with every fallback either. Returns the last eps and the stage
         before it (its eps and solution: :meth:`_eta_min_from`'s way back)."""
@@ -1008,8 +1009,7 @@ class HopperSolver:
         (:meth:`_eta_min_stages`, every fallback; where they stop short, W's
         extrapolation to eta_min = 0 is this mesh's own). No eps continuation, so every
         mesh is solved at the same eps (a cold solve's own schedule can settle at another
-        eps on another mesh). Raises :class:`NotConverged` where that fails too (the
-        caller then solves from the Stokes guess)."""
+        eps on another mesh). Raises :class:`NotConverged` where that fails too."""
         done = [s for s in other.solution.stages if s.converged and s.kind != "stokes"]
         if not done:
             raise NotConverged("the solve to start from has no converged stage", [])
