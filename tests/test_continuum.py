@@ -120,6 +120,11 @@ def test_a_rate_dependence_from_grains_of_another_friction_is_said():
     assert "dem-hertz-mu0.1, measured on grains of particle friction 0.1" in said
     assert said.endswith("the model is at mu = 0.3: two materials")
     assert other_grains("dem-hertz-mu0.3", 0.3) is None
+    # a material's mu(I) name: the set and how it was measured
+    from hopperflow.materials.sets import load
+
+    named = load("dem-hertz-mu0.1").mu_i.name
+    assert named.startswith("dem-hertz-mu0.1 (") and other_grains(named, 0.3) == said
     assert other_grains("", 0.3) is None  # the glass beads' literature fit: no set
     assert other_grains("not-a-stored-set", 0.3) is None
 
@@ -296,6 +301,12 @@ def test_an_impossible_out_is_refused_before_any_work(capsys, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["f"]
 
 
+#: a mesh study's row as the solver writes it
+ROW = {"factor": 1.5, "mesh_size": 0.0006, "eta_min": 0.00125, "dofs": 50, "cells": 10,
+       "converged": True, "eps": 0.01, "eps_last": 0.01, "W": 0.2, "C": 0.78,
+       "W_eta_min_0": None, "C_eta_min_0": None}  # fmt: skip
+
+
 def _result(**changes):
     p = ContinuumInputs(**BASE)
     res = ContinuumResult(
@@ -335,6 +346,13 @@ def test_an_earlier_continuum_result_is_recognised_without_a_manifest(tmp_path):
         ({"model": "nsd"}, "field model"),
         ({"inputs": {"alpha_deg": 30.0}}, "field inputs are not valid"),
         ({"rigid_fraction": {"fraction": 1.5}}, "field rigid_fraction.fraction"),
+        # the mesh study's rows (every model's)
+        ({"mesh_study": [{**ROW, "eps_last": "0.01"}]}, "field mesh_study[0].eps_last"),
+        ({"mesh_study": [{**ROW, "failure": 3}]}, "field mesh_study[0].failure"),
+        ({"mesh_study": [{**ROW, "converged": "yes"}]}, "field mesh_study[0].converged"),
+        ({"mesh_study": [{**ROW, "eta_min": -1}]}, "field mesh_study[0].eta_min"),
+        ({"mesh_study": [{**ROW, "factor": 0.5}]}, "field mesh_study[0].factor"),
+        ({"status": "converged, eps stopped at x"}, "field status"),
     ],
 )
 def test_a_damaged_or_edited_result_is_refused_naming_the_field(tmp_path, change, field):

@@ -201,25 +201,36 @@ def test_a_failed_force_leaves_the_earlier_result_whole(tmp_path, capsys, monkey
     _no_scratch(tmp_path, out)
 
 
-def test_a_signal_during_the_mesh_study_keeps_the_converged_solve(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("where", ["building the second mesh", "after the second's solve"])
+def test_a_signal_during_the_mesh_study_keeps_the_converged_solve(
+    where, tmp_path, capsys, monkeypatch
+):
     """A signal once the solve has converged ends its mesh study, not the solve: the
     result is written whole with the meshes done, said in its notes and in the one line,
     its mesh error from those (the signal stands in: it comes while the second coarser
-    mesh is being built)."""
+    mesh is being built, or once it has been solved, as its row is made: a signal there
+    had been taken for one during the solve, and the converged solve lost)."""
     from hopperflow.cli import main
     from hopperflow.continuum import run as R
 
-    real, coarse = R.make_solver, []
+    real, coarse, real_row = R.make_solver, [], R._study_row
 
     def make(P, comm, progress, intr):
         if P.mesh_study == ():  # the study's coarser meshes
             coarse.append(P.mesh_size)
-            if len(coarse) == 2:
+            if len(coarse) == 2 and where.startswith("building"):
                 intr.pending = signal.SIGINT
                 raise KeyboardInterrupt
         return real(P, comm, progress, intr)
 
+    def row(P, factor, solver, sol, failure):
+        if len(coarse) == 2 and where.startswith("after"):
+            solver.interrupts.pending = signal.SIGINT
+            raise KeyboardInterrupt
+        return real_row(P, factor, solver, sol, failure)
+
     monkeypatch.setattr(R, "make_solver", make)
+    monkeypatch.setattr(R, "_study_row", row)
     out = tmp_path / "run"
     capsys.readouterr()
     assert main([*SHORT, "--out", str(out), "--no-fields"]) == 130

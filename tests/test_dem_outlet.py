@@ -281,7 +281,9 @@ def test_compares_text_and_json_say_which_run_has_no_outlet_profiles(capsys):
     assert main(["dem", "compare", *runs]) == 0
     out = capsys.readouterr().out
     assert out.count("across the outlet: no profiles (the run was recorded before") == 1
+    assert f"run 1 ({runs[0]}): DEM" in out and f"run 2 ({runs[1]}): DEM" in out
     assert main(["dem", "compare", *runs, "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["runs"]
     assert [r["outlet_profiles"] for r in rows] == [True, False]
+    assert [r["dir"] for r in rows] == runs
     assert "outlet" in rows[0] and "outlet" not in rows[1]

@@ -574,7 +574,7 @@ def _print_summary(res, args, hopper, material, numerics) -> None:
         )
     for row in res.mesh_study:
         W = f"W = {row['W']:.5g} {unit}, C = {row['C']:.4f}" if row["W"] is not None else "no W"
-        state = "" if row["converged"] else " (not converged)"
+        state = "" if row["converged"] else f" (not converged: {row.get('failure', 'its solve')})"
         print(f"mesh study: h = {row['mesh_size']:.3g} m, {row['dofs']} dofs: {W}{state}")
     phi = material.solids_fraction_source
     silo = [silo_note(hopper, P, numerics)] if hopper.bin is not None else []

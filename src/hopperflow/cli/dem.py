@@ -437,10 +437,32 @@ def compare(args) -> int:
     rough = not args.no_rough
     from dataclasses import replace
 
+    chosen = _material_sets(args.material)
+    mu_i = [replace(m.mu_i, name=m.name) for m in chosen]
+    rows = C.table(results, rough=rough, mu_i=mu_i)
+    for row, given in zip(rows, args.dirs, strict=True):
+        row["dir"] = str(given)  # as given: runs of the same inputs have the same label
+    for row in rows:
+        row["notes"] += [f"mu-i ({m.name}): mu_s = {m.mu_i.mu_s:.4g}, mu_2 = {m.mu_i.mu_2:.4g}, "
+                         f"I0 = {m.mu_i.I0:.4g}; {m.source}" for m in chosen]  # fmt: skip
+    if target is not None:
+        save_figure_to(C.figure(results, rough=rough), target)
+    if args.json:
+        print_json({"runs": rows})
+        return 0
+    for j, row in enumerate(rows):
+        _print_run(j, row, rows)
+    if args.out is not None:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _material_sets(specs) -> list:
+    """``--material``'s sets, each once (two of one name with other constants refused)."""
     from ..materials import sets
 
     chosen = []
-    for spec in args.material:
+    for spec in specs:
         m = sets.load(spec)
         same = [c for c in chosen if c.name == m.name]
         if same and same[0].mu_i != m.mu_i:
@@ -450,42 +472,34 @@ def compare(args) -> int:
             )
         if not same:
             chosen.append(m)
-    mu_i = [replace(m.mu_i, name=m.name) for m in chosen]
-    rows = C.table(results, rough=rough, mu_i=mu_i)
-    for row in rows:
-        row["notes"] += [f"mu-i ({m.name}): mu_s = {m.mu_i.mu_s:.4g}, mu_2 = {m.mu_i.mu_2:.4g}, "
-                         f"I0 = {m.mu_i.I0:.4g}; {m.source}" for m in chosen]  # fmt: skip
-    if target is not None:
-        save_figure_to(C.figure(results, rough=rough), target)
-    if args.json:
-        print_json({"runs": rows})
-        return 0
-    for row in rows:
-        err = row["C_dem_err"]
-        print(f"{row['run']}: r1/r0 = {row['r1_hat']:.3f}")
-        if row["incomplete"]:
-            print(f"  {row['incomplete']}: the numbers are of the part that ran")
-        print(
-            f"  DEM C (k = 0) = {row['C_dem']:.4f} +- {err:.2g}; with Beverloo's empty annulus "
-            f"(k = {row['beverloo_k']:g}) {row['C_dem_beverloo']:.4f}"
-        )
-        for k, v in row["C_models"].items():
-            rel = (v - row["C_dem"]) / row["C_dem"]
-            print(f"  {k:<26} C (k = 0) = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
-        if "Kz" in row:
-            print("  " + _kz_text(row["Kz"]))
-        if row.get("outlet"):
-            from ..dem.outlet import text
+    return chosen
 
-            print("\n".join("  " + line for line in text(row["outlet"])))
-        elif any(r["outlet_profiles"] for r in rows) and not row["outlet_profiles"]:
-            print("  across the outlet: no profiles (the run was recorded before they were; "
-                  "run it again to have them)")  # fmt: skip
-        for n in row["notes"]:
-            print(f"  note: {n}")
-    if args.out is not None:
-        print(f"wrote {args.out}")
-    return 0
+
+def _print_run(j: int, row: dict, rows: list) -> None:
+    """One run's lines of ``dem compare`` (``j``: its place among ``rows``)."""
+    err = row["C_dem_err"]
+    which = f"run {j + 1} ({row['dir']}): " if len(rows) > 1 else ""
+    print(f"{which}{row['run']}: r1/r0 = {row['r1_hat']:.3f}")
+    if row["incomplete"]:
+        print(f"  {row['incomplete']}: the numbers are of the part that ran")
+    print(
+        f"  DEM C (k = 0) = {row['C_dem']:.4f} +- {err:.2g}; with Beverloo's empty annulus "
+        f"(k = {row['beverloo_k']:g}) {row['C_dem_beverloo']:.4f}"
+    )
+    for k, v in row["C_models"].items():
+        rel = (v - row["C_dem"]) / row["C_dem"]
+        print(f"  {k:<26} C (k = 0) = {v:.4f}  ({100 * rel:+.0f} % against DEM)")
+    if "Kz" in row:
+        print("  " + _kz_text(row["Kz"]))
+    if row.get("outlet"):
+        from ..dem.outlet import text
+
+        print("\n".join("  " + line for line in text(row["outlet"])))
+    elif any(r["outlet_profiles"] for r in rows) and not row["outlet_profiles"]:
+        print("  across the outlet: no profiles (the run was recorded before they were; "
+              "run it again to have them)")  # fmt: skip
+    for n in row["notes"]:
+        print(f"  note: {n}")
 
 
 def _kz_text(kz: dict) -> str:

@@ -589,14 +589,19 @@ def other_grains(mu_i_name: str, mu: float) -> str | None:
         return None
     from ..materials import sets
 
-    try:
-        measured = sets.load(mu_i_name).grains.get("particle_friction")
-    except InputError:  # a name that is not a stored set (a literature fit)
-        return None
+    measured, name = None, mu_i_name
+    # a material's mu(I) is named "<set> (<how it was measured>)"; the command line's
+    # --material is the set itself
+    for name in dict.fromkeys((mu_i_name, mu_i_name.split(" (")[0])):
+        try:
+            measured = sets.load(name).grains.get("particle_friction")
+            break
+        except InputError:  # not a stored set (a literature fit, a description)
+            continue
     if measured is None or math.isclose(measured, mu, rel_tol=1e-9):
         return None
     return (
-        f"the rate dependence is the mu(I) of {mu_i_name}, measured on grains of particle "
+        f"the rate dependence is the mu(I) of {name}, measured on grains of particle "
         f"friction {measured:g}, while the model is at mu = {mu:g}: two materials"
     )
 

@@ -139,12 +139,24 @@ def _kept(claimed, what: str, again: str = "") -> str:
 
 
 def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
-    """W at the coarser meshes of ``inputs.mesh_study`` beside the solve's own."""
+    """W at the coarser meshes of ``inputs.mesh_study`` beside the solve's own; a signal
+    anywhere in it ends it with the meshes done so far (run() keeps the solve)."""
     if not inputs.mesh_study:
         return []
-    rows = [_study_row(inputs, 1.0, solver, solver.solution, failure)]
+    rows = []
+    try:
+        _study(inputs, solver, failure, comm, progress, intr, rows)
+    except BaseException:
+        if not intr.pending:  # not a signal: an error of the study is the solve's
+            raise
+    return rows
+
+
+def _study(inputs, solver, failure, comm, progress, intr, rows) -> None:
+    """:func:`_mesh_study`'s rows, appended to ``rows`` as they come."""
+    rows.append(_study_row(inputs, 1.0, solver, solver.solution, failure))
     if failure is not None:
-        return rows
+        return
     from .solver import Stage
 
     # the coarser meshes go down to the floor this mesh reached, no further: where its
@@ -154,13 +166,7 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
     for factor in inputs.mesh_study:
         P = dataclasses.replace(inputs, mesh_size=inputs.h_outlet * factor, mesh_study=(), **same)
         t0 = time.perf_counter()
-        err = None
-        try:
-            coarse, sol, err = _coarse_solve(P, solver, comm, intr)
-        except BaseException:
-            if not intr.pending:  # not a signal: an error of the study is the solve's
-                raise
-            return rows  # a signal: the meshes done so far (run() keeps the solve)
+        coarse, sol, err = _coarse_solve(P, solver, comm, intr)
         row = _study_row(P, factor, coarse, sol, err)
         if err is not None:
             row["failure"] = str(err).split(" (reached")[0]
@@ -171,7 +177,6 @@ def _mesh_study(inputs, solver, failure, comm, progress, intr) -> list:
                     s.newton_iterations for s in sol.stages), row["W"], row["C"],
                     time.perf_counter() - t0)
             )  # fmt: skip
-    return rows
 
 
 def _coarse_solve(P, solver, comm, intr):

@@ -190,6 +190,10 @@ def describe(u: dict, C=None) -> str:
         head += f" (without the {', '.join(u['missing'])} error: not measured)"
     mesh = u.get("mesh_study") or {}
     order = f", order {mesh['order']:.2g}" if mesh.get("order") is not None else ""
+    method = mesh.get("method") or ""
+    if u.get("mesh") is not None and not method.startswith("three meshes: grid"):
+        order += " (" + ("two meshes" if mesh.get("meshes") == 2 else
+                         "three meshes outside the asymptotic range") + ")"  # fmt: skip
     return (
         f"{head}: eps {pc('eps')}, eta_min {pc('eta_min')}, mesh {pc('mesh')}"
         f"{order}, wall leak {pc('wall_leak')}"

@@ -112,17 +112,27 @@ def _summary(data):
         _int(k, data.get(k), least)
 
 
+def _mesh_study(data):
+    """The mesh study's rows (every model's)."""
+    study = data.get("mesh_study", [])
+    _typed("mesh_study", study, list, "a list")
+    for i, row in enumerate(study):
+        f = f"mesh_study[{i}]"
+        _typed(f, row, dict, "an object")
+        _number(f"{f}.mesh_size", row.get("mesh_size"), positive=True)
+        _number(f"{f}.factor", row.get("factor"), none=True, lo=1)
+        _typed(f"{f}.converged", row.get("converged", False), bool, "true or false")
+        for k in ("W", "eta_min", "eps_last", "eps"):
+            _number(f"{f}.{k}", row.get(k), none=True, positive=True)
+        if "failure" in row:
+            _typed(f"{f}.failure", row["failure"], str, "a string")
+
+
 def _fabric_parts(data, model):
     rigid = data.get("rigid_fraction")
     if rigid is not None:
         _typed("rigid_fraction", rigid, dict, "an object")
         _number("rigid_fraction.fraction", rigid.get("fraction"), lo=0, hi=1)
-    study = data.get("mesh_study", [])
-    _typed("mesh_study", study, list, "a list")
-    for i, row in enumerate(study):
-        _typed(f"mesh_study[{i}]", row, dict, "an object")
-        _number(f"mesh_study[{i}].mesh_size", row.get("mesh_size"), positive=True)
-        _number(f"mesh_study[{i}].W", row.get("W"), none=True, positive=True)
     radial = data.get("radial_models", {})
     _typed("radial_models", radial, dict, "an object")
     for name, m in radial.items():
@@ -190,6 +200,7 @@ def check_result(data, path):
         for k in ("ill_posed_fraction", "timings", "versions"):
             _typed(k, data.get(k, {}), dict, "an object")
         _typed("notes", data.get("notes", []), list, "a list")
+        _mesh_study(data)
         _fabric_parts(data, inputs.model)
         _uncertainty(data.get("uncertainty", {}))
     except _Bad as bad:

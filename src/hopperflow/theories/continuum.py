@@ -81,7 +81,15 @@ def predict(hopper, material, model="mu-i", **numerics):
     C = W / b.scale
     return Prediction(W, C, W / b.scale0, assumptions, _notes(res, inputs, b),
                       C_err=None if total is None else C * total,
-                      cautions=b.cautions())  # fmt: skip
+                      cautions=(*b.cautions(), *_other_grains(inputs)))  # fmt: skip
+
+
+def _other_grains(inputs) -> tuple[str, ...]:
+    """A caution where the rate dependence's mu(I) was measured on other grains."""
+    from ..continuum.inputs import other_grains
+
+    said = other_grains(inputs.mu_i_name, inputs.mu) if inputs.rate_dependence else None
+    return () if said is None else (said,)
 
 
 def _rheology(inputs, material) -> str:
@@ -118,11 +126,6 @@ def _notes(res, inputs, b) -> tuple[str, ...]:
         f"{res.dofs} dofs; {res.status}",
         *(n for n in res.notes if n.startswith(SAID)),
     ]
-    if inputs.rate_dependence:
-        from ..continuum.inputs import other_grains
-
-        said = other_grains(inputs.mu_i_name, inputs.mu)
-        notes.extend([] if said is None else [said])
     rigid = res.rigid_fraction if inputs.model != "mu-i" else None
     if rigid:
         notes.append(
