@@ -195,11 +195,19 @@ def _mesh_study(text):
     if text.strip().lower() == "none":
         return ()
     try:
-        return tuple(float(x) for x in text.split(","))
+        factors = tuple(float(x) for x in text.split(","))
     except ValueError:
+        factors = None
+    if (
+        factors is None
+        or any(not (1 < f <= 8) for f in factors)
+        or len(set(factors)) < len(factors)
+    ):
         raise InputError(
-            f"--mesh-study {text!r}: give coarsening factors like 2 or 2,4, or none"
-        ) from None
+            f"--mesh-study {text!r}: give distinct coarsening factors in (1, 8] like 1.5 or "
+            "1.5,2.25, or none"
+        )
+    return factors
 
 
 def _model_inputs(args, material) -> dict:
