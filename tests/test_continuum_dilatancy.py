@@ -172,3 +172,35 @@ def test_a_plain_solve_does_not_replace_a_dilatant_one_unasked(tmp_path, capsys)
     capsys.readouterr()
     assert main(base) == 2
     assert "delta_phi" in capsys.readouterr().err
+
+
+def test_the_slopes_continuation_and_the_density_fixed_point_give_one_solve(monkeypatch):
+    """The first guess by the continuation in delta_phi (0, 0.01, 0.03, ...) and, where it
+    fails, by the fixed point on the density lead to the same solve: W to the Newton
+    tolerance at the last stage, and the continuation in fewer Newton iterations."""
+    P = ContinuumInputs(**HOPPER, delta_phi=MATERIAL.phi_i.delta_phi)
+    direct = DilatantSolver(P).solve()
+    monkeypatch.setattr(DilatantSolver, "dilatancy_continuation", lambda self: (False, 0))
+    fixed = DilatantSolver(P).solve()
+    assert direct.stages[-1].W == pytest.approx(fixed.stages[-1].W, rel=1e-8)
+    assert direct.stages[0].newton_iterations < fixed.stages[0].newton_iterations
+
+
+def test_a_failed_step_of_the_slope_is_halved(monkeypatch):
+    """A Newton failure in the continuation is taken back and the step halved: the slope
+    still reaches the material's, and the solve is the same."""
+    P = ContinuumInputs(**HOPPER, delta_phi=MATERIAL.phi_i.delta_phi)
+    solver = DilatantSolver(P)
+    real, tried = DilatantSolver._solve_with, []
+
+    def solve_with(self, problem):  # the first step past 0 fails once
+        tried.append(float(self.dphi.value))
+        if problem is getattr(self, "_coupled_problem", None) and len(tried) == 2:
+            return False, 1
+        return real(self, problem)
+
+    monkeypatch.setattr(DilatantSolver, "_solve_with", solve_with)
+    sol = solver.solve()
+    assert tried[:3] == [0.0, 0.01, 0.005]
+    assert float(solver.dphi.value) == pytest.approx(MATERIAL.phi_i.delta_phi)
+    assert sol.stages[0].converged and sol.stages[-1].converged

@@ -29,9 +29,11 @@ delta_phi`` (smoothly, :data:`CAP_EXPONENT`), its ``I`` taken at ``p`` plus
 grain of the free top the dilation is weighted out (the fill's surface is not a
 continuum's); the result's note says how near the outlet's ``phi`` came to the floor.
 ``delta_phi = 0`` is the incompressible solver (to 1e-4: the discrete ``div u`` in the
-deviator). The first guess is a fixed point on the density (``DilatantSolver.stokes``);
-the continuation (eps, then eta_min) and its fallbacks are the mu(I) solver's, the
-density's fixed point one more.
+deviator). The first guess is a continuation in ``delta_phi`` at the first eps stage,
+from the incompressible solve (``delta_phi = 0``) to the material's slope, each step from
+the secant through the last two (``DilatantSolver.stokes``), a fixed point on the density
+where that fails; the continuation (eps, then eta_min) and its fallbacks are the mu(I)
+solver's, the density's fixed point one more.
 """
 
 from __future__ import annotations
@@ -56,11 +58,23 @@ from .solver import (
 #: cell's range, ``I <= 0.6``, at the default floor (``I_max = 2.2``); at ``n = 4`` (0.1 %
 #: there) the eta_min halvings failed at the outlet's rim.
 CAP_EXPONENT = 2
-#: The first guess's fixed point on the density (Newton on the balances with ``phi``
-#: frozen, then ``phi`` relaxed towards ``phi(I)`` of the result by this factor): the
-#: coupled Newton fails from the Stokes guess beyond ``delta_phi ~ 0.01``, and the fixed
-#: point oscillates above the outlet at a factor of 0.5; at 0.15 it contracts.
+#: The fixed point on the density, the first guess's fallback and a stage's (Newton on the
+#: balances with ``phi`` frozen, then ``phi`` relaxed towards ``phi(I)`` of the result by
+#: this factor): the coupled Newton fails from the Stokes guess beyond ``delta_phi ~
+#: 0.01``, and the fixed point oscillates above the outlet at a factor of 0.5; at 0.15 it
+#: contracts (in about 25 rounds, four times the continuation's Newton iterations).
 DENSITY_RELAXATION = 0.15
+#: The first guess's continuation in the slope (:meth:`DilatantSolver.dilatancy_continuation`):
+#: Newton on the coupled balances at ``delta_phi = 0`` from the Stokes guess (mu(I)'s
+#: first stage), then at this, then in steps each :data:`DILATANCY_GROWTH` times the last,
+#: from the secant through the last two solutions, a step halved where Newton fails (at
+#: most :data:`DILATANCY_CUTS` times); where even that fails, the fixed point on the
+#: density below. On the CI's hopper (smooth walls, ``delta_phi = 0.1385``): 0, 0.01,
+#: 0.03, 0.07, 0.1385 in 28 Newton iterations, where the fixed point took 99 (and Newton
+#: from the Stokes guess straight at 0.01 failed).
+DILATANCY_START = 0.01
+DILATANCY_GROWTH = 2.0
+DILATANCY_CUTS = 4
 #: The fixed point stops when ``phi / phi_0`` changes by less than this anywhere, or after
 #: :data:`DENSITY_ITERATIONS` (the coupled Newton of the first eps stage takes it from there).
 DENSITY_TOL = 1e-2
@@ -200,9 +214,10 @@ class DilatantSolver(HopperSolver):
         self.area = fem.form(r * ds(OUTLET))
 
     def stokes(self) -> Stage:
-        """The first guess: the Stokes solve, then (with dilatancy) the fixed point on the
-        density at the first eps stage (:meth:`density_fixed_point`), which brings the state
-        within the coupled Newton's reach; the stage counts its Newton iterations."""
+        """The first guess: the Stokes solve, then (with dilatancy) at the first eps stage
+        the continuation in ``delta_phi`` (:meth:`dilatancy_continuation`), where that fails
+        the fixed point on the density (:meth:`density_fixed_point`) from the Stokes guess;
+        the stage counts their Newton iterations."""
         st = super().stokes()
         if not self.p.delta_phi:
             return st
@@ -211,10 +226,52 @@ class DilatantSolver(HopperSolver):
         self.phase = "the density's fixed point (first guess)"
         self.eps.value = self.eps_wall.value = P.eps[0]
         self.eta_min.value = P.eta_min_start
-        ok, its = self.density_fixed_point(start_dense=True)
+        stokes = self.w.x.array.copy()
+        ok, its = self.dilatancy_continuation()
+        if not ok:  # the slower fixed point on the density, from the Stokes guess
+            self._set(stokes)
+            ok, more = self.density_fixed_point(start_dense=True)
+            its += more
         W, C = self.W_C(self.rates()["out"]) if ok else (None, None)
         return Stage("stokes", None, None, ok, 1 + its, W, C,
                      st.seconds + time.perf_counter() - t0)  # fmt: skip
+
+    def dilatancy_continuation(self) -> tuple[bool, int]:
+        """Newton on the coupled balances with ``delta_phi`` stepped from 0 to its value:
+        :data:`DILATANCY_START` first, each step :data:`DILATANCY_GROWTH` times the last
+        after a success, halved after a failure (at most :data:`DILATANCY_CUTS` times),
+        each from the secant through the last two solutions; whether it reached the
+        value, and the Newton iterations."""
+        if getattr(self, "_coupled_problem", None) is None:
+            self._coupled_problem = self._newton("hopperflow_dilatancy_")
+        target = float(self.p.delta_phi)
+        step, cuts = min(DILATANCY_START, target), 0
+        self.dphi.value = 0.0
+        try:
+            ok, its = self._solve_with(self._coupled_problem)  # incompressible: mu(I)'s
+            if not ok:
+                return False, its
+            path = [(0.0, self.w.x.array.copy())]
+            while path[-1][0] < target:
+                (done, last), nxt = path[-1], min(target, path[-1][0] + step)
+                if len(path) > 1:  # the secant's prediction
+                    (before, prev) = path[-2]
+                    self._set(last + (nxt - done) / (done - before) * (last - prev))
+                self.dphi.value = nxt
+                ok, more = self._solve_with(self._coupled_problem)
+                its += more
+                if ok:
+                    path = [path[-1], (nxt, self.w.x.array.copy())]
+                    step *= DILATANCY_GROWTH
+                    continue
+                self._set(last)
+                cuts += 1
+                if cuts > DILATANCY_CUTS:
+                    return False, its
+                step /= 2
+            return True, its
+        finally:
+            self.dphi.value = target
 
     def _density_problem(self):
         """Newton on the balances with the density frozen (built once)."""
