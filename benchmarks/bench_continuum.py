@@ -31,8 +31,11 @@ MODEL = {
     "mu-i": ["--mesh-study", "none"],
     "nsd": ["--model", "nsd", "--mu", "0.3", "--mesh-study", "none"],
     "no-nsd": ["--model", "no-nsd", "--mu", "0.3", "--mesh-study", "none"],
-    # mu(I) with the nonlocal fluidity (A = 0.48): its speed is claimed against mu(I)'s
+    # mu(I) with the nonlocal fluidity (A = 0.48): it does not converge with no-slip walls
+    # (its rows say where it stops); its speed is claimed against mu(I)'s on the smooth
+    # Coulomb walls
     "nonlocal": ["--nonlocal", "--mesh-study", "none"],
+    "nonlocal-smooth": ["--wall-friction", "0", "--nonlocal", "--mesh-study", "none"],
     # dilatancy (phi(I) with the DEM grains' slope, 0.1385) does not converge with no-slip
     # walls: its speed is claimed against mu(I)'s on the same smooth Coulomb walls
     "mu-i-smooth": ["--wall-friction", "0", "--mesh-study", "none"],
@@ -42,7 +45,8 @@ MODEL = {
     "nsd-rate": ["--model", "nsd", "--mu", "0.3", "--rate-dependence", "--mesh-study", "none"],
 }
 COARSE = {"mu-i": "0.00083", "nsd": "0.00125", "no-nsd": "0.00125", "nonlocal": "0.00083",
-          "mu-i-smooth": "0.00083", "dilatant": "0.00083", "nsd-rate": "0.00125"}  # fmt: skip
+          "nonlocal-smooth": "0.00083", "mu-i-smooth": "0.00083", "dilatant": "0.00083",
+          "nsd-rate": "0.00125"}  # fmt: skip
 
 
 def run(ranks: int, extra) -> dict:
@@ -94,7 +98,7 @@ def main() -> None:
         "30-degree cone, D_o = 20 mm, H = 50 mm, d = 1 mm, no-slip walls (the smooth rows: "
         "Coulomb, mu_w = 0); nsd, no-nsd at mu = 0.3"
     )
-    head = f"{'model':<12}{'case':<23}{'ranks':>6}{'dofs':>9}{'solve [s]':>11}{'speed-up':>10}"
+    head = f"{'model':<16}{'case':<23}{'ranks':>6}{'dofs':>9}{'solve [s]':>11}{'speed-up':>10}"
     print(head + f"{'C':>9}{'C(eta->0)':>11}{'study [s]':>11}{'study/solve':>12}{'error [%]':>10}")
     one = {}
     for model, case, n, res in results:
@@ -111,7 +115,7 @@ def main() -> None:
         err = f"{100 * total:.2g}" if total is not None else "-"
         C = f"{res['C']:.4f}" if res.get("C") is not None else "-"
         note = "" if res.get("converged") else f"  ({res.get('status')})"
-        print(f"{model:<12}{case:<23}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{C:>9}"
+        print(f"{model:<16}{case:<23}{n:>6}{res['dofs']:>9}{t:>11.2f}{up:>10}{C:>9}"
               f"{ex:>11}{study:>11}{ratio:>12}{err:>10}{note}")  # fmt: skip
 
 

@@ -138,3 +138,17 @@ def test_the_command_line_solves_with_the_nonlocal_fluidity(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["inputs"]["nonlocal_amplitude"] == 0.48
     assert data["converged"] and data["C"] > 0
+
+
+def test_the_local_flows_first_guess_and_the_stokes_one_give_one_solve(monkeypatch):
+    """The first guess by the local mu(I) flow at the first eps stage and, where that
+    fails, by the Stokes flow lead to the same solve (W to Newton's tolerance at the last
+    stage); from the local flow the first coupled stage takes fewer Newton iterations."""
+    from hopperflow.continuum.nonlocal_solver import NonlocalSolver
+
+    P = ContinuumInputs(**HOPPER, nonlocal_amplitude=0.48, mesh_size=0.016 / 8)
+    local = NonlocalSolver(P).solve()
+    monkeypatch.setattr(NonlocalSolver, "local_flow", lambda self: (False, 0))
+    stokes = NonlocalSolver(P).solve()
+    assert local.stages[-1].W == pytest.approx(stokes.stages[-1].W, rel=1e-8)
+    assert local.stages[1].newton_iterations < stokes.stages[1].newton_iterations

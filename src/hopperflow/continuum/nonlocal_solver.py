@@ -43,7 +43,16 @@ The continuation (eps, then eta_min, the fallbacks) is the mu(I) solver's.
 
 from __future__ import annotations
 
-from .solver import OUTLET, PRESSURE_SMOOTHING, QUADRATURE_DEGREE, Fields, HopperSolver
+import time
+
+from .solver import (
+    OUTLET,
+    PRESSURE_SMOOTHING,
+    QUADRATURE_DEGREE,
+    Fields,
+    HopperSolver,
+    Stage,
+)
 
 #: The fluidity's Lagrange degree (P1 beside the Taylor-Hood pair; P2 was tried: the same
 #: Newton failures at small eta_min, three times the fluidity's unknowns).
@@ -154,8 +163,47 @@ class NonlocalSolver(HopperSolver):
         self._flux_forms(u)
 
     def stokes(self):
-        """The Stokes guess for the flow, the fluidity at its local value on it."""
+        """The first guess: the Stokes solve, then the local mu(I) flow at the first eps
+        stage (:meth:`local_flow`; where it fails, the Stokes flow), the fluidity at the
+        local law's value on it; the stage counts the Newton iterations."""
         st = super().stokes()
+        t0 = time.perf_counter()
+        stokes = self.w.x.array.copy()
+        ok, its = self.local_flow()
+        if not ok:
+            self._set(stokes)
+        self._local_fluidity()
+        W, C = self.W_C(self.rates()["out"])
+        return Stage("stokes", None, None, True, st.newton_iterations + its, W, C,
+                     st.seconds + time.perf_counter() - t0)  # fmt: skip
+
+    def local_flow(self) -> tuple[bool, int]:
+        """Newton at the first eps stage on the local mu(I) flow of the material's Jop
+        constants (the mu(I) solver's viscosity; the fluidity held at zero meanwhile), from
+        the iterate: whether it converged, and its iterations. From the Stokes guess the
+        coupled Newton fails at that stage on the CI's hopper (smooth walls) and the Picard
+        rounds take 42 iterations; from the local flow it converges in 4 (7 for this). The
+        linear law's flow (Jop's at ``I0 -> infinity``) was tried for the guess: its Newton
+        failed there (a failed factorisation at its third iteration)."""
+        from dolfinx.fem.petsc import NonlinearProblem
+
+        P = self.p
+        self.eps.value = self.eps_wall.value = P.eps[0]
+        self.eta_min.value = P.eta_min_start
+        if getattr(self, "_local_problem", None) is None:
+            ufl = self.ufl
+            u, p, g = ufl.split(self.w)
+            v, q, w = ufl.TestFunctions(self.W)
+            eta, pp, _ = HopperSolver.viscosity(self, u, p)
+            F = self._residual(u, p, v, q, eta, pp, self.r, self.dx) + g * w * self.r * self.dx
+            self._local_problem = self.watch(NonlinearProblem(
+                F, self.w, bcs=self.bcs, petsc_options_prefix="hopperflow_local_",
+                petsc_options=self.newton_options(),
+            ))  # fmt: skip
+        return self._solve_with(self._local_problem)
+
+    def _local_fluidity(self) -> None:
+        """The fluidity at the local law's value on the iterate's flow, ``|gamma| / mu(I)``."""
         fem, ufl = self.dolfinx.fem, self.ufl
         u, p, _ = self.w.split()
         P = self.p
@@ -174,7 +222,6 @@ class NonlocalSolver(HopperSolver):
         f.interpolate(fem.Expression(local, Vg.element.interpolation_points))
         self.w.x.array[dofs] = f.x.array
         self.w.x.scatter_forward()
-        return st
 
     def fields(self):
         self.phase = "measurements"
