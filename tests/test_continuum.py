@@ -479,3 +479,18 @@ def test_the_dilatancys_inputs():
     assert d["delta_phi"] == 0.1385 and ContinuumInputs.from_dict(d).to_dict() == d
     assert ContinuumInputs(**BASE, delta_phi=0.0).I_max is None  # no dilatancy, no cap
     assert not {"delta_phi", "phi_min"} & set(ContinuumInputs(**BASE).to_dict())
+
+
+def test_a_results_notes_carry_the_rate_dependence_from_other_grains():
+    # the command line's warning is also in the result's notes (result.json keeps it)
+    from hopperflow.continuum import comparisons
+    from hopperflow.materials.sets import load
+
+    mi = load("dem-hertz-mu0.1").mu_i
+    kw = dict(alpha_deg=30.0, outlet=0.032, height=0.036, particle_diameter=0.004,
+              model="nsd", mu=0.3, rate_dependence=True, mu_s=mi.mu_s, mu_2=mi.mu_2,
+              I0=mi.I0, mu_i_name=mi.name)  # fmt: skip
+    said = [n for n in comparisons.notes(ContinuumInputs(**kw), None, {}) if "two materials" in n]
+    assert len(said) == 1 and said[0].startswith("the rate dependence is the mu(I) of")
+    same = ContinuumInputs(**{**kw, "mu": 0.1})
+    assert not [n for n in comparisons.notes(same, None, {}) if "two materials" in n]

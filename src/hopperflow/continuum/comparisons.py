@@ -99,8 +99,14 @@ def _radial(P, name):
 
 
 def notes(P, W, radial) -> list[str]:
-    """The notes every result carries: Beverloo's W (a cone), the radial C."""
+    """The notes every result carries: Beverloo's W (a cone), the radial C; with the rate
+    dependence, where its mu(I) was measured on grains of another friction."""
+    from .inputs import other_grains
+
     out = []
+    if getattr(P, "rate_dependence", False):
+        said = other_grains(P.mu_i_name, P.mu)
+        out += [said] if said is not None else []
     if W is not None and P.geometry == "cone":
         from ..correlations import beverloo
 
