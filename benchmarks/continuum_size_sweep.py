@@ -22,7 +22,9 @@ row written to ``--out`` as it comes (a case already there is not solved again).
 ``--report DIR`` writes, from the rows and the DEM size sweep's runs in the reference set
 (campaign ``sizes-mu0.3``), the tables
 of C (k = 0) against the outlet in grains, the Beverloo fits (C and k with their standard
-errors, unweighted: the solves' numerical errors are below 1 %) and the figure, every
+errors, unweighted: the solves' numerical errors are mostly below 1 % and at most
+:data:`MAX_ERROR`; a converged solve with a larger one is shown in brackets and left
+out, as an unconverged one is) and the figure, every
 solve's W and C extrapolated to eta_min = 0 (its own extrapolation, so that a solve whose
 viscosity-floor halvings stopped early stands beside the others). Nothing
 is tuned: the tables are what comes out.
@@ -171,6 +173,17 @@ def dem_rows() -> dict:
     return {k: sorted(v) for k, v in out.items()}
 
 
+#: A converged solve whose numerical error (the result's ``uncertainty.total``) is above
+#: this is left out of the fits and the figure and shown in brackets (one was: the rough
+#: cone's nonlocal solve at 5 d, its eta_min halvings stopped at the start, 17 %).
+MAX_ERROR = 0.05
+
+
+def usable(r) -> bool:
+    """A row that counts: converged, with a numerical error of at most :data:`MAX_ERROR`."""
+    return bool(r.get("converged")) and (r.get("error") or 0.0) <= MAX_ERROR
+
+
 def at_zero_floor(r) -> tuple[float, float]:
     """A row's ``(W, C)`` extrapolated to eta_min = 0 (the solve's own extrapolation: every
     row at the same floor, also one whose halvings stopped early), else as solved."""
@@ -182,7 +195,7 @@ def at_zero_floor(r) -> tuple[float, float]:
 
 def fits(done, dem) -> list[dict]:
     """Beverloo's C and k per (geometry, walls, rheology), the DEM's beside, from the
-    converged rows (a set at fewer than three sizes has none)."""
+    usable rows (:func:`usable`; a set at fewer than three sizes has none)."""
     import numpy as np
 
     from hopperflow.correlations import fit_beverloo
@@ -193,7 +206,7 @@ def fits(done, dem) -> list[dict]:
         for var in VARIANTS:
             rows = [(r["outlet"] / D, at_zero_floor(r)[0], None, r["rho_b"])
                     for k, r in done.items()
-                    if k.startswith(f"{geo}/{wall}/{var}/") and r.get("converged")]  # fmt: skip
+                    if k.startswith(f"{geo}/{wall}/{var}/") and usable(r)]  # fmt: skip
             if rows:
                 sets[var] = sorted(rows)
         for var, rows in sets.items():
@@ -229,14 +242,15 @@ def fits_table(rows) -> str:
 
 
 def size_table(done, dem) -> str:
-    """C (k = 0) at each size, the DEM's first; [C] a solve that did not converge (its
-    last converged stage's), – none."""
+    """C (k = 0) at each size, the DEM's first; [C] a solve that did not converge or whose
+    error is above :data:`MAX_ERROR` (its last converged stage's C), – none."""
     lines = []
     for (geo, wall), runs in sorted(dem.items()):
         head = "| rheology | " + " | ".join(f"{n:g} d" for n in SIZES) + " |"
         title = (f"\n**{geo}, {wall} walls** (C with k = 0; in round brackets I on the axis "
-                 "an outlet radius above the outlet; [C]: the solve did not converge, its "
-                 "last converged stage's C)\n")  # fmt: skip
+                 "an outlet radius above the outlet; [C]: the solve did not converge, or "
+                 f"its numerical error is above {100 * MAX_ERROR:g} %: its last converged "
+                 "stage's C)\n")  # fmt: skip
         lines += [title, head, "|---|" + "---|" * len(SIZES)]
         by_n = {round(n): c for n, _, _, _, c in runs}
         lines.append("| DEM | " + " | ".join(f"{by_n[n]:.3f}" if n in by_n else "–"
@@ -248,7 +262,7 @@ def size_table(done, dem) -> str:
                 any_row |= r is not None
                 if r is None:
                     cells.append("–")
-                elif r.get("converged"):
+                elif usable(r):
                     i_r = r.get("I_axis_R")
                     C = at_zero_floor(r)[1]
                     cells.append(f"{C:.3f}" + ("" if i_r is None else f" ({i_r:.2g})"))
@@ -284,7 +298,7 @@ def figure(done, dem, fit_rows, path) -> None:
         for var in VARIANTS:
             mine = f"{geo}/{wall}/{var}/"
             pts[var] = sorted((r["outlet"] / D, at_zero_floor(r)[1]) for k, r in done.items()
-                              if k.startswith(mine) and r.get("converged"))  # fmt: skip
+                              if k.startswith(mine) and usable(r))  # fmt: skip
         for var, p in pts.items():
             if not p:
                 continue
