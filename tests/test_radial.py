@@ -155,7 +155,11 @@ def test_V_hat_and_sigma_for_any_accepted_constants(c2, c3, b1, b2, r1):
     assert sol.V_hat == pytest.approx(V_hat_shooting(0.3, r1, True, over), rel=1e-9)
     # (the shooting reference itself is good to ~1e-9 where V_hat is large and stiff)
     ref = sigma_shooting(0.3, r1, True, sol.r, sol.phi, over)
-    assert np.max(np.abs(sol.sigma_rr - ref)) <= 1e-8 * np.max(ref)
+    # at the outlet (r = r0) the solver's sigma_rr is zero by construction, the reference's
+    # is its own shooting error (its V_hat's error times the steep stress there: found
+    # at 2e-8 of the largest stress at r1 = 183, V_hat = 804): compared inside only
+    assert sol.r[0] == 1.0 and sol.sigma_rr[0] == 0.0
+    assert np.max(np.abs(sol.sigma_rr[1:] - ref[1:])) <= 1e-8 * np.max(ref)
 
 
 @pytest.mark.parametrize("c2", [0.0, -1e-300, -2.2e-311])
