@@ -437,6 +437,71 @@ def test_analysis_of_a_synthetic_run():
     assert res.C_no_annulus == pytest.approx(res.W / (rho_b * math.sqrt(9.80665) * 0.032**2.5))
 
 
+def clogged_run(after=25):
+    """The synthetic run clogged after ``after`` recycle intervals: nothing leaves from
+    then on, and the run stopped ``clog_after`` (1 s: 100 intervals) later."""
+    raw = synthetic_run()
+    last = raw.discharged[after - 1]
+    for k in range(after, len(raw.t)):
+        raw.discharged[k] = last
+        raw.discharged_mass[k] = raw.discharged_mass[after - 1]
+    raw.clogged_at = raw.t[after - 1]
+    return raw
+
+
+def test_a_recycling_run_that_clogged_is_a_result_with_its_time_and_the_rate_before():
+    """A recycling run (rain) where nothing left the outlet for the clog time stops there;
+    its rate is the flow's before the clog (not lowered by the time after it), the time
+    is kept through the run directory, and the note says it."""
+    res = analyse(clogged_run(), {})
+    assert res.clogged_at == pytest.approx(0.25)
+    assert res.W == pytest.approx(0.4, rel=0.08) and res.steady_window_s[1] <= 0.25 + 1e-12
+    assert any(n.startswith("CLOGGED at t = 0.25 s") for n in res.notes)
+    assert res.to_json()["clogged_at"] == res.clogged_at
+    plain = analyse(synthetic_run(), {})
+    assert plain.clogged_at is None and plain.to_json()["clogged_at"] is None
+
+
+def test_a_run_that_clogged_before_a_rate_is_refused_saying_when(tmp_path):
+    # fewer than MIN_FLOW_PARTICLES left before the clog: no rate, the time said
+    from hopperflow.dem.result import MIN_FLOW_PARTICLES
+
+    raw = clogged_run(after=3)
+    assert raw.discharged[-1] < MIN_FLOW_PARTICLES
+    with pytest.raises(InputError, match=r"clogged at t = 0.03 s after \d+ particles"):
+        analyse(raw, {})
+
+
+def test_a_partial_record_with_nothing_leaving_in_its_window_has_no_rate():
+    # a checkpoint's analysis while the outlet is blocked (not yet for the clog time):
+    # the steady window's rate is zero; no rate, not a division by zero
+    raw = clogged_run(after=10)  # its window: the 28 intervals after the last exit
+    raw.clogged_at, raw.complete = None, False
+    res = analyse(raw, {})
+    assert res.W is None and any("nothing left the outlet" in n for n in res.notes)
+    raw.complete = True
+    with pytest.raises(InputError, match="nothing left the outlet over the steady window"):
+        analyse(raw, {})
+
+
+def test_a_recycling_run_stops_where_nothing_left_for_the_clog_time():
+    from types import SimpleNamespace
+
+    from hopperflow.dem.simulation import HopperSimulation
+
+    p = DEMInputs(**BASE, time=3.0)  # rain: recycles every particle
+    n = round(p.clog_after / p.recycle_interval)
+    raw = SimpleNamespace(t=[], discharged=[], clogged_at=None)
+    sim = SimpleNamespace(p=p, raw=raw)
+    for k in range(1, 3 * n):
+        raw.t.append(k * p.recycle_interval)
+        raw.discharged.append(min(k, 40) * 7)
+        if HopperSimulation._clogged(sim):
+            break
+    assert raw.clogged_at == pytest.approx(40 * p.recycle_interval)
+    assert len(raw.t) == 40 + n
+
+
 def _surface_at(h):
     """The full fraction of each of the 12 unit bins of a pile whose level is ``h`` bins
     above the outlet (bins below full, the one it cuts partly)."""

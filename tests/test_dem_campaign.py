@@ -68,6 +68,30 @@ def fake_campaign(tmp_path, W=(0.40, 0.42, 0.38)):
     return cs, d
 
 
+def test_a_clogged_case_is_a_result_kept_out_of_the_means_and_the_fits(tmp_path, capsys):
+    """A run that clogged is finished (not run again, the campaign complete), its row says
+    when, and the seeds' mean and the fits leave it out, naming it."""
+    from test_dem import clogged_run
+
+    from hopperflow.cli.dem_more import unfinished
+
+    cs, d = fake_campaign(tmp_path)
+    raw = clogged_run()
+    raw.inputs = cs[0].inputs
+    save(analyse(raw, {}), d / "cases" / cs[0].name)
+    data = K.write_summary(d, cs)
+    rows = {r["case"]: r for r in data["cases"]}
+    first = rows[cs[0].name]
+    assert first["status"] == "clogged" and first["clogged_at"] == pytest.approx(0.25)
+    assert first["W"] > 0  # the rate before the clog, kept beside its time
+    (g,) = data["groups"]
+    assert g["finished"] == 2 and g["clogged"] == 1
+    others = [r["W"] for r in data["cases"] if r["status"] == "done"]
+    assert g["W"] == pytest.approx(np.mean(others))
+    assert unfinished(data) == 0 and K.case_state(d / "cases" / cs[0].name) == "done"
+    assert json.loads((d / "hopperflow.json").read_text())["complete"] is True
+
+
 def test_the_summary_has_a_row_a_case_and_the_seeds_mean_and_spread(tmp_path):
     cs, d = fake_campaign(tmp_path)
     data = K.write_summary(d, cs)

@@ -361,13 +361,17 @@ def test_a_periodic_slot_under_its_bin_drains_and_both_bin_walls_carry_the_fill(
     assert np.all(np.asarray(wall["sigma_w"])[inside] > 0)
 
 
-def test_a_clog_time_is_a_drain_runs_only():
-    with pytest.raises(InputError, match="the clog time is a drain run's"):
-        dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 0.3})
+def test_every_protocol_has_a_clog_time_and_a_recycling_run_records_it_only_where_given():
+    # a recycling run stops where it clogs too (1 s by default); its inputs' dict keeps
+    # the clog time only where given, as the runs stored before it had none
+    given = dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 0.3})
+    assert given.clog_after == 0.3 and given.to_dict()["clog_time"] == 0.3
     p = silo_inputs()
     assert p.clog_after == 1.0 and p.to_dict()["clog_time"] == 1.0
     rain = dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500})
     assert rain.to_dict()["clog_time"] is None and rain.clog_after == 1.0
+    with pytest.raises(InputError, match="shorter than a grain takes to fall clear"):
+        dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 0.02})
 
 
 def test_with_dem_refuses_a_fill_or_silo_of_its_own():

@@ -170,8 +170,8 @@ NUMERIC_OPTIONS = (
     ("--timestep", number, "[s] (default: Hertz contact time / 15)"),
     ("--wall-height", number, "height of the simulated walls [m] (default: from the count)"),
     ("--periodic-depth", number, "a wedge's periodic depth [m] (default 8 d)"),
-    ("--clog-time", number, "a drain run that discharges nothing for this long ends as "
-     "clogged [s] (default 1)"),
+    ("--clog-time", number, "a run that discharges nothing for this long ends as "
+     "clogged [s] (default 1; every protocol)"),
 )  # fmt: skip
 #: The DEMInputs field of each numeric option (where the names differ).
 FIELD = {"wall_height": "height"}
@@ -341,6 +341,8 @@ def _print(res, hopper_rate=None) -> None:
     else:
         a, b = res.steady_window_s
         state = "steady" if res.steady else "NOT steady: see the note"
+        if res.clogged_at is not None and p.protocol != "drain":
+            state += f"; then CLOGGED at t = {res.clogged_at:.3g} s"
         print(f"W = {res.W:.4g} +- {res.W_err:.2g} {unit} over [{a:.3f}, {b:.3f}] s ({state})")
     if hopper_rate is not None:
         line = f"  {hopper_rate['W_per_length']:.4g} kg/(s m)"

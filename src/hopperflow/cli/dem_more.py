@@ -332,6 +332,8 @@ def _report(args, summary, d: Path) -> int:
         return unfinished(summary)
     for r in summary["cases"]:
         W = "-" if r["W"] is None else f"{r['W']:.4g} +- {r['W_err']:.2g} kg/s"
+        if r["status"] == "clogged":
+            W += f" before it clogged at t = {r['clogged_at']:.3g} s"
         print(f"{r['case']:<32} {r['status']:<8} W = {W}")
         if r["problem"]:
             print(f"  {r['problem']}")
@@ -353,20 +355,26 @@ def _report(args, summary, d: Path) -> int:
         print(f"{head}: C = {f['C']:.4g} +- {f['C_err']:.2g}, k = {f['k']:.3g} +- "
               f"{f['k_err']:.2g} (correlation {f['correlation']:.2f}{chi2}; {f['runs']} runs "
               f"at D/d = {sizes})")  # fmt: skip
-        if f["left_out"]:
-            print(f"  not in the fit (not finished): {', '.join(f['left_out'])}")
+        clogged = f.get("clogged") or {}
+        if clogged:
+            print("  not in the fit (clogged): " + ", ".join(
+                f"{c} at t = {t:.3g} s" for c, t in clogged.items()))  # fmt: skip
+        other = [c for c in f["left_out"] if c not in clogged]
+        if other:
+            print(f"  not in the fit (not finished): {', '.join(other)}")
     print(f"wrote {d / 'campaign.csv'} and {d / 'campaign.json'}")
     return unfinished(summary)
 
 
 def unfinished(summary) -> int:
-    """0 when every case of the summary is done; otherwise a one-line error, exit
-    status 3 (a failed case is a solve that failed; the summary was written and printed
-    first)."""
+    """0 when every case of the summary is done or clogged (a result); otherwise a
+    one-line error, exit status 3 (a failed case is a solve that failed; the summary was
+    written and printed first)."""
+    from ..dem.campaign import FINISHED
     from ..errors import SolverError
 
     rows = summary["cases"]
-    left = [r for r in rows if r["status"] != "done"]
+    left = [r for r in rows if r["status"] not in FINISHED]
     if left:
         first = left[0]
         raise SolverError(

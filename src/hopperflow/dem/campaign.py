@@ -252,7 +252,10 @@ ROW = ("case", "geometry", "particles", "outlet", "particle_diameter", "mu", "wa
        "wall_friction", "seed", "status", "W", "W_err", "C", "C_err", "C_no_annulus",
        "r1_hat", "phi_bulk", "bulk_density", "K_bulk",
        "K_bulk_err", "A_rr_bulk", "A_rr_bulk_err", "Kz_bulk", "Kz_bulk_err", "steady",
-       "wall_s", "ranks", "problem")  # fmt: skip
+       "wall_s", "ranks", "clogged_at", "problem")  # fmt: skip
+#: A case's states that are results: ``clogged`` a run that stopped where nothing left
+#: the outlet for its clog time (its time recorded; never in the means or the fits).
+FINISHED = ("done", "clogged")
 GROUPED = ("W", "C", "C_no_annulus", "r1_hat", "phi_bulk", "K_bulk", "A_rr_bulk", "Kz_bulk")
 
 
@@ -284,6 +287,8 @@ def row(case: Case, run_dir: Path, problem: str | None = None) -> dict:
                wall_s=res.timings.get("wall_s"), ranks=res.timings.get("ranks"))  # fmt: skip
     if p.geometry == "wedge":
         out.update(Kz_bulk=b.get("K3"), Kz_bulk_err=b.get("K3_err"))
+    if res.clogged_at is not None:
+        out.update(status="clogged", clogged_at=res.clogged_at)
     return out
 
 
@@ -298,7 +303,8 @@ def groups(rows: list[dict]) -> list[dict]:
     for (geo, n, mu, wall), rs in out.items():
         done = [r for r in rs if r["status"] == "done"]
         g = {"geometry": geo, "particles": n, "mu": mu, "wall": wall, "seeds": len(rs),
-             "finished": len(done)}  # fmt: skip
+             "finished": len(done),
+             "clogged": sum(r["status"] == "clogged" for r in rs)}  # fmt: skip
         for q in GROUPED:
             v = np.array([r[q] for r in done if r[q] is not None], dtype=float)
             g[q] = float(v.mean()) if v.size else None
@@ -312,7 +318,8 @@ def beverloo_fits(rows: list[dict], case_list) -> list[dict]:
     sweep): Beverloo's C and k fitted to their rates, each with its measured bulk density
     and weighted by its error (:func:`hopperflow.correlations.fit_beverloo`; a wedge's
     rates are through its periodic depth, the slot form's length). Runs that did not
-    finish (a clogged one among them) are not in the fit; the runs left out are named."""
+    finish, and those that clogged (their times in ``clogged``), are not in the fit; the
+    runs left out are named."""
     from ..correlations import fit_beverloo
 
     depth = {c.name: c.inputs.slot for c in case_list if c.inputs.geometry == "wedge"}
@@ -326,7 +333,9 @@ def beverloo_fits(rows: list[dict], case_list) -> list[dict]:
         ok = [r for r in rs if r["status"] == "done" and r["W"] and r["bulk_density"]]
         fit = {"geometry": geo, "mu": mu, "wall": wall, "runs": len(ok),
                "sizes": sorted({r["outlet"] / r["particle_diameter"] for r in ok}),
-               "left_out": sorted({r["case"] for r in rs} - {r["case"] for r in ok})}  # fmt: skip
+               "left_out": sorted({r["case"] for r in rs} - {r["case"] for r in ok}),
+               "clogged": {r["case"]: r["clogged_at"] for r in rs
+                           if r["status"] == "clogged"}}  # fmt: skip
         try:
             f = fit_beverloo(
                 [r["outlet"] for r in ok], [r["W"] for r in ok], ok[0]["particle_diameter"],
@@ -351,7 +360,7 @@ def write_summary(d: Path, case_list, problems: dict | None = None) -> dict:
     store.write_text_atomic(d / "campaign.json", json.dumps(data, indent=1, allow_nan=False) + "\n")
     cols = {k: [_cell(r[k]) for r in rows] for k in ROW}
     store.write_text_atomic(d / "campaign.csv", _table(cols))
-    _manifest(d, complete=all(r["status"] == "done" for r in rows))
+    _manifest(d, complete=all(r["status"] in FINISHED for r in rows))
     return data
 
 

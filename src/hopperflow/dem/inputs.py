@@ -163,8 +163,8 @@ class DEMInputs(HopperShape):
         The bin's height above the hopper section [m]. The simulated bin wall reaches
         higher where the loose packed fill needs it (the settled fill is reported).
     clog_time : float or None
-        A drain run that has discharged nothing for this long while particles remain
-        above the outlet ends as clogged [s] (None: 1 s; a drain's only).
+        A run that has discharged nothing for this long while particles remain above
+        the outlet ends as clogged [s] (None: 1 s), whatever its protocol.
     """
 
     mu: float
@@ -354,16 +354,11 @@ class DEMInputs(HopperShape):
             )
 
     def _check_clog_time(self) -> None:
-        """A drain's only, and long enough for a grain to fall clear of the outlet."""
+        """Long enough for a grain to fall clear of the outlet."""
         if self.clog_time is None:
             return
         if isinstance(self.clog_time, bool):
             raise InputError(f"clog time must be a number of seconds; got {self.clog_time!r}")
-        if self.protocol != "drain":
-            raise InputError(
-                f"the clog time is a drain run's; protocol {self.protocol!r} recycles every "
-                "particle (allowed: leave it out, or --protocol drain)"
-            )
         c = _Checks.positive("clog time", self.clog_time, " s")
         low = self.min_clog_time
         if c < low:
@@ -556,7 +551,8 @@ class DEMInputs(HopperShape):
             wall_friction=self.mu_wall,
             timestep=self.dt,
             height=self.wall_height if self.bin is None else None,
-            clog_time=self.clog_after if self.protocol == "drain" else None,
+            # a recycling run's only where given (those stored before it had none)
+            clog_time=self.clog_after if self.protocol == "drain" else self.clog_time,
             periodic_depth=self.slot if self.geometry == "wedge" else None,
             fill=self.fill_method,
         )

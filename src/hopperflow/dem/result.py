@@ -74,6 +74,9 @@ class DEMResult:
     #: ``{"across": columns, "axis": columns}``, and what result.json keeps of them
     outlet_profiles: dict = field(default_factory=dict)
     outlet: dict = field(default_factory=dict)
+    #: where nothing left the outlet for the clog time while particles remained: the last
+    #: exit [s] (the run stopped there; its rate is the flow's before it)
+    clogged_at: float | None = None
     reused: bool = field(default=False, compare=False)  # loaded, not simulated, by run()
 
     @property
@@ -118,6 +121,7 @@ class DEMResult:
             "history": list(self.history),
             "drain": self.drain or None,
             "outlet": self.outlet or None,
+            "clogged_at": self.clogged_at,
         }
 
     def __eq__(self, other) -> bool:
@@ -133,22 +137,30 @@ def analyse(raw, versions: dict) -> DEMResult:
     p: DEMInputs = raw.inputs
     series = _series(raw, p)
     empty = _unmeasured(raw, series, versions)
-    if len(raw.t) < 4 or series["discharged"][-1] == 0:
+    clogged = getattr(raw, "clogged_at", None)
+    if len(raw.t) < 4 or series["discharged"][-1] == 0 or _clogged_early(p, series, clogged):
         empty.notes.append("too short a record for a rate: nothing was analysed")
         if raw.complete:
-            raise InputError(
-                "the run discharged too little to measure a rate (no particles left, or "
-                "under four recycle intervals); allowed: a longer --time or a wider outlet"
-            )
+            raise InputError(_too_little(p, series, clogged))
         return empty
     t, mass = series["t"], series["discharged_mass"]
-    win = measure.window(*_drain_cut(p, series, raw.opening_mass))
+    win = measure.window(*_drain_cut(p, series, raw.opening_mass, clogged))
     t0, t1, steady = win.t0, win.t1, win.steady
     rate = measure.discharge_rate(t, mass, (t0, t1))
+    if not rate.W > 0:  # nothing left in the window: a clog not yet long enough to call
+        empty.notes.append(f"nothing left the outlet over [{t0:.3g}, {t1:.3g}] s: no rate")
+        if raw.complete:
+            raise InputError(
+                f"nothing left the outlet over the steady window [{t0:.3g}, {t1:.3g}] s, so "
+                "there is no rate; allowed: a wider outlet or a longer --time"
+            )
+        return empty
     st = np.asarray(raw.sample_t)
     pick = (st >= t0 - 1e-12) & (st <= t1 + 1e-12)
     samples = np.asarray(raw.samples)[pick] if len(raw.samples) else np.empty((0,))
     if len(samples) < 2:
+        if raw.complete and clogged is not None and p.protocol != "drain":
+            raise InputError(_too_little(p, series, clogged))
         if raw.complete:
             raise InputError(
                 "fewer than two profile snapshots fall in the steady window; allowed: a "
@@ -158,6 +170,8 @@ def analyse(raw, versions: dict) -> DEMResult:
         return empty
     profiles, r_s, stop, phi_bulk = _profiles(p, raw, samples)
     notes = _notes(raw, stop, win)
+    if clogged is not None and p.protocol != "drain":
+        notes.append(_clog_note(p, series, clogged))
     if phi_bulk is None:
         rho_b = C = C_err = C0 = None
     else:
@@ -185,6 +199,7 @@ def analyse(raw, versions: dict) -> DEMResult:
         status=raw.status,
         notes=notes,
         drain=empty.drain,
+        clogged_at=clogged,
     )
     return _with_outlet(_with_fields(out, raw, pick), raw, (t0, t1))
 
@@ -193,14 +208,55 @@ def analyse(raw, versions: dict) -> DEMResult:
 DRAIN_WINDOW_FRACTION = 0.8
 
 
-def _drain_cut(p: DEMInputs, series, fill: float):
+#: A clogged run's rate needs this many particles to have left before the clog (a run
+#: of 400 grains through 3 d that clogged after 9 had a rate from three intervals and
+#: outlet profiles of nothing).
+MIN_FLOW_PARTICLES = 200
+
+
+def _clogged_early(p: DEMInputs, series, clogged) -> bool:
+    """A recycling run clogged before :data:`MIN_FLOW_PARTICLES` had left (a drain's clog
+    is its emptying's result, :mod:`.drain`)."""
+    if clogged is None or p.protocol == "drain":
+        return False
+    return series["discharged"][-1] < MIN_FLOW_PARTICLES
+
+
+def _too_little(p: DEMInputs, series, clogged) -> str:
+    """Why a finished run has no rate (the one-line error)."""
+    if clogged is not None:
+        left = int(series["discharged"][-1])
+        return (
+            f"the run clogged at t = {clogged:.3g} s after {left} particles had left (nothing "
+            f"left for {p.clog_after:g} s): too short a flow to measure a rate; allowed: a "
+            "wider outlet (a clog at this size is itself the result)"
+        )
+    return (
+        "the run discharged too little to measure a rate (no particles left, or under four "
+        "recycle intervals); allowed: a longer --time or a wider outlet"
+    )
+
+
+def _clog_note(p: DEMInputs, series, clogged: float) -> str:
+    left = float(series["discharged_mass"][-1])
+    return (
+        f"CLOGGED at t = {clogged:.3g} s, {left:.3g} kg after the outlet opened (nothing left "
+        f"for {p.clog_after:g} s): the run stopped; its rate is the flow's before the clog, "
+        "and a campaign keeps it out of its means and fits"
+    )
+
+
+def _drain_cut(p: DEMInputs, series, fill: float, clogged=None):
     """``(t, mass)`` in which a steady window is sought: the whole record, but a drain's
     only before :data:`DRAIN_WINDOW_FRACTION` of its fill left, and a silo's only while
     its surface is in the bin (the end of a drain, or the time after a clog, is not
-    steady)."""
+    steady), and a clogged run's only up to its last exit."""
     t, mass = series["t"], series["discharged_mass"]
     if p.protocol != "drain":
-        return t, mass
+        if clogged is None:
+            return t, mass
+        end = max(int(np.searchsorted(mass, mass[-1])), 2)
+        return t[: end + 1], mass[: end + 1]
     end = int(np.searchsorted(mass, DRAIN_WINDOW_FRACTION * fill))
     end = min(end, int(np.searchsorted(mass, mass[-1])))  # a clog: the last exit
     if p.bin is not None and "surface_height" in series:
@@ -524,6 +580,7 @@ def load(directory) -> DEMResult:
         drain=data.get("drain") or {},
         outlet_profiles=outl,
         outlet=data.get("outlet") or {},
+        clogged_at=data.get("clogged_at"),
     )
 
 

@@ -97,7 +97,7 @@ class RawRun:
     wall_filled: np.ndarray | None = None  # a silo: (2, bands) bin wall forces, settled
     wall_t: list = field(default_factory=list)  # a silo: the times of wall_samples
     wall_samples: list = field(default_factory=list)  # (2, bands) bin wall forces each
-    clogged_at: float | None = None  # drain: the last exit before nothing left [s]
+    clogged_at: float | None = None  # a clog: the last exit before nothing left [s]
     outlet: outlet.Layout | None = None  # the bins across the outlet and along the axis
     outlet_samples: list = field(default_factory=list)  # their sums, one per interval (t)
 
@@ -675,7 +675,7 @@ class HopperSimulation:
             self._python_time += _time.perf_counter() - t0
             if self.progress is not None:
                 self.progress(self.k * self._chunk * p.dt, t_end, self.count)
-            if p.protocol == "drain" and (self._drained() or self._clogged()):
+            if (p.protocol == "drain" and self._drained()) or self._clogged():
                 break
             if self.k % p.checkpoint_every == 0 and self.k < n_chunks:
                 self._checkpoint("discharging")

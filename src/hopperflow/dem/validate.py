@@ -100,6 +100,7 @@ def check_result_json(path: Path) -> dict:
     _check_measured(path, data)
     _number(path, data, "r1_hat", low=1)
     _number(path, data, "trend_sigma", low=0, strict=False)
+    _number(path, data, "clogged_at", low=0, strict=False)
     for key in ("steady",):
         if data.get(key) is not None and not isinstance(data[key], bool):
             raise _bad(path, f"{key} = {data[key]!r} is not true, false or null")
