@@ -155,6 +155,30 @@ def test_a_blow_up_stops_with_one_line_and_keeps_partial_data(tmp_path, capsys, 
     assert len(res.timeseries["t"]) == 7  # the opening and six intervals
 
 
+def test_a_recycling_run_through_three_grains_clogs_and_stops(tmp_path, capsys):
+    # D_o = 3 d with frictional grains (mu = 1) arches over the outlet within a few
+    # seconds (of seeds 1-3, at 0.12 s, 2.49 s and earlier than 1 s): the run stops there,
+    # a result with its time (or, where it clogged before 200 grains had left, refused
+    # in one line saying when); either way not a run of the whole time at a zero rate
+    out = tmp_path / "clog"
+    argv = ["dem", "run", "--mu", "1", "--wall-friction", "1", "--alpha", "30",
+            "--outlet-diameter", "0.012", "--particle-diameter", "0.004", "--particles",
+            "400", "--time", "6", "--seed", "2", "--out", str(out)]  # fmt: skip
+    code = main(argv)
+    captured = capsys.readouterr()
+    if code == 2:
+        assert "the run clogged at t = " in captured.err
+        assert len(captured.err.strip().splitlines()) == 1
+        return
+    assert code == 0
+    res = dem.load(out)
+    assert res.complete and res.clogged_at is not None and res.W > 0
+    t = res.timeseries["t"]
+    assert t[-1] == pytest.approx(res.clogged_at + res.inputs.clog_after, abs=0.02)
+    assert t[-1] < 6 - 0.5  # it stopped, it did not run to the end
+    assert "CLOGGED at t = " in captured.out
+
+
 def test_mpiexec_two_ranks(tmp_path):
     mpiexec = shutil.which("mpiexec", path=str(Path(sys.executable).parent))
     if mpiexec is None:
