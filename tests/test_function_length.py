@@ -46,8 +46,9 @@ MODULES = (
     "dem/simulation.py",
     "dem/validate.py",
 )
-#: Longer than MAX_LINES before the layering, and untouched by it: their length now.
-KNOWN = {"dem/result.py:analyse": 62}
+#: Longer than MAX_LINES before the layering, and untouched by it: their length now (none
+#: left: dem/result.py's analyse was split when the recycling runs' clog came).
+KNOWN: dict[str, int] = {}
 
 
 def _functions(tree, prefix=""):

@@ -139,22 +139,18 @@ def analyse(raw, versions: dict) -> DEMResult:
     empty = _unmeasured(raw, series, versions)
     clogged = getattr(raw, "clogged_at", None)
     if len(raw.t) < 4 or series["discharged"][-1] == 0 or _clogged_early(p, series, clogged):
-        empty.notes.append("too short a record for a rate: nothing was analysed")
-        if raw.complete:
-            raise InputError(_too_little(p, series, clogged))
-        return empty
+        note = "too short a record for a rate: nothing was analysed"
+        return _no_rate(raw, empty, note, _too_little(p, series, clogged))
     t, mass = series["t"], series["discharged_mass"]
     win = measure.window(*_drain_cut(p, series, raw.opening_mass, clogged))
     t0, t1, steady = win.t0, win.t1, win.steady
     rate = measure.discharge_rate(t, mass, (t0, t1))
     if not rate.W > 0:  # nothing left in the window: a clog not yet long enough to call
-        empty.notes.append(f"nothing left the outlet over [{t0:.3g}, {t1:.3g}] s: no rate")
-        if raw.complete:
-            raise InputError(
-                f"nothing left the outlet over the steady window [{t0:.3g}, {t1:.3g}] s, so "
-                "there is no rate; allowed: a wider outlet or a longer --time"
-            )
-        return empty
+        return _no_rate(
+            raw, empty, f"nothing left the outlet over [{t0:.3g}, {t1:.3g}] s: no rate",
+            f"nothing left the outlet over the steady window [{t0:.3g}, {t1:.3g}] s, so "
+            "there is no rate; allowed: a wider outlet or a longer --time",
+        )  # fmt: skip
     st = np.asarray(raw.sample_t)
     pick = (st >= t0 - 1e-12) & (st <= t1 + 1e-12)
     samples = np.asarray(raw.samples)[pick] if len(raw.samples) else np.empty((0,))
@@ -169,15 +165,8 @@ def analyse(raw, versions: dict) -> DEMResult:
         empty.notes.append("too few snapshots in the steady window for profiles")
         return empty
     profiles, r_s, stop, phi_bulk = _profiles(p, raw, samples)
-    notes = _notes(raw, stop, win)
-    if clogged is not None and p.protocol != "drain":
-        notes.append(_clog_note(p, series, clogged))
-    if phi_bulk is None:
-        rho_b = C = C_err = C0 = None
-    else:
-        rho_b = p.density * phi_bulk
-        C, C0 = (_beverloo_C(p, rate.W, rho_b, k) for k in (p.beverloo_k, 0.0))
-        C_err = None if C is None else C * rate.W_err / rate.W
+    notes = _notes(raw, stop, win, series)
+    rho_b, C, C_err, C0 = _beverloo_of(p, rate, phi_bulk)
     out = DEMResult(
         inputs=p,
         W=rate.W,
@@ -202,6 +191,15 @@ def analyse(raw, versions: dict) -> DEMResult:
         clogged_at=clogged,
     )
     return _with_outlet(_with_fields(out, raw, pick), raw, (t0, t1))
+
+
+def _no_rate(raw, empty: DEMResult, note: str, error: str) -> DEMResult:
+    """A record with no rate: the partial result with ``note``; a finished run refused
+    with ``error`` (one line)."""
+    empty.notes.append(note)
+    if raw.complete:
+        raise InputError(error)
+    return empty
 
 
 #: A drain's steady window is sought in the record before this fraction of its fill left.
@@ -387,8 +385,21 @@ def reanalyse_bulk(result: DEMResult) -> DEMResult | None:
     return out
 
 
-def _notes(raw, stop: int, win) -> list:
+def _beverloo_of(p: DEMInputs, rate, phi_bulk) -> tuple:
+    """``(rho_b, C, C_err, C with k = 0)`` of the rate at the measured bulk density (all
+    None where no bulk region was measured)."""
+    if phi_bulk is None:
+        return None, None, None, None
+    rho_b = p.density * phi_bulk
+    C, C0 = (_beverloo_C(p, rate.W, rho_b, k) for k in (p.beverloo_k, 0.0))
+    return rho_b, C, (None if C is None else C * rate.W_err / rate.W), C0
+
+
+def _notes(raw, stop: int, win, series) -> list:
     notes = []
+    clogged = getattr(raw, "clogged_at", None)
+    if clogged is not None and raw.inputs.protocol != "drain":
+        notes.append(_clog_note(raw.inputs, series, clogged))
     if stop < MIN_PROFILE_BINS and raw.inputs.bin is None:  # a silo's surface is its bin's
         notes.append(
             f"no measured free surface: only {stop} radial bins below it carry stress "
