@@ -695,28 +695,34 @@ class HopperSolver:
         self._set(start)
         return "", its
 
-    def _continue(self, problem, kind, start, target, eps_of, eta_of, stages):
+    def _continue(self, problem, kind, start, target, eps_of, eta_of, stages, confirm=False):
         """Step the parameter from ``start`` to ``target`` (one stage of the schedule); when
         Newton fails, go back and take the step in 2, 4, 8 geometric pieces, the last with
         the slow fallbacks (Picard, pseudo-transient continuation) as the final resort (a
-        smaller step is cheaper for Newton than they are for the whole). The stage
-        returned counts the pieces and the whole time; a stage that fails leaves the
+        smaller step is cheaper for Newton than they are for the whole). With ``confirm``
+        (a stage that can only confirm a settled W, :meth:`_eps_schedule`) the step is
+        tried whole and in :data:`CONFIRMING_CUTS` cuts, without the slow fallbacks. The
+        stage returned counts the pieces and the whole time; a stage that fails leaves the
         state where it started (the last converged stage's), not at a piece."""
         t0, begin = time.perf_counter(), self.w.x.array.copy()
         # Psi-tc's budget is the stage's, from its first Psi-tc on (robust.PTC_SECONDS)
         self.ptc_stage, self.ptc_deadline = True, None
         try:
-            return self._pieces(problem, kind, start, target, eps_of, eta_of, stages, t0, begin)
+            return self._pieces(
+                problem, kind, (start, target), eps_of, eta_of, stages, (t0, begin), confirm
+            )
         finally:
             self.ptc_stage, self.ptc_deadline = False, None
 
-    def _pieces(self, problem, kind, start, target, eps_of, eta_of, stages, t0, begin):
-        """:meth:`_continue`'s loop over the step and its pieces."""
+    def _pieces(self, problem, kind, span, eps_of, eta_of, stages, since, confirm):
+        """:meth:`_continue`'s loop over the step (``span``: from, to) and its pieces
+        (``since``: the stage's start time and state)."""
+        (start, target), (t0, begin) = span, since
         value, left, cuts, pieces = start, 1, 0, 0
+        limit = CONFIRMING_CUTS if confirm else STEP_CUTS
         while True:
             t = target if left == 1 else value * (target / value) ** (1 / left)
-            limit = CONFIRMING_CUTS if self.confirming else STEP_CUTS
-            slow = cuts >= limit and not self.confirming
+            slow = cuts >= limit and not confirm
             st = self._step(problem, kind, eps_of(t), eta_of(t), last_resort=slow)
             if st.converged:
                 value, left, pieces = t, left - 1, pieces + 1
@@ -733,11 +739,15 @@ class HopperSolver:
                 self._report(st)
                 why = self._diagnosis(stages)
                 self._back_to(begin, eps_of(start), eta_of(start))
+                tried = (
+                    "tried the step whole and in two pieces, Newton and the trust region only"
+                    if confirm
+                    else f"tried the step whole and cut in 2, 4 and 8, {self.TRIED}; Picard "
+                    "and pseudo-transient continuation on the eighths only"
+                )
                 raise NotConverged(
                     f"Newton did not converge at the {kind} stage {target:g} (reached "
-                    f"{value:g}; tried the step whole and cut in 2, 4 and 8, {self.TRIED}; "
-                    "Picard and pseudo-transient continuation on the eighths only)"
-                    f"{why}",
+                    f"{value:g}; {tried}){why}",
                     stages,
                 )
             left *= 2
@@ -785,8 +795,6 @@ class HopperSolver:
     #: the Coulomb wall law's regularisation is held here once it has had to stop (0: it
     #: follows eps)
     wall_eps_floor = 0.0
-    #: True during an eps stage that can only confirm a settled W (:data:`CONFIRMING_CUTS`)
-    confirming = False
 
     def _regularise(self, eps: float) -> None:
         """eps at ``eps``, and the regularisations that follow it unless held (the
@@ -794,14 +802,15 @@ class HopperSolver:
         self.eps.value = eps
         self.eps_wall.value = max(eps, self.wall_eps_floor)
 
-    def _eps_stage(self, problem, e_prev: float, e: float, eta_min: float, sol) -> Stage:
-        """The eps stage from ``e_prev`` to ``e`` at ``eta_min``; where it fails with
-        Coulomb walls, again with the wall law's regularisation held
-        (:meth:`_hold_wall_eps`)."""
+    def _eps_stage(self, problem, e_prev: float, e: float, eta_min: float, sol,
+                   confirm: bool = False) -> Stage:  # fmt: skip
+        """The eps stage from ``e_prev`` to ``e`` at ``eta_min`` (``confirm``: see
+        :meth:`_continue`); where it fails with Coulomb walls, again with the wall law's
+        regularisation held (:meth:`_hold_wall_eps`)."""
 
         def stage():
             return self._continue(
-                problem, "eps", e_prev, e, lambda t: t, lambda t: eta_min, sol.stages
+                problem, "eps", e_prev, e, lambda t: t, lambda t: eta_min, sol.stages, confirm
             )
 
         try:
@@ -827,11 +836,11 @@ class HopperSolver:
         for e in P.eps[1:]:
             kept = (e_prev, self.w.x.array.copy())
             held = self.wall_eps_floor
-            self.confirming = eps_settled(Ws, P.rtol, stages=1)
+            confirm = eps_settled(Ws, P.rtol, stages=1)
             try:
-                st = self._eps_stage(problem, e_prev, e, P.eta_min_start, sol)
+                st = self._eps_stage(problem, e_prev, e, P.eta_min_start, sol, confirm)
             except NotConverged as exc:
-                if not self.confirming:
+                if not confirm:
                     raise
                 self.wall_eps_floor, sol.wall_eps_held = held, held or None
                 self._regularise(e_prev)
@@ -844,8 +853,6 @@ class HopperSolver:
                     + str(exc).split(" (reached")[0]
                 )
                 break
-            finally:
-                self.confirming = False
             Ws, e_prev, back = [*Ws, st.W], e, kept
             if eps_settled(Ws, P.rtol):
                 sol.eps_converged = e
