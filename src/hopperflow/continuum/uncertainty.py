@@ -62,31 +62,38 @@ def _own(rows) -> dict:
     return next((r for r in rows if r.get("factor") == 1.0), rows[0] if rows else {})
 
 
+def _comparable(rows, key: str, same_floor: bool) -> list:
+    """The study's converged rows with a finite positive ``key``, at the eps of the solve's
+    own mesh (and, with ``same_floor``, at its viscosity floor), finest first; rows without
+    ``eps_last`` (written before it was recorded) are taken as at that eps."""
+    own = _own(rows)
+    floor, eps = own.get("eta_min"), own.get("eps_last")
+
+    def counts(r) -> bool:
+        v = r.get(key)
+        if not (r.get("converged") and isinstance(v, (int, float)) and math.isfinite(v)):
+            return False
+        at_floor = not same_floor or floor is None or r.get("eta_min") in (None, floor)
+        return v > 0 and at_floor and (eps is None or r.get("eps_last") in (None, eps))
+
+    return sorted((r for r in rows if counts(r)), key=lambda r: r["mesh_size"])
+
+
 def _usable(rows) -> list:
     """The study's rows that count, finest first: converged, a finite positive W, and at
     the viscosity floor and eps of the solve's own mesh (a coarse solve whose eta_min
     halvings stopped short, or whose eps schedule settled elsewhere, is at another
     regularisation: not comparable; rows without ``eps_last``, written before it was
     recorded, are taken at their floor alone)."""
-    own = _own(rows)
-    floor, eps = own.get("eta_min"), own.get("eps_last")
-    ok = [r for r in rows if r.get("converged") and isinstance(r.get("W"), (int, float))
-          and math.isfinite(r["W"]) and r["W"] > 0
-          and (floor is None or r.get("eta_min") in (None, floor))
-          and (eps is None or r.get("eps_last") in (None, eps))]  # fmt: skip
-    return sorted(ok, key=lambda r: r["mesh_size"])
+    return _comparable(rows, "W", same_floor=True)
 
 
 def _extrapolated(rows) -> list:
     """The study's converged rows with their W (and C) extrapolated to eta_min = 0, finest
     first: where the meshes' floors differ (a coarse solve's halvings stopped short); at
     the eps of the solve's own mesh, as in :func:`_usable`."""
-    eps = _own(rows).get("eps_last")
-    out = [{**r, "W": r["W_eta_min_0"], "C": r.get("C_eta_min_0")} for r in rows
-           if r.get("converged") and isinstance(r.get("W_eta_min_0"), (int, float))
-           and math.isfinite(r["W_eta_min_0"]) and r["W_eta_min_0"] > 0
-           and (eps is None or r.get("eps_last") in (None, eps))]  # fmt: skip
-    return sorted(out, key=lambda r: r["mesh_size"])
+    return [{**r, "W": r["W_eta_min_0"], "C": r.get("C_eta_min_0")}
+            for r in _comparable(rows, "W_eta_min_0", same_floor=False)]  # fmt: skip
 
 
 def _why_no_order(W) -> str:
