@@ -487,7 +487,7 @@ def test_a_results_notes_carry_the_rate_dependence_from_other_grains():
     from hopperflow.materials.sets import load
 
     mi = load("dem-hertz-mu0.1").mu_i
-    kw = dict(alpha_deg=30.0, outlet=0.032, height=0.036, particle_diameter=0.004,
+    kw = dict(alpha_deg=30.0, outlet=0.04, height=0.036, particle_diameter=0.004,
               model="nsd", mu=0.3, rate_dependence=True, mu_s=mi.mu_s, mu_2=mi.mu_2,
               I0=mi.I0, mu_i_name=mi.name)  # fmt: skip
     said = [n for n in comparisons.notes(ContinuumInputs(**kw), None, {}) if "two materials" in n]
