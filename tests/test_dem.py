@@ -462,14 +462,45 @@ def test_a_recycling_run_that_clogged_is_a_result_with_its_time_and_the_rate_bef
     assert plain.clogged_at is None and plain.to_json()["clogged_at"] is None
 
 
-def test_a_run_that_clogged_before_a_rate_is_refused_saying_when(tmp_path):
-    # fewer than MIN_FLOW_PARTICLES left before the clog: no rate, the time said
+def test_a_run_that_clogged_before_a_rate_is_a_result_with_its_time(tmp_path):
+    # fewer than MIN_FLOW_PARTICLES left before the clog: finished, no rate, the time kept
+    # (read back: a finished run without a rate is one that clogged)
     from hopperflow.dem.result import MIN_FLOW_PARTICLES
 
     raw = clogged_run(after=3)
     assert raw.discharged[-1] < MIN_FLOW_PARTICLES
-    with pytest.raises(InputError, match=r"clogged at t = 0.03 s after \d+ particles"):
-        analyse(raw, {})
+    res = analyse(raw, {})
+    assert res.complete and res.W is None and res.clogged_at == pytest.approx(0.03)
+    assert any(n.startswith("CLOGGED at t = 0.03 s after") for n in res.notes)
+    save(res, tmp_path / "run")
+    back = load(tmp_path / "run")
+    assert back.clogged_at == res.clogged_at and back.W is None and back.complete
+
+
+def test_a_clog_the_runs_end_cut_short_is_a_clog():
+    # nothing left over the record's last 0.25 s, far beyond 20 mean gaps between exits
+    # (1/48 of an interval) and the shortest clog time (0.198 s), but shorter than the 1 s
+    # clog time: clogged at the last exit, the rate the flow's before it (a steady Poisson
+    # stream leaves no such gap)
+    raw = clogged_run(after=15)
+    raw.clogged_at = None
+    res = analyse(raw, {})
+    assert res.clogged_at == pytest.approx(0.15)
+    assert res.W == pytest.approx(0.4, rel=0.08)
+    assert any("the run's end came first" in n for n in res.notes)
+    assert analyse(synthetic_run(), {}).clogged_at is None
+
+
+def test_a_clog_outside_its_record_is_refused_as_damaged(tmp_path):
+    import json as _json
+
+    save(analyse(clogged_run(), {}), tmp_path / "run")
+    path = tmp_path / "run" / "result.json"
+    data = _json.loads(path.read_text())
+    for bad in (100.0, 0.0):
+        path.write_text(_json.dumps({**data, "clogged_at": bad}))
+        with pytest.raises(InputError, match=r"clogged_at = .* lies outside the record"):
+            load(tmp_path / "run")
 
 
 def test_a_partial_record_with_nothing_leaving_in_its_window_has_no_rate():
@@ -479,9 +510,8 @@ def test_a_partial_record_with_nothing_leaving_in_its_window_has_no_rate():
     raw.clogged_at, raw.complete = None, False
     res = analyse(raw, {})
     assert res.W is None and any("nothing left the outlet" in n for n in res.notes)
-    raw.complete = True
-    with pytest.raises(InputError, match="nothing left the outlet over the steady window"):
-        analyse(raw, {})
+    raw.complete = True  # finished so: a clog the run's end cut short
+    assert analyse(raw, {}).clogged_at == pytest.approx(0.1)
 
 
 def test_a_recycling_run_stops_where_nothing_left_for_the_clog_time():

@@ -89,7 +89,30 @@ def test_a_clogged_case_is_a_result_kept_out_of_the_means_and_the_fits(tmp_path,
     others = [r["W"] for r in data["cases"] if r["status"] == "done"]
     assert g["W"] == pytest.approx(np.mean(others))
     assert unfinished(data) == 0 and K.case_state(d / "cases" / cs[0].name) == "done"
+    assert K.checked_state(d / "cases" / cs[0].name) == "clogged"  # what --dry-run shows
     assert json.loads((d / "hopperflow.json").read_text())["complete"] is True
+
+
+def test_a_case_clogged_before_a_rate_is_a_finished_row_without_one(tmp_path, capsys):
+    from types import SimpleNamespace
+
+    from test_dem import clogged_run
+
+    from hopperflow.cli.dem_more import _report
+
+    cs, d = fake_campaign(tmp_path)
+    raw = clogged_run(after=3)  # 144 grains left: no rate
+    raw.inputs = cs[1].inputs
+    save(analyse(raw, {}), d / "cases" / cs[1].name)
+    data = K.write_summary(d, cs)
+    row = next(r for r in data["cases"] if r["case"] == cs[1].name)
+    assert row["status"] == "clogged" and row["W"] is None and row["clogged_at"] > 0
+    (g,) = data["groups"]
+    assert g["finished"] == 2 and g["clogged"] == 1
+    assert _report(SimpleNamespace(json=False), data, d) == 0
+    out = capsys.readouterr().out
+    assert f"{cs[1].name:<32} clogged  W = - (no rate: at t = 0.03 s)" in out
+    assert ": 2/3 seeds with a rate, 1 clogged, W = " in out
 
 
 def test_the_summary_has_a_row_a_case_and_the_seeds_mean_and_spread(tmp_path):

@@ -370,6 +370,9 @@ def test_every_protocol_has_a_clog_time_and_a_recycling_run_records_it_only_wher
     assert p.clog_after == 1.0 and p.to_dict()["clog_time"] == 1.0
     rain = dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500})
     assert rain.to_dict()["clog_time"] is None and rain.clog_after == 1.0
+    # the default given is the same run (its dict the same: a stored run is reused)
+    default = dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 1})
+    assert default.to_dict() == rain.to_dict()
     with pytest.raises(InputError, match="shorter than a grain takes to fall clear"):
         dem.DEMInputs(**{**BASE, "protocol": "rain", "particles": 1500, "clog_time": 0.02})
 

@@ -158,21 +158,16 @@ def test_a_blow_up_stops_with_one_line_and_keeps_partial_data(tmp_path, capsys, 
 def test_a_recycling_run_through_three_grains_clogs_and_stops(tmp_path, capsys):
     # D_o = 3 d with frictional grains (mu = 1) arches over the outlet within a few
     # seconds (of seeds 1-3, at 0.12 s, 2.49 s and earlier than 1 s): the run stops there,
-    # a result with its time (or, where it clogged before 200 grains had left, refused
-    # in one line saying when); either way not a run of the whole time at a zero rate
+    # a result with its time (with the rate before it, or none where fewer than 200 grains
+    # had left); not a run of the whole time at a zero rate
     out = tmp_path / "clog"
     argv = ["dem", "run", "--mu", "1", "--wall-friction", "1", "--alpha", "30",
             "--outlet-diameter", "0.012", "--particle-diameter", "0.004", "--particles",
             "400", "--time", "6", "--seed", "2", "--out", str(out)]  # fmt: skip
-    code = main(argv)
+    assert main(argv) == 0
     captured = capsys.readouterr()
-    if code == 2:
-        assert "the run clogged at t = " in captured.err
-        assert len(captured.err.strip().splitlines()) == 1
-        return
-    assert code == 0
     res = dem.load(out)
-    assert res.complete and res.clogged_at is not None and res.W > 0
+    assert res.complete and res.clogged_at is not None and (res.W is None or res.W > 0)
     t = res.timeseries["t"]
     assert t[-1] == pytest.approx(res.clogged_at + res.inputs.clog_after, abs=0.02)
     assert t[-1] < 6 - 0.5  # it stopped, it did not run to the end

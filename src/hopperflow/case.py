@@ -115,7 +115,7 @@ DEM_KEYS = (
         "clog_time_s",
         "clog_time",
         "s",
-        help="a drain run discharging nothing this long ends as clogged (1)",
+        help="a run discharging nothing this long ends as clogged (1; every protocol)",
     ),
 )
 CONTINUUM_KEYS = (

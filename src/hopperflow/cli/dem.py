@@ -336,7 +336,9 @@ def _print(res, hopper_rate=None) -> None:
     )
     print(f"DEM: {where}, mu = {p.mu:g}, wall {p.mu_wall:g}, {p.particles} particles, {p.protocol}")
     unit = "kg/s" + (f" over the {p.slot:g} m periodic depth" if p.geometry == "wedge" else "")
-    if res.W is None:
+    if res.W is None and res.clogged_at is not None:
+        print(f"no rate: CLOGGED at t = {res.clogged_at:.3g} s (see the note)")
+    elif res.W is None:
         print(f"no rate measured ({res.status})")
     else:
         a, b = res.steady_window_s

@@ -284,7 +284,7 @@ def _dry_run(args, cases, claimed, scheduler) -> int:
     from ..campaign import makespan
 
     rows = _estimates(args, cases, claimed)
-    todo = [r for r in rows if r["state"] not in ("done", "damaged")]  # damaged: kept
+    todo = [r for r in rows if r["state"] not in ("done", "clogged", "damaged")]  # damaged: kept
     total_ps = sum(r["particle_steps"] for r in todo)
     walls = [r["wall_s"] for r in todo]
     total_wall = sum(walls) if all(w is not None for w in walls) else None
@@ -333,37 +333,50 @@ def _report(args, summary, d: Path) -> int:
     for r in summary["cases"]:
         W = "-" if r["W"] is None else f"{r['W']:.4g} +- {r['W_err']:.2g} kg/s"
         if r["status"] == "clogged":
-            W += f" before it clogged at t = {r['clogged_at']:.3g} s"
+            W += " before it clogged" if r["W"] is not None else " (no rate:"
+            W += f" at t = {r['clogged_at']:.3g} s" + ("" if r["W"] is not None else ")")
         print(f"{r['case']:<32} {r['status']:<8} W = {W}")
         if r["problem"]:
             print(f"  {r['problem']}")
     for g in summary["groups"]:
-        if g["W"] is None:
-            continue
-        spread = "" if g["W_spread"] is None else f" (spread {g['W_spread']:.2g})"
-        print(
-            f"{g['geometry']} N={g['particles']} mu={g['mu']:g} wall={g['wall']}: "
-            f"{g['finished']}/{g['seeds']} seeds, W = {g['W']:.4g}{spread}"
-        )
+        _print_group(g)
     for f in summary.get("beverloo", []):
-        head = f"Beverloo fit, {f['geometry']} mu={f['mu']:g} wall={f['wall']}"
-        if "C" not in f:
-            print(f"{head}: {f['problem']}")
-            continue
+        _print_fit(f)
+    print(f"wrote {d / 'campaign.csv'} and {d / 'campaign.json'}")
+    return unfinished(summary)
+
+
+def _print_group(g: dict) -> None:
+    """A parameter set's seeds: their mean W, and how many clogged."""
+    clogged = f", {g['clogged']} clogged" if g.get("clogged") else ""
+    if g["W"] is None and not clogged:
+        return
+    W = "no rate" if g["W"] is None else f"W = {g['W']:.4g}"
+    spread = "" if g.get("W_spread") is None else f" (spread {g['W_spread']:.2g})"
+    print(
+        f"{g['geometry']} N={g['particles']} mu={g['mu']:g} wall={g['wall']}: "
+        f"{g['finished']}/{g['seeds']} seeds with a rate{clogged}, {W}{spread}"
+    )
+
+
+def _print_fit(f: dict) -> None:
+    """A size sweep's Beverloo fit, and the runs left out of it (clogged, not finished)."""
+    head = f"Beverloo fit, {f['geometry']} mu={f['mu']:g} wall={f['wall']}"
+    if "C" not in f:
+        print(f"{head}: {f['problem']}")
+    else:
         sizes = ", ".join(f"{x:g}" for x in f["sizes"])
         chi2 = "" if f.get("chi2_dof") is None else f", chi2/dof {f['chi2_dof']:.2g}"
         print(f"{head}: C = {f['C']:.4g} +- {f['C_err']:.2g}, k = {f['k']:.3g} +- "
               f"{f['k_err']:.2g} (correlation {f['correlation']:.2f}{chi2}; {f['runs']} runs "
               f"at D/d = {sizes})")  # fmt: skip
-        clogged = f.get("clogged") or {}
-        if clogged:
-            print("  not in the fit (clogged): " + ", ".join(
-                f"{c} at t = {t:.3g} s" for c, t in clogged.items()))  # fmt: skip
-        other = [c for c in f["left_out"] if c not in clogged]
-        if other:
-            print(f"  not in the fit (not finished): {', '.join(other)}")
-    print(f"wrote {d / 'campaign.csv'} and {d / 'campaign.json'}")
-    return unfinished(summary)
+    clogged = f.get("clogged") or {}
+    if clogged:
+        print("  not in the fit (clogged): " + ", ".join(
+            f"{c} at t = {t:.3g} s" for c, t in clogged.items()))  # fmt: skip
+    other = [c for c in f.get("left_out", []) if c not in clogged]
+    if other:
+        print(f"  not in the fit (not finished): {', '.join(other)}")
 
 
 def unfinished(summary) -> int:

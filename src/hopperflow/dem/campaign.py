@@ -223,15 +223,17 @@ def case_state(run_dir: Path) -> str:
 
 def checked_state(run_dir: Path) -> str:
     """:func:`case_state`, with ``'damaged'`` for a finished case whose results do not
-    load (it is never rerun over: what it measured may be mended by hand)."""
+    load (it is never rerun over: what it measured may be mended by hand) and
+    ``'clogged'`` for a finished one that clogged."""
     from .result import load
 
     state = case_state(run_dir)
     if state == "done":
         try:
-            load(run_dir)
+            res = load(run_dir)
         except InputError:
             return "damaged"
+        return "clogged" if res.clogged_at is not None else state
     return state
 
 

@@ -70,6 +70,11 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
                 if not isinstance(a, str)
                 else f"the DEM run is a {b}, not a {a}; give runs of the compared hopper"
             )
+    if run.W is None and run.clogged_at is not None:
+        raise InputError(
+            f"the DEM run clogged at t = {run.clogged_at:.3g} s before it had a rate: nothing "
+            "to compare; a wider outlet flows"
+        )
     if run.W is None:
         raise InputError(f"the DEM run has no measured rate ({run.status}); run it again")
     if run.bulk_density is None:
@@ -100,6 +105,9 @@ def predictions(result: DEMResult, models=None, rough: bool = True, mu_i=()) -> 
     if r1 <= 1.05:
         raise InputError(f"the run's free surface r1/r0 = {r1:.3g} is at the outlet: no profile")
     notes = [f"models at the run's measured r1/r0 = {r1:.2f} and phi = {result.phi_bulk:.3f}"]
+    if result.clogged_at is not None and p.protocol != "drain":
+        notes.append(f"the run CLOGGED at t = {result.clogged_at:.3g} s: its rate is the flow's "
+                     "before the clog")  # fmt: skip
     sols, C = {}, {}
     for m in models:
         sol = radial.solve(p.mu, m, r1=r1, phi=result.phi_bulk, geometry=geo)

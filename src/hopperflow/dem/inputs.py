@@ -551,8 +551,11 @@ class DEMInputs(HopperShape):
             wall_friction=self.mu_wall,
             timestep=self.dt,
             height=self.wall_height if self.bin is None else None,
-            # a recycling run's only where given (those stored before it had none)
-            clog_time=self.clog_after if self.protocol == "drain" else self.clog_time,
+            # a recycling run's only where given and not the default (those stored before
+            # it had none, and the default given is the same run)
+            clog_time=self.clog_after
+            if self.protocol == "drain"
+            else (None if self.clog_after == 1.0 else self.clog_after),
             periodic_depth=self.slot if self.geometry == "wedge" else None,
             fill=self.fill_method,
         )

@@ -137,10 +137,12 @@ def analyse(raw, versions: dict) -> DEMResult:
     p: DEMInputs = raw.inputs
     series = _series(raw, p)
     empty = _unmeasured(raw, series, versions)
-    clogged = getattr(raw, "clogged_at", None)
-    if len(raw.t) < 4 or series["discharged"][-1] == 0 or _clogged_early(p, series, clogged):
+    clogged = _clog_of(raw, p, series)
+    if _clogged_early(p, series, clogged):  # a result: the clog, with no rate
+        return _clogged_without_rate(empty, p, series, clogged)
+    if len(raw.t) < 4 or series["discharged"][-1] == 0:
         note = "too short a record for a rate: nothing was analysed"
-        return _no_rate(raw, empty, note, _too_little(p, series, clogged))
+        return _no_rate(raw, empty, note, TOO_LITTLE)
     t, mass = series["t"], series["discharged_mass"]
     win = measure.window(*_drain_cut(p, series, raw.opening_mass, clogged))
     t0, t1, steady = win.t0, win.t1, win.steady
@@ -155,8 +157,6 @@ def analyse(raw, versions: dict) -> DEMResult:
     pick = (st >= t0 - 1e-12) & (st <= t1 + 1e-12)
     samples = np.asarray(raw.samples)[pick] if len(raw.samples) else np.empty((0,))
     if len(samples) < 2:
-        if raw.complete and clogged is not None and p.protocol != "drain":
-            raise InputError(_too_little(p, series, clogged))
         if raw.complete:
             raise InputError(
                 "fewer than two profile snapshots fall in the steady window; allowed: a "
@@ -165,7 +165,7 @@ def analyse(raw, versions: dict) -> DEMResult:
         empty.notes.append("too few snapshots in the steady window for profiles")
         return empty
     profiles, r_s, stop, phi_bulk = _profiles(p, raw, samples)
-    notes = _notes(raw, stop, win, series)
+    notes = _notes(raw, stop, win, series, clogged)
     rho_b, C, C_err, C0 = _beverloo_of(p, rate, phi_bulk)
     out = DEMResult(
         inputs=p,
@@ -212,6 +212,42 @@ DRAIN_WINDOW_FRACTION = 0.8
 MIN_FLOW_PARTICLES = 200
 
 
+#: A finished recycling run whose record ends with nothing leaving for this many of its
+#: mean intervals between exits (and at least the shortest clog time) clogged, though the
+#: run's end came before its clog time did: a steady flow leaves such a gap with a
+#: probability of e^-20 ~ 2e-9 (the exits a Poisson stream).
+STALL_GAPS = 20.0
+
+
+def _clog_of(raw, p: DEMInputs, series):
+    """The clog's time: the run's (nothing left for the clog time), else, in a finished
+    recycling run, the last exit where the record ends with a stall of
+    :data:`STALL_GAPS` mean gaps between exits (a clog the run's end cut short)."""
+    clogged = getattr(raw, "clogged_at", None)
+    if clogged is not None or p.protocol == "drain" or not raw.complete:
+        return clogged
+    t, n = np.asarray(series["t"]), np.asarray(series["discharged"])
+    if len(t) < 4 or n[-1] < 2:
+        return None
+    first, last = int(np.argmax(n > 0)), int(np.searchsorted(n, n[-1]))
+    gap = (t[last] - t[max(first - 1, 0)]) / n[-1]
+    stall = t[-1] - t[last]
+    return float(t[last]) if stall > max(STALL_GAPS * gap, p.min_clog_time) else None
+
+
+def _clogged_without_rate(empty: DEMResult, p: DEMInputs, series, clogged: float):
+    """The result of a run that clogged before :data:`MIN_FLOW_PARTICLES` had left: its
+    time and a note, no rate."""
+    empty.clogged_at = clogged
+    left = int(series["discharged"][-1])
+    empty.notes.append(
+        f"CLOGGED at t = {clogged:.3g} s after {left} particles had left (nothing left for "
+        f"{p.clog_after:g} s): too short a flow for a rate (under {MIN_FLOW_PARTICLES}); "
+        "a campaign records the clog and keeps it out of its means and fits"
+    )
+    return empty
+
+
 def _clogged_early(p: DEMInputs, series, clogged) -> bool:
     """A recycling run clogged before :data:`MIN_FLOW_PARTICLES` had left (a drain's clog
     is its emptying's result, :mod:`.drain`)."""
@@ -220,27 +256,26 @@ def _clogged_early(p: DEMInputs, series, clogged) -> bool:
     return series["discharged"][-1] < MIN_FLOW_PARTICLES
 
 
-def _too_little(p: DEMInputs, series, clogged) -> str:
-    """Why a finished run has no rate (the one-line error)."""
-    if clogged is not None:
-        left = int(series["discharged"][-1])
-        return (
-            f"the run clogged at t = {clogged:.3g} s after {left} particles had left (nothing "
-            f"left for {p.clog_after:g} s): too short a flow to measure a rate; allowed: a "
-            "wider outlet (a clog at this size is itself the result)"
-        )
-    return (
-        "the run discharged too little to measure a rate (no particles left, or under four "
-        "recycle intervals); allowed: a longer --time or a wider outlet"
-    )
+#: Why a finished run that did not clog has no rate (the one-line error).
+TOO_LITTLE = (
+    "the run discharged too little to measure a rate (no particles left, or under four "
+    "recycle intervals); allowed: a longer --time or a wider outlet"
+)
 
 
 def _clog_note(p: DEMInputs, series, clogged: float) -> str:
     left = float(series["discharged_mass"][-1])
+    stall = float(series["t"][-1]) - clogged
+    why = (
+        f"nothing left for {p.clog_after:g} s: the run stopped"
+        if stall >= p.clog_after - 1e-9
+        else f"nothing left over the run's last {stall:.3g} s, {STALL_GAPS:g} times its mean "
+        f"gap between exits, though its clog time is {p.clog_after:g} s: the run's end came "
+        "first"
+    )
     return (
-        f"CLOGGED at t = {clogged:.3g} s, {left:.3g} kg after the outlet opened (nothing left "
-        f"for {p.clog_after:g} s): the run stopped; its rate is the flow's before the clog, "
-        "and a campaign keeps it out of its means and fits"
+        f"CLOGGED at t = {clogged:.3g} s, {left:.3g} kg after the outlet opened ({why}); its "
+        "rate is the flow's before the clog, and a campaign keeps it out of its means and fits"
     )
 
 
@@ -395,9 +430,8 @@ def _beverloo_of(p: DEMInputs, rate, phi_bulk) -> tuple:
     return rho_b, C, (None if C is None else C * rate.W_err / rate.W), C0
 
 
-def _notes(raw, stop: int, win, series) -> list:
+def _notes(raw, stop: int, win, series, clogged) -> list:
     notes = []
-    clogged = getattr(raw, "clogged_at", None)
     if clogged is not None and raw.inputs.protocol != "drain":
         notes.append(_clog_note(raw.inputs, series, clogged))
     if stop < MIN_PROFILE_BINS and raw.inputs.bin is None:  # a silo's surface is its bin's

@@ -41,9 +41,23 @@ def read_run_directory(d: Path):
         )
     data = check_result_json(d / "result.json")
     ts = check_timeseries(d / "timeseries.csv")
+    _check_clog_in_record(d / "result.json", data, ts)
     prof = check_profiles(d / "profiles.csv", data)
     flds = check_fields(d / "fields.csv") if (d / "fields.csv").is_file() else {}
     return data, ts, prof, flds, check_outlet(d, data)
+
+
+def _check_clog_in_record(path: Path, data: dict, ts: dict) -> None:
+    """A clog's time lies in the record, and not before the end of the rate's window (the
+    window ends at the last exit)."""
+    c, t = data.get("clogged_at"), ts.get("t")
+    if c is None or t is None or not len(t):
+        return
+    win = data.get("steady_window_s")
+    if c > float(t[-1]) + 1e-9 or (win is not None and c < win[1] - 1e-9):
+        raise _bad(path, f"clogged_at = {c!r} lies outside the record's flow (t up to "
+                         f"{float(t[-1]):.4g} s, the rate's window ending at "
+                         f"{'-' if win is None else f'{win[1]:.4g}'} s)")  # fmt: skip
 
 
 def _number(path, data, key, *, low=None, high=None, strict=True, optional=True):
@@ -75,7 +89,9 @@ def _check_measured(path: Path, data: dict) -> None:
     for i, group in enumerate(MEASURED_GROUPS):
         # a finished run has its rate; the density group too unless its fill had no bulk
         # region to measure phi in (then none of that group: a small run)
-        some = (data["complete"] and i == 0) or any(data.get(k) is not None for k in group)
+        # (a run that clogged before it had a rate is finished without one)
+        rated = data["complete"] and data.get("clogged_at") is None
+        some = (rated and i == 0) or any(data.get(k) is not None for k in group)
         for key in group:
             low, strict = limits.get(key, (0, True))
             high = 1 if key == "phi_bulk" else None

@@ -44,8 +44,12 @@ def predict(hopper, material, run=None):
         f"{p.particles} particles, {p.protocol} protocol, wall friction {p.mu_wall:g}",
         _surface_note(run, b.r1),
     )
+    cautions = b.cautions()
+    if run.clogged_at is not None and p.protocol != "drain":
+        cautions = (*cautions, f"the DEM run CLOGGED at t = {run.clogged_at:.3g} s: its rate is "
+                               "the flow's before the clog")  # fmt: skip
     return Prediction(float(W), float(C), float(C0), (), notes, float(C * err / W),
-                      cautions=b.cautions())  # fmt: skip
+                      cautions=cautions)  # fmt: skip
 
 
 def _surface_note(run, r1) -> str:
