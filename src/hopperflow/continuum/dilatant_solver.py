@@ -90,6 +90,8 @@ PRESSURE_FLOOR = 0.25
 class DilatantSolver(HopperSolver):
     """The hopper with mu(I) and the dilatancy phi(I) (module docstring)."""
 
+    #: Where the first eps stage starts from (for the one-line error).
+    FIRST_GUESS = "the first guess (the continuation in delta_phi, else the density's fixed point)"
     #: What a failed stage tried (for the one-line error).
     TRIED = (
         "Newton with a critical-point line search and LU, then the density's fixed point "
@@ -223,12 +225,13 @@ class DilatantSolver(HopperSolver):
             return st
         t0 = time.perf_counter()
         P = self.p
-        self.phase = "the density's fixed point (first guess)"
+        self.phase = "continuation in delta_phi (first guess)"
         self.eps.value = self.eps_wall.value = P.eps[0]
         self.eta_min.value = P.eta_min_start
         stokes = self.w.x.array.copy()
         ok, its = self.dilatancy_continuation()
         if not ok:  # the slower fixed point on the density, from the Stokes guess
+            self.phase = "density's fixed point (first guess)"
             self._set(stokes)
             ok, more = self.density_fixed_point(start_dense=True)
             its += more

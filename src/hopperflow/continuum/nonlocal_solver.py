@@ -69,6 +69,9 @@ JOP_ROOM = 0.01
 class NonlocalSolver(HopperSolver):
     """The hopper with mu(I) made nonlocal by the granular fluidity (module docstring)."""
 
+    #: Where the first eps stage starts from (for the one-line error).
+    FIRST_GUESS = "the local mu(I) flow (else the Stokes flow)"
+
     def _elements(self, bu, cell) -> list:
         """Taylor-Hood and the fluidity (Lagrange, :data:`FLUIDITY_DEGREE`)."""
         return [*super()._elements(bu, cell), bu.element("Lagrange", cell, FLUIDITY_DEGREE)]
@@ -168,6 +171,7 @@ class NonlocalSolver(HopperSolver):
         local law's value on it; the stage counts the Newton iterations."""
         st = super().stokes()
         t0 = time.perf_counter()
+        self.phase = "local mu(I) flow (first guess)"
         stokes = self.w.x.array.copy()
         ok, its = self.local_flow()
         if not ok:

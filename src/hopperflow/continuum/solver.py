@@ -164,6 +164,8 @@ class HopperSolver:
         "Newton with a critical-point line search and LU, then Picard rounds, then "
         "pseudo-transient continuation"
     )
+    #: Where the first eps stage starts from (for the one-line error).
+    FIRST_GUESS = "the Stokes guess"
 
     def __init__(self, inputs: ContinuumInputs, comm=None, progress=None, interrupts=None):
         from .._signals import IDLE
@@ -1022,7 +1024,7 @@ class HopperSolver:
             raise NotConverged("the solve to start from has no converged stage", [])
         last, sol, P = done[-1], self.solution, self.p
         t0 = time.perf_counter()
-        self.phase = "the finer mesh's field, interpolated"
+        self.phase = "finer mesh's field, interpolated"
         self.transfer(other)
         self.warm_constants()
         self.wall_eps_floor = other.wall_eps_floor
@@ -1074,8 +1076,8 @@ class HopperSolver:
             if not first.converged:
                 sol.stages.append(first)
                 raise NotConverged(
-                    f"Newton did not converge at the first eps stage ({P.eps[0]:g}) from the "
-                    "Stokes guess",
+                    f"Newton did not converge at the first eps stage ({P.eps[0]:g}) from "
+                    f"{self.FIRST_GUESS}",
                     sol.stages,
                 )
             sol.stages.append(first)
@@ -1113,7 +1115,7 @@ def _warm_start(solver, previous, eps: float) -> Solution:
     """:meth:`HopperSolver.solve_from`, the schedule (a function: the solvers share it)."""
     P, sol = solver.p, solver.solution
     t0 = time.perf_counter()
-    solver.phase = "the previous solve's field, interpolated"
+    solver.phase = "previous solve's field, interpolated"
     solver.transfer(previous)
     solver.warm_constants()
     problem = solver._newton("hopperflow_warm_")
