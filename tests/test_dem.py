@@ -462,7 +462,7 @@ def test_a_recycling_run_that_clogged_is_a_result_with_its_time_and_the_rate_bef
     assert plain.clogged_at is None and plain.to_json()["clogged_at"] is None
 
 
-def test_a_run_that_clogged_before_a_rate_is_a_result_with_its_time(tmp_path):
+def test_a_run_that_clogged_before_a_rate_is_a_result_with_its_time(tmp_path, capsys):
     # fewer than MIN_FLOW_PARTICLES left before the clog: finished, no rate, the time kept
     # (read back: a finished run without a rate is one that clogged)
     from hopperflow.dem.result import MIN_FLOW_PARTICLES
@@ -475,6 +475,10 @@ def test_a_run_that_clogged_before_a_rate_is_a_result_with_its_time(tmp_path):
     save(res, tmp_path / "run")
     back = load(tmp_path / "run")
     assert back.clogged_at == res.clogged_at and back.W is None and back.complete
+    # nothing for the models to be set against: dem compare says why, in one line
+    assert main(["dem", "compare", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "clogged at t = 0.03 s before it had a rate" in err and len(err.splitlines()) == 1
 
 
 def test_a_clog_the_runs_end_cut_short_is_a_clog():

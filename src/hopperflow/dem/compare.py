@@ -71,10 +71,7 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
                 else f"the DEM run is a {b}, not a {a}; give runs of the compared hopper"
             )
     if run.W is None and run.clogged_at is not None:
-        raise InputError(
-            f"the DEM run clogged at t = {run.clogged_at:.3g} s before it had a rate: nothing "
-            "to compare; a wider outlet flows"
-        )
+        raise _clogged_before_rate(run)
     if run.W is None:
         raise InputError(f"the DEM run has no measured rate ({run.status}); run it again")
     if run.bulk_density is None:
@@ -82,6 +79,13 @@ def check_matches(run: DEMResult, *, geometry: str, alpha_deg: float, outlet: fl
             "the DEM run has no bulk region to measure its solids fraction in, so no bulk "
             "density for C; a run with more particles has one"
         )
+
+
+def _clogged_before_rate(run: DEMResult) -> InputError:
+    return InputError(
+        f"the DEM run clogged at t = {run.clogged_at:.3g} s before it had a rate: nothing to "
+        "compare; a wider outlet flows"
+    )
 
 
 def predictions(result: DEMResult, models=None, rough: bool = True, mu_i=()) -> dict:
@@ -94,6 +98,8 @@ def predictions(result: DEMResult, models=None, rough: bool = True, mu_i=()) -> 
     models = all_models() if models is None else tuple(models)
     if (result.r1_hat is None or result.phi_bulk is None) and not result.complete:
         raise not_finished(result)
+    if result.W is None and result.clogged_at is not None:
+        raise _clogged_before_rate(result)
     if result.r1_hat is None or result.phi_bulk is None:
         reason = next((n for n in result.notes if "free surface" in n), result.status)
         raise InputError(
