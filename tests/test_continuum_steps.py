@@ -43,7 +43,8 @@ def test_the_wall_regularisation_is_held_once_and_only_with_coulomb_walls():
 def test_a_failed_eps_stage_is_retried_with_the_wall_held(wall, retried):
     calls = []
 
-    def cont(problem, kind, start, target, eps_of, eta_of, stages):
+    def cont(problem, kind, start, target, eps_of, eta_of, stages, confirm=False):
+        assert confirm is False  # an ordinary stage: every cut and fallback
         calls.append((start, target, s.wall_eps_floor))
         if len(calls) == 1:
             raise NotConverged("Newton did not converge", stages)
