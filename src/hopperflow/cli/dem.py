@@ -359,7 +359,10 @@ def _print(res, hopper_rate=None) -> None:
     if res.drain:
         _print_drain(res)
     bins = len(res.profiles.get("r_over_r0", ()))
-    if p.bin is not None:
+    unmeasured = res.W is None and res.clogged_at is not None  # clogged: no profiles
+    if unmeasured:
+        print("profiles: none (the run clogged before it had a rate)")
+    elif p.bin is not None:
         print(f"profiles in {bins} bins of the hopper section")
     elif res.r1_hat is None:
         print(f"free surface: not measured (see the note); profiles in {bins} bins")

@@ -269,9 +269,9 @@ def _clog_note(p: DEMInputs, series, clogged: float) -> str:
     why = (
         f"nothing left for {p.clog_after:g} s: the run stopped"
         if stall >= p.clog_after - 1e-9
-        else f"nothing left over the run's last {stall:.3g} s, {STALL_GAPS:g} times its mean "
-        f"gap between exits, though its clog time is {p.clog_after:g} s: the run's end came "
-        "first"
+        else f"nothing left over the run's last {stall:.3g} s, over {STALL_GAPS:g} times its "
+        f"mean gap between exits, though its clog time is {p.clog_after:g} s: the run's end "
+        "came first"
     )
     return (
         f"CLOGGED at t = {clogged:.3g} s, {left:.3g} kg after the outlet opened ({why}); its "
