@@ -136,6 +136,12 @@ def _dispatch(parser, args) -> int:
     return args.run(args)
 
 
+#: Under ``mpiexec``, after a signal, the ranks other than 0 wait this long [s] before they
+#: end: mpiexec (MPICH's) kills the others once one has ended non-zero, and a rank 1
+#: ending first had rank 0 killed before it printed its one line (3 in 6 runs).
+INTERRUPT_GRACE = 1.0
+
+
 def main(argv=None) -> int:
     """Entry point of the ``hopperflow`` command; returns the exit status.
 
@@ -149,6 +155,10 @@ def main(argv=None) -> int:
     with sigterm_raises(), swallowed_signals_delivered(), _common.recording() as caught:
         code, message = _guarded(argv)
     if not is_root():
+        if code in (130, 143):  # a signal: rank 0 says so and ends first
+            import time
+
+            time.sleep(INTERRUPT_GRACE)
         return code
     if message:
         print(message, file=sys.stderr)
