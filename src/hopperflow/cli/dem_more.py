@@ -333,8 +333,8 @@ def _report(args, summary, d: Path) -> int:
     for r in summary["cases"]:
         W = "-" if r["W"] is None else f"{r['W']:.4g} +- {r['W_err']:.2g} kg/s"
         if r["status"] == "clogged":
-            W += " before it clogged" if r["W"] is not None else " (no rate:"
-            W += f" at t = {r['clogged_at']:.3g} s" + ("" if r["W"] is not None else ")")
+            at = f"at t = {r['clogged_at']:.3g} s"
+            W = f"{W} before it clogged {at}" if r["W"] is not None else f"- (no rate: {at})"
         print(f"{r['case']:<32} {r['status']:<8} W = {W}")
         if r["problem"]:
             print(f"  {r['problem']}")

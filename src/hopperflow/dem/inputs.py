@@ -22,6 +22,10 @@ PROTOCOLS = {
     "empty, or until no particle has left for clog_time (clogged)",
 }
 
+#: The clog time where none is given [s]: a run that has discharged nothing this long
+#: while particles remain above the outlet ends as clogged.
+CLOG_TIME = 1.0
+
 #: Contacts resolved in fewer steps than this are refused (the explicit integration of a
 #: Hertz contact loses its energy balance below it).
 MIN_STEPS_PER_CONTACT = 5.0
@@ -377,7 +381,7 @@ class DEMInputs(HopperShape):
     @property
     def clog_after(self) -> float:
         """The clog time used [s]: ``clog_time``, else 1 s."""
-        return 1.0 if self.clog_time is None else float(self.clog_time)
+        return CLOG_TIME if self.clog_time is None else float(self.clog_time)
 
     @property
     def transition_height(self) -> float | None:
@@ -555,7 +559,7 @@ class DEMInputs(HopperShape):
             # it had none, and the default given is the same run)
             clog_time=self.clog_after
             if self.protocol == "drain"
-            else (None if self.clog_after == 1.0 else self.clog_after),
+            else (None if self.clog_after == CLOG_TIME else self.clog_after),
             periodic_depth=self.slot if self.geometry == "wedge" else None,
             fill=self.fill_method,
         )
