@@ -60,7 +60,15 @@ STEP_CUTS = 3  # a failed continuation step is retried in 2, 4 and 8 pieces
 #: confirming stage's 3 minutes of 8 pieces, Picard and pseudo-transient continuation
 #: ended in failure all the same).
 CONFIRMING_CUTS = 1
-STALL_ITERATIONS = 10  # a Newton attempt still above half its first residual by then stops
+#: A Newton attempt still above this fraction of its first residual after
+#: STALL_ITERATIONS iterations stops. Measured over every Newton attempt of the
+#: microstructural model's solves in the DEM runs' hopper (36 cases): of the 31
+#: converged attempts that took more than 10 iterations, the slowest (the trust region's)
+#: stood at 0.46 of its first residual at the tenth and converged at the 21st (the cone
+#: without NSD at mu = 1, Coulomb walls, eps = 0.00707); a tenth instead of a half would
+#: have stopped 5 of the 31, and the solve of that cone then stopped its eps continuation
+#: at 0.01 instead of 0.005.
+STALL_ITERATIONS = 10
 STALL_FRACTION = 0.5
 #: The eta_min halvings a solve needs before it may stop short of its target (with the
 #: start, two floors: W's extrapolation to eta_min = 0 needs them).
