@@ -102,6 +102,45 @@ def test_closed_pipe_is_quiet():
     assert "BrokenPipe" not in res.stderr
 
 
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+@pytest.mark.parametrize(
+    "argv", [["reproduce"], ["solve", "--mu", "0.3", "--json"], ["--help"], ["--version"]]
+)
+def test_a_full_disk_on_stdout_is_one_line_exit_2(argv):
+    with open("/dev/full", "w") as full:
+        res = subprocess.run(
+            [*_command(), *argv], stdout=full, stderr=subprocess.PIPE, text=True, timeout=120
+        )
+    assert res.returncode == 2, res.stderr
+    assert res.stderr == "hopperflow: error: cannot write the output: No space left on device\n"
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="a file-size limit as on Linux")
+@pytest.mark.parametrize("unbuffered", ["", "1"])
+def test_a_file_size_limit_on_stdout_is_one_line_exit_2_not_a_cut_file(tmp_path, unbuffered):
+    # Python run unbuffered (PYTHONUNBUFFERED, common in containers) takes a write the
+    # file takes only in part as done: the CSV was cut at the limit with status 0
+    import os
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = unbuffered
+    with open(tmp_path / "rows.csv", "w") as out:
+        res = subprocess.run(
+            [*_command(), "sweep", "--mu", "0:1:1000"], stdout=out, stderr=subprocess.PIPE,
+            text=True, timeout=120, preexec_fn=limit, env=env,
+        )  # fmt: skip
+    assert res.returncode == 2, res.stderr
+    assert (
+        res.stderr.splitlines()[0] == "hopperflow: error: cannot write the output: File too large"
+    )
+    assert "Traceback" not in res.stderr
+
+
 def test_interrupt_exits_130_without_a_partial_file(capsys, tmp_path, monkeypatch):
     from hopperflow import sweep
 

@@ -10,6 +10,9 @@ prints the BibTeX of what that command would use, without running it.
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import io
 import sys
 
 from .._signals import Terminated, sigterm_raises, swallowed_signals_delivered
@@ -152,7 +155,12 @@ def main(argv=None) -> int:
     Under ``mpiexec`` only rank 0 prints them."""
     from .._parallel import is_root
 
-    with sigterm_raises(), swallowed_signals_delivered(), _common.recording() as caught:
+    with (
+        sigterm_raises(),
+        swallowed_signals_delivered(),
+        _whole_writes(),
+        _common.recording() as caught,
+    ):
         code, message = _guarded(argv)
     if not is_root():
         if code in (130, 143):  # a signal: rank 0 says so and ends first
@@ -168,10 +176,65 @@ def main(argv=None) -> int:
     return code
 
 
+#: The errors of writing standard output that say it cannot take the output (a full
+#: disk, a file-size limit, a quota, a failing device): one line, exit status 2.
+_OUTPUT_ERRNOS = frozenset(
+    getattr(errno, name) for name in ("ENOSPC", "EFBIG", "EDQUOT", "EIO") if hasattr(errno, name)
+)
+
+
+@contextlib.contextmanager
+def _whole_writes():
+    """Standard output through a buffer while the command runs, where it has none (Python
+    run unbuffered, ``-u`` or ``PYTHONUNBUFFERED``): there a write the device takes only
+    in part (a file-size limit, a full disk) is cut off without an error, and the
+    command would end with status 0 on a truncated file. Flushed at every newline, as
+    unbuffered output is seen to be; the original stream is put back afterwards."""
+    out = sys.stdout
+    raw = getattr(out, "buffer", None)
+    if type(raw) is not io.FileIO:
+        yield
+        return
+    wrapped = io.TextIOWrapper(
+        io.BufferedWriter(raw), encoding=out.encoding, errors=out.errors, line_buffering=True
+    )
+    sys.stdout = wrapped
+    try:
+        yield
+    finally:
+        try:
+            wrapped.flush()
+        except OSError:
+            pass  # said by the command already, or the output is gone
+        sys.stdout = out
+        wrapped.detach().detach()  # the raw stream stays open: it is still stdout's
+
+
+def _flush_stdout() -> None:
+    """Write out what the command printed, so that standard output's failure is the
+    command's (one line, exit status 2), not the interpreter's at exit."""
+    sys.stdout.flush()
+
+
+def _stdout_to_devnull() -> None:
+    """Standard output pointed at devnull: what is still buffered goes nowhere, and the
+    interpreter's final flush does not complain."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def _guarded(argv) -> tuple[int, str | None]:
     """The exit status and the one line to print for it (None for none)."""
     try:
-        return _run(argv), None
+        try:
+            code = _run(argv)
+        except SystemExit:  # argparse's --help, --version and usage errors print first
+            _flush_stdout()
+            raise
+        _flush_stdout()
+        return code, None
     except KeyboardInterrupt as exc:
         return 130, "hopperflow: interrupted" + (f"; {exc}" if str(exc) else "")
     except Terminated as exc:
@@ -186,13 +249,17 @@ def _guarded(argv) -> tuple[int, str | None]:
             return 143, "hopperflow: terminated"
         raise
     except BrokenPipeError:
-        # the reader went away (| head): quiet, like the usual Unix tools; stdout is
-        # pointed at devnull so that the interpreter's final flush does not complain
-        import os
-
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        # the reader went away (| head): quiet, like the usual Unix tools
+        _stdout_to_devnull()
         return 141, None
+    except OSError as exc:
+        if exc.errno not in _OUTPUT_ERRNOS:
+            raise
+        # standard output (or a file the command writes) cannot take the output: what
+        # reached a redirected stdout is cut off, and the status says so
+        _stdout_to_devnull()
+        why = exc.strerror or str(exc)
+        return 2, f"hopperflow: error: cannot write the output: {why}"
     except InputError as exc:
         msg = " ".join(str(exc).split())  # one line, whatever the message held
         return 2, msg if msg.startswith("hopperflow") else f"hopperflow: error: {msg}"

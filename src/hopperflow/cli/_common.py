@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -59,6 +60,12 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
+
+    def _print_message(self, message, file=None):
+        """argparse's, but a failed write (``--help`` into a full disk) is an error, not
+        passed over in silence."""
+        if message:
+            (file or sys.stderr).write(message)
 
     def error(self, message):
         raise InputError(f"{self.prog}: error: {message}")
