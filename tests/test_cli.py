@@ -367,3 +367,21 @@ def test_bare_command_lists_the_commands(capsys):
     for command in ("solve", "discharge", "reproduce", "figures", "sweep", "fit", "point"):
         assert command in out
     assert "exit status" in out
+
+
+def test_a_value_too_wide_for_its_column_is_set_off_by_a_space(capsys):
+    # a near-flat cone (1e-10 degrees) gives C ~ 8e5: C_small_angle and C_exact had run
+    # together into one number; compare's W and C, solve's A_rr_bottom and sigma_max too
+    from hopperflow._text import column
+
+    assert column("1.5", 6) == "   1.5" and column("123456", 6) == " 123456"
+    hopper = ["--mu", "0.3", "--outlet-diameter", "0.1", "--particle-density", "2500"]
+    for argv, fields in (
+        (["discharge", *hopper, "--alpha", "1e-10"], 5),
+        (["compare", *hopper, "--alpha", "1e-6", "--particle-diameter", "0.004"], 3),
+        (["solve", "--mu", "0.3", "--model", "nsd", "--r1", "1e6"], 11),
+    ):
+        assert main(argv) == 0
+        row = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("nsd "))
+        numbers = row.split()[1:fields]
+        assert len(numbers) == fields - 1 and all(float(x) > -1 for x in numbers), row

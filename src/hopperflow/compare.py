@@ -21,6 +21,7 @@ import numpy as np
 
 from . import evidence
 from ._names import source
+from ._text import column
 from .domain import Hopper, Material
 from .errors import InputError
 from .theories import THEORIES, NotApplicable, Prediction, resolve
@@ -274,7 +275,7 @@ def format_text(cmp: Comparison) -> str:
         # r1 of the theories above it
         # (and every row its cautions: clogging, a correlation's fitted range)
         notes = t.all_notes if name.split("-")[0] == "dem" else t.all_notes[: 3 + len(t.cautions)]
-        lines.append(f"{name:<16}{_cell(t.W, '>14.5g'):>14}{_cell(t.C, '>9.4f'):>9}  "
+        lines.append(f"{name:<16}{column(_cell(t.W, '.5g'), 14)}{column(_cell(t.C, '.4f'), 9)}  "
                      f"{vs[name]:<{w}}  " + "; ".join(notes))  # fmt: skip
     for name, why in cmp.left_out.items():
         lines.append(f"{name:<16}{'-':>14}{'-':>9}  {'-':<{w}}  left out: {why}")

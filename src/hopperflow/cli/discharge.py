@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._text import column
 from . import _options
 from ._common import print_json
 from .solve import add_case_options, domain, inputs, solutions
@@ -121,13 +122,16 @@ def _print(hopper, inp, models, bev, phi) -> None:
     )
     print(f"{'model':<10}{'V_hat':>10}{'W [kg/s]':>14}{'C_small_angle':>15}{'C_exact':>10}")
     for name, m in models.items():
-        print(
-            f"{name:<10}{m['V_hat']:>10.4f}{m['W']:>14.5g}{m['C_small_angle']:>15.4f}"
-            f"{m['C_exact']:>10.4f}" + "".join(f"   {n}" for n in m["notes"])
-        )
+        cells = (
+            column(format(m[key], f), w)
+            for key, f, w in (("V_hat", ".4f", 10), ("W", ".5g", 14),
+                              ("C_small_angle", ".4f", 15), ("C_exact", ".4f", 10))
+        )  # fmt: skip
+        print(f"{name:<10}" + "".join(cells) + "".join(f"   {n}" for n in m["notes"]))
     d = bev["particle_diameter"]
     annulus = f"k = {bev['k']:g}, d = {d:g} m" if d else "no particle diameter: no empty annulus"
     print(
-        f"{'Beverloo':<10}{'':>10}{bev['W']:>14.5g}{bev['C']:>15.4f}{'':>10}"
+        f"{'Beverloo':<10}{'':>10}{column(format(bev['W'], '.5g'), 14)}"
+        f"{column(format(bev['C'], '.4f'), 15)}{'':>10}"
         f"   (C = {bev['C']:g}, {annulus})" + "".join(f"; {n}" for n in bev["notes"])
     )

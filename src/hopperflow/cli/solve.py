@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._text import column
 from . import _options
 from ._common import (
     add_hgt_options,
@@ -131,7 +132,7 @@ def run(args) -> int:
     print(f"{'model':<8}" + "".join(f"{c:>{w}}" for c, w in zip(cols, widths, strict=True)))
     for name, s in sols.items():
         summ = s.summary()
-        cells = (f"{fmt(summ[c]):>{w}}" for c, w in zip(cols, widths, strict=True))
+        cells = (column(fmt(summ[c]), w) for c, w in zip(cols, widths, strict=True))
         print(f"{name:<8}" + "".join(cells))
     if "hgt" in sols:
         h = sols["hgt"]
