@@ -173,6 +173,23 @@ def test_every_json_output_echoes_a_case_that_reruns_it(tmp_path, capsys):
     assert code == code2 == 0 and json.loads(out2)["theories"] == first["theories"]
 
 
+@pytest.mark.parametrize(
+    "extra", [["--alpha", "45"], ["--outlet-diameter", "0.05"], ["--fill-height", "0.1"]]
+)
+def test_a_resolved_case_file_takes_the_options_its_template_takes(tmp_path, capsys, extra):
+    # the resolved file holds both forms of the fill (r1 and the fill height), which agree
+    # for its own hopper only: a changed hopper keeps r1 as Hopper.replace does, the fill
+    # height following, and gives what the template with the same option gives
+    template_file = write(tmp_path, CASE)
+    code, resolved, _ = run(capsys, "case", template_file)
+    assert code == 0 and "fill_height_m" in resolved and "r1_over_r0" in resolved
+    resolved_file = write(tmp_path, resolved, "resolved.toml")
+    code, out, err = run(capsys, "discharge", "--case", resolved_file, *extra, "--json")
+    assert code == 0, err
+    code2, out2, _ = run(capsys, "discharge", "--case", template_file, *extra, "--json")
+    assert code2 == 0 and json.loads(out)["models"] == json.loads(out2)["models"]
+
+
 def commands_taking_a_hopper_or_material():
     from hopperflow.cli import _commands
     from hopperflow.cli._options import OPTIONS as SHARED

@@ -250,6 +250,13 @@ def _merge(fields, given: dict, defaults: dict):
             if mine in given[table]:
                 tables.get(table, {}).pop(other, None)
                 from_file.pop(other, None)
+    hopper = tables.get("hopper", {})
+    shape = {"geometry", "half_angle_deg", "outlet_diameter", "outlet_width"}
+    if shape & set(given["hopper"]) and {"r1", "fill_height"} <= set(hopper):
+        # a resolved file's two forms of the fill agree only for its own hopper: a changed
+        # hopper keeps r1 and the fill height follows (as Hopper.replace does)
+        hopper.pop("fill_height")
+        from_file.pop("fill_height", None)
     for field in (f for t in given.values() for f in t):
         from_file.pop(field, None)
     for field, value in defaults.items():
