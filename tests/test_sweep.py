@@ -118,3 +118,11 @@ def test_a_failed_write_leaves_no_file(tmp_path):
     with pytest.raises(ValueError):
         sweep.write(cols, tmp_path / "s.json", {})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_range_gives_its_values_as_typed_not_with_floating_point_noise():
+    # linspace gives 0.30000000000000004 and 0.09999999999999999: written into the CSV so
+    from hopperflow.sweep import parse_values
+
+    assert parse_values("mu", "0.2:0.4:3").tolist() == [0.2, 0.3, 0.4]
+    assert parse_values("wall-friction", "0:0.3:4").tolist() == [0.0, 0.1, 0.2, 0.3]

@@ -68,7 +68,8 @@ def parse_values(name: str, text: str) -> np.ndarray:
                 f"{opt}: count {count} is more than the {MAX_VALUES} values a sweep axis "
                 "may have; split the sweep"
             )
-        values = np.linspace(start, stop, count)
+        # to 15 significant digits: 0.3, not linspace's 0.30000000000000004, in the output
+        values = np.array([float(f"{v:.15g}") for v in np.linspace(start, stop, count)])
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise InputError(f"{opt}: {text!r} holds a non-finite value; give {allowed}")
     return values
