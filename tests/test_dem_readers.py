@@ -227,3 +227,22 @@ def test_fit_and_discharge_messages_name_the_option_typed(capsys):
     code, _out, err = _run(["discharge", *HOPPER[:6], "--particle-diameter", "0.2",
                             "--particle-density", "2500"], capsys)  # fmt: skip
     assert code == 2 and "--outlet-diameter (outlet diameter) must exceed k" in err, err
+
+
+def test_a_continuum_solve_without_a_manifest_is_named_as_one_not_as_a_damaged_run(tmp_path):
+    # the stored continuum example has no manifest (written before there were): the DEM
+    # reader took its result.json for a run's and called the directory damaged
+    import shutil
+    from pathlib import Path
+
+    from hopperflow import dem
+    from hopperflow.errors import InputError
+
+    src = Path(__file__).resolve().parents[1] / "examples" / "data" / "continuum_cone"
+    shutil.copytree(src, tmp_path / "solve")
+    with pytest.raises(InputError, match="holds a hopperflow continuum result, not a dem-run"):
+        dem.load(tmp_path / "solve")
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "result.json").write_text("{}")  # a run's, its other files missing
+    with pytest.raises(InputError, match=r"missing timeseries\.csv"):
+        dem.load(tmp_path / "run")

@@ -84,12 +84,25 @@ def open_run(directory) -> dict:
     )
 
 
+#: Keys of a continuum solve's ``result.json`` that no run's has: a directory without a
+#: manifest that holds one is that solve, not a damaged run.
+_CONTINUUM_KEYS = ("eta_min_extrapolated", "stages", "converged")
+
+
 def _legacy_to_read(directory) -> dict | None:
     """A directory without a manifest read as a run if it has a ``result.json`` (its
-    missing files then named): lenient, as writing (:func:`legacy`) is not."""
-    if (Path(directory) / "result.json").is_file():
-        return {"kind": KIND, "complete": None, "entries": list(LEGACY_FILES)}
-    return None
+    missing files then named): lenient, as writing (:func:`legacy`) is not; a continuum
+    solve's (its keys) is named as one."""
+    path = Path(directory) / "result.json"
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        data = None  # the reader says what is wrong with it
+    if isinstance(data, dict) and all(k in data for k in _CONTINUUM_KEYS):
+        return {"kind": "continuum", "complete": None, "entries": ["result.json"]}
+    return {"kind": KIND, "complete": None, "entries": list(LEGACY_FILES)}
 
 
 def csv_text(columns: dict) -> str:
