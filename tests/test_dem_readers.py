@@ -246,3 +246,27 @@ def test_a_continuum_solve_without_a_manifest_is_named_as_one_not_as_a_damaged_r
     (tmp_path / "run" / "result.json").write_text("{}")  # a run's, its other files missing
     with pytest.raises(InputError, match=r"missing timeseries\.csv"):
         dem.load(tmp_path / "run")
+
+
+@pytest.mark.parametrize(
+    "key, value", [("C", 5.0), ("C_no_annulus", 1e308), ("bulk_density", 999.0)]
+)
+def test_a_stored_C_that_does_not_follow_from_the_stored_rate_is_refused(tmp_path, key, value):
+    # an edited C was printed as stored by dem compare while compare --dem recomputed it
+    # from W: the two commands disagreed about one run
+    import json
+    import shutil
+    from pathlib import Path
+
+    from hopperflow import dem
+    from hopperflow.errors import InputError
+
+    src = Path(__file__).resolve().parents[1] / "examples" / "data" / "dem_small"
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    assert dem.load(run).C is not None  # as stored: its C follows from its W
+    data = json.loads((run / "result.json").read_text())
+    data[key] = value
+    (run / "result.json").write_text(json.dumps(data))
+    with pytest.raises(InputError, match=rf"{key} = .* does not follow from the rate"):
+        dem.load(run)

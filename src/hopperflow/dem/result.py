@@ -455,6 +455,35 @@ def _notes(raw, stop: int, win, series, clogged) -> list:
     return notes
 
 
+#: How far a stored C (and the bulk density) may lie from what the stored rate, solids
+#: fraction and hopper give: they are written to 6 significant digits (the stored runs lie
+#: within 1e-5 of it); an edited one lies further.
+SAME_STORED = 1e-4
+
+
+def _check_beverloo(path, data: dict) -> None:
+    """The stored bulk density, C and C (k = 0) follow from the stored rate, solids
+    fraction and hopper, or the run directory is refused as edited."""
+    if data.get("W") is None or data.get("bulk_density") is None:
+        return
+    p = DEMInputs.from_dict(data["inputs"])
+    rho_b = p.density * data["phi_bulk"]
+    given = {"bulk_density": rho_b}
+    for key, k in (("C", p.beverloo_k), ("C_no_annulus", 0.0)):
+        given[key] = _beverloo_C(p, data["W"], data["bulk_density"], k)
+    for key, want in given.items():
+        have = data.get(key)
+        if (have is None) != (want is None) or (
+            want is not None and abs(have - want) > SAME_STORED * abs(want)
+        ):
+            shown = "none" if want is None else f"{want:.6g}"
+            raise InputError(
+                f"{str(path)!r}: {key} = {have!r} does not follow from the rate, the solids "
+                f"fraction and the hopper stored beside it (they give {shown}); the run "
+                "directory is damaged or was edited"
+            )
+
+
 def _beverloo_C(p: DEMInputs, W: float, rho_b: float, k: float):
     """``W / (rho_b sqrt(g) (D_o - k d)^(5/2))`` (cone) or per length with the 3/2 power
     (wedge); None where the outlet is no wider than ``k d``."""
@@ -599,6 +628,7 @@ def load(directory) -> DEMResult:
     d = resolve(directory)
     rundir.open_run(d)  # a missing, foreign or damaged directory refused in one line
     data, ts, prof, flds, outl = validate.read_run_directory(d)
+    _check_beverloo(d / "result.json", data)
     window = data.get("steady_window_s")
     return DEMResult(
         inputs=DEMInputs.from_dict(data["inputs"]),
