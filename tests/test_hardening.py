@@ -369,3 +369,31 @@ def test_only_rank_0_prints_under_mpiexec(monkeypatch, capsys):
     monkeypatch.setenv("PMI_RANK", "0")
     assert main(["solve", "--mu", "-1"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "argv, said",
+    [
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
+          "--particle-density", "2500", "--bulk-density=5e-324"],
+         "--bulk-density (bulk density) = 4.94066e-324 kg/m^3 over --particle-density"),
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
+          "--bulk-density", "1500", "--solids-fraction=5e-324"],
+         "gives a particle density beyond the largest number"),
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
+          "--particle-density", "2500", "--hgt-k=1e300"],
+         "allowed: --hgt-k below 153 at this r1"),
+        (["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
+          "--particle-diameter", "0.001", "--mesh-size", "0"],
+         "--mesh-size (element size at the outlet) must be > 0 m"),
+        (["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
+          "--particle-diameter", "0.001", "--surcharge", "-5"],
+         "--surcharge (normal stress on the top) must be >= 0 Pa"),
+    ],
+)  # fmt: skip
+def test_an_error_names_the_option_typed_and_a_way_out_that_exists(capsys, argv, said):
+    # a review's findings: the bulk density's underflow was said of --solids-fraction,
+    # never typed; --r1 below 1 offered; the continuum's mesh size and surcharge unnamed
+    code, out, err = run(capsys, *argv)
+    _one_line_error(code, out, err)
+    assert said in err and (argv[-1] != "--hgt-k=1e300" or "--r1" not in err)

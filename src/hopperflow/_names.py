@@ -61,6 +61,8 @@ DESCRIPTION = {
     "n_out": "output points",
     "stiffness": "particle stiffness k",
     "Z0": "initial coordination number",
+    "mesh_size": "element size at the outlet",
+    "surcharge": "normal stress on the top",
 }
 
 #: How messages from the Python API name the inputs they start with (the symbol of the

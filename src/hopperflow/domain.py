@@ -497,8 +497,20 @@ class Material:
                     f"{name('particle_density')} = {rho_p:g} kg/m^3 (their ratio is the solids "
                     "fraction, in (0, 1))"
                 )
+            if not rho_b / rho_p > 0:
+                raise InputError(
+                    f"{name('bulk_density')} = {rho_b:g} kg/m^3 over "
+                    f"{name('particle_density')} = {rho_p:g} kg/m^3 gives a solids fraction "
+                    "that underflows to 0; allowed: their ratio in (0, 1)"
+                )
             object.__setattr__(self, "solids_fraction", rho_b / rho_p)
         elif rho_b is not None and phi is not None:
+            if not math.isfinite(rho_b / phi):
+                raise InputError(
+                    f"{name('bulk_density')} = {rho_b:g} kg/m^3 over {name('solids_fraction')}"
+                    f" = {phi:g} gives a particle density beyond the largest number; give a "
+                    "larger solids fraction"
+                )
             object.__setattr__(self, "particle_density", rho_b / phi)
 
     def replace(self, **changes) -> Material:

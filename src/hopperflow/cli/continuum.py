@@ -320,7 +320,8 @@ def _delta_phi(args):
 #: How the inputs' messages name the nonlocal fluidity's and the dilatancy's options.
 SPELLINGS = {"nonlocal_amplitude": "--nonlocal", "xi_max": "--xi-max",
              "fluidity_outlet": "--fluidity-outlet", "fluidity_law": "--fluidity-law",
-             "delta_phi": "--dilatancy", "phi_min": "--phi-min"}  # fmt: skip
+             "delta_phi": "--dilatancy", "phi_min": "--phi-min", "mesh_size": "--mesh-size",
+             "surcharge": "--surcharge"}  # fmt: skip
 
 REQUIRED = ("half_angle_deg", "outlet", ("fill_height", "r1"), "particle_diameter")
 NUMERICS = ("wall", "surcharge", "mesh_size")

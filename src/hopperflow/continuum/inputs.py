@@ -203,9 +203,9 @@ class ContinuumInputs(HopperShape):
             raise InputError(
                 f"{source('wall_friction')} applies to a Coulomb wall (--wall coulomb)"
             )
-        s = float(_validate.as_finite("surcharge", self.surcharge))
+        s = float(_validate.as_finite(name("surcharge"), self.surcharge))
         if s < 0:
-            raise InputError(f"surcharge must be >= 0 Pa (a normal stress on the top); got {s:g}")
+            raise InputError(f"{name('surcharge')} must be >= 0 Pa; got {s:g}")
 
     def _check_outlet_and_height(self) -> None:
         grains = self.outlet / self.particle_diameter
@@ -243,14 +243,14 @@ class ContinuumInputs(HopperShape):
         h = self.h_outlet
         if h > self.half / MIN_ELEMENTS_ACROSS:
             raise InputError(
-                f"mesh size {h:g} m is too coarse to resolve the outlet: allowed <= "
+                f"{name('mesh_size')} = {h:g} m is too coarse to resolve the outlet: allowed <= "
                 f"{self.half / MIN_ELEMENTS_ACROSS:.3g} m ({MIN_ELEMENTS_ACROSS:g} elements "
                 "across its half-width)"
             )
         if h < self.half / 400:
             raise InputError(
-                f"mesh size {h:g} m is below a 400th of the outlet's half-width; allowed >= "
-                f"{self.half / 400:.3g} m"
+                f"{name('mesh_size')} = {h:g} m is below a 400th of the outlet's half-width; "
+                f"allowed >= {self.half / 400:.3g} m"
             )
         if not 1 <= self.mesh_growth <= 50:
             raise InputError(f"mesh growth must lie in [1, 50]; got {self.mesh_growth:g}")
@@ -541,7 +541,7 @@ class ContinuumInputs(HopperShape):
         unknowns)."""
         if self.mesh_size is None:
             return self.half / DEFAULT_ELEMENTS_ACROSS.get(self.model, 24)
-        return _pos("mesh size", self.mesh_size, " m")
+        return _pos(name("mesh_size"), self.mesh_size, " m")
 
     @property
     def rho_b(self) -> float:

@@ -93,10 +93,11 @@ def check_stress_range(K: float, r1: float, geometry, key: str) -> None:
         allowed = f"{source(key)} below {delta_max:.6g} deg"
     else:
         allowed = f"{source(key)} below {K_max:.4g}" if key == "hgt_K" else f"K below {K_max:.4g}"
+    # r1 > 1 always: a bound on r1 that close to 1 is no way out (K ~ 1e300 gives 1.0)
+    shorter = f", or {source('r1')} below {r1_max:.6g} at this K" if r1_max > 1 + 1e-6 else ""
     raise InputError(
         f"K = {K:.4g} over r1 = {r1:g} makes the stress profile overflow (r1^(m(K - 1)) beyond "
-        f"e^{MAX_STRESS_EXPONENT:g}); allowed: {allowed} at this r1, or {source('r1')} below "
-        f"{r1_max:.6g} at this K"
+        f"e^{MAX_STRESS_EXPONENT:g}); allowed: {allowed} at this r1{shorter}"
     )
 
 
