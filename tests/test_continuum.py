@@ -436,7 +436,7 @@ def test_inputs_from_a_geometry_object():
 def fake_dem_run(directory, outlet=0.02, d=0.001, mu=0.3, wall_friction=None):
     """A DEM run directory of a 30-degree cone (written by hopperflow.dem's own writer)."""
     from hopperflow.dem.inputs import DEMInputs
-    from hopperflow.dem.result import PROFILES, TIMESERIES, DEMResult, save
+    from hopperflow.dem.result import PROFILES, TIMESERIES, DEMResult, _beverloo_C, save
 
     p = DEMInputs(mu=mu, alpha_deg=30.0, outlet=outlet, particle_diameter=d,
                   wall_friction=wall_friction)  # fmt: skip
@@ -445,8 +445,9 @@ def fake_dem_run(directory, outlet=0.02, d=0.001, mu=0.3, wall_friction=None):
     for k in PROFILES:
         prof[k] = np.full_like(r, {"K": 2.2, "A_rr": -0.08, "f": 0.3}.get(k, 0.5))
         prof[f"{k}_err"] = np.full_like(r, 0.01)
+    C, C0 = (_beverloo_C(p, 0.4, 1400.0, k) for k in (p.beverloo_k, 0.0))  # as a run's
     res = DEMResult(
-        inputs=p, W=0.4, W_err=0.004, C=0.85, C_err=0.008, C_no_annulus=0.51,
+        inputs=p, W=0.4, W_err=0.004, C=C, C_err=0.01 * C, C_no_annulus=C0,
         steady_window_s=(0.05, 0.5), steady=True, trend_sigma=0.5, phi_bulk=0.56,
         bulk_density=1400.0, r1_hat=2.3, profiles=prof,
         timeseries={k: np.linspace(0, 1, 5) for k in TIMESERIES}, timings={},

@@ -212,6 +212,7 @@ def test_critical_outlet_of_a_table(tmp_path):
         ("sigma1 = [2, 1]\nsigma_c = [1, 2]\n", "increase strictly"),
         ("sigma1 = [1, 2]\n", "must hold sigma1"),
         ("a = -1\nb = 3\n", "slope a must be >= 0"),
+        ("a = 0.4\nb = -120.0\n", "intercept b must be >= 0 Pa"),  # a table's < 0 is refused
         ("sigma1 = [", "not valid TOML"),
     ],
 )

@@ -221,3 +221,13 @@ def test_the_field_figure_says_which_model_friction_and_wall_it_shows():
     assert rf"$\tan\phi_w$ = {0.5 * cap:.3g}" in title and "gravity vertical" in title
     mixed = [R.field(mu, 30.0, 0.1, "nsd", "cone") for mu in (0.3, 1.0)]
     assert r"$\mu$ = 0.3, 1" in rough_field_figure(mixed).get_suptitle()
+
+
+def test_no_field_just_below_the_cap_is_said_in_the_users_terms():
+    # 0.3439 is 0.035 % below mu = 0.3's cap, 0.344019: the shooting finds no field there,
+    # which was said only as "the shooting on Y_thth(0) found no field below the root"
+    from hopperflow.errors import SolverError
+    from hopperflow.stress_field import rough_wall
+
+    with pytest.raises(SolverError, match=r"tan\(phi_w\) = 0\.3439, within 0\.035 % of its cap"):
+        rough_wall.field(0.3, 30.0, 0.3439)

@@ -88,6 +88,8 @@ PYTHON = {
     "n_out": "n_out",
     "stiffness": "stiffness",
     "Z0": "Z0",
+    "mesh_size": "mesh_size",
+    "surcharge": "surcharge",
 }
 
 #: The bare spelling, from Python, of inputs that are not fields of the domain objects.

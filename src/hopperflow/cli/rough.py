@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 from ..errors import InputError
 from . import _options
@@ -166,6 +167,7 @@ def _sweep(args, mu, geometry, models, alphas, tpws, r1, case) -> int:
         print(text, end="")
     else:
         write_text(claimed, text)
+        print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)  # as sweep says
     return 0
 
 

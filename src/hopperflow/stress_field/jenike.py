@@ -814,6 +814,11 @@ class FlowFunction:
         b = float(_validate.as_finite("flow function intercept b", b))
         if a < 0:
             raise InputError(f"flow function slope a must be >= 0; got {a:g}")
+        if b < 0:  # a yield strength below zero, as a table's is refused
+            raise InputError(
+                f"flow function intercept b must be >= 0 Pa (the yield strength at no "
+                f"consolidation); got {b:g}"
+            )
         return cls((0.0, 1.0), (b, a + b), source=f"line sigma_c = {a:g} sigma_1 + {b:g}")
 
     @classmethod

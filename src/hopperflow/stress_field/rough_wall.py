@@ -667,7 +667,14 @@ def field(
             f"no radial stress field exists at alpha = {geometry.half_angle_deg:g} deg with "
             f"tan(phi_w) = {tpw:g} ({model}, mu = {T.mu:g}, {gravity} gravity){where}"
         )
-    y0 = _root(prob, alpha, rho_w, lo, hi)
+    try:
+        y0 = _root(prob, alpha, rho_w, lo, hi)
+    except SolverError as exc:  # said in the user's terms: how close to the cap it is
+        raise SolverError(
+            f"no rough-wall stress field found at tan(phi_w) = {tpw:g}, within "
+            f"{100 * (1 - tpw / T.cap):.2g} % of its cap {T.cap:.6g} ({model}, mu = {T.mu:g}): "
+            f"{exc}; try a wall friction a little further below the cap"
+        ) from None
     n = int(n) | 1
     prob = _Field(T, gravity)
     shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True, rtol=1e-12)
