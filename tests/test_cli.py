@@ -385,3 +385,13 @@ def test_a_value_too_wide_for_its_column_is_set_off_by_a_space(capsys):
         row = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("nsd "))
         numbers = row.split()[1:fields]
         assert len(numbers) == fields - 1 and all(float(x) > -1 for x in numbers), row
+
+
+def test_a_format_list_with_an_empty_entry_is_refused_as_every_comma_list_is():
+    from hopperflow.cli.figures import formats
+    from hopperflow.errors import InputError
+
+    assert formats("png, PDF") == ("png", "pdf")
+    for bad in ("png,,pdf", "png,", "", "gif"):
+        with pytest.raises(InputError, match="--format must be a comma list of"):
+            formats(bad)

@@ -24,9 +24,9 @@ def references(args) -> list[str]:
 def formats(text: str) -> tuple[str, ...]:
     from ..plotting import FORMATS
 
-    fmts = tuple(f.strip().lower() for f in text.split(",") if f.strip())
-    bad = [f for f in fmts if f not in FORMATS]
-    if not fmts or bad:
+    fmts = tuple(f.strip().lower() for f in text.split(","))  # an empty one refused, as
+    bad = [f for f in fmts if f not in FORMATS]  # in every other comma list
+    if bad:
         raise InputError(f"--format must be a comma list of {', '.join(FORMATS)}; got {text!r}")
     return fmts
 
