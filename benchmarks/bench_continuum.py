@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -63,12 +64,6 @@ def run(ranks: int, extra) -> dict:
     return json.loads(done.stdout)
 
 
-def median(xs):
-    xs = sorted(xs)
-    n = len(xs)
-    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
-
-
 def cases(fine: float, fabric_fine: float, ranks) -> list:
     rows = []
     for model, opts in MODEL.items():
@@ -95,10 +90,11 @@ def pooled(runs: list) -> dict:
         return runs[0]
     res = ok[0]
     ts = [r["timings"]["solve_s"] for r in ok]
-    res["timings"]["solve_s"], res["timings"]["solve_range"] = median(ts), (min(ts), max(ts))
+    res["timings"]["solve_s"] = statistics.median(ts)
+    res["timings"]["solve_range"] = (min(ts), max(ts))
     studies = [r["timings"]["mesh_study_s"] for r in ok if r["timings"].get("mesh_study_s")]
     if studies:
-        res["timings"]["mesh_study_s"] = median(studies)
+        res["timings"]["mesh_study_s"] = statistics.median(studies)
     res["failed_runs"] = len(runs) - len(ok)
     return res
 

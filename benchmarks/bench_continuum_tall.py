@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import subprocess
 import sys
 
@@ -41,12 +42,6 @@ def run(args) -> dict:
     return json.loads(done.stdout)
 
 
-def median(xs):
-    xs = sorted(xs)
-    n = len(xs)
-    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
-
-
 def row(name: str, runs: list) -> str:
     ok = [r for r in runs if "failed" not in r]
     if not ok:
@@ -54,7 +49,7 @@ def row(name: str, runs: list) -> str:
     res = ok[0]
     solve = [r["timings"]["solve_s"] for r in ok]
     study = [r["timings"].get("mesh_study_s") or 0.0 for r in ok]
-    t, ts = median(solve), median(study)
+    t, ts = statistics.median(solve), statistics.median(study)
     spread = f" ({min(solve):.0f}-{max(solve):.0f})" if len(ok) > 1 else ""
     total = (res.get("uncertainty") or {}).get("total")
     err = f"{100 * total:.2g}" if total is not None else "-"
