@@ -381,6 +381,12 @@ def test_only_rank_0_prints_under_mpiexec(monkeypatch, capsys):
           "--bulk-density", "1500", "--solids-fraction=5e-324"],
          "gives a particle density beyond the largest number"),
         (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
+          "--particle-density", "2500", "--solids-fraction=5e-324"],
+         "allowed: --solids-fraction above"),  # it had advised the outlet
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
+          "--particle-density", "2500", "--beverloo-c=5e-324"],
+         "allowed: --beverloo-c above"),
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
           "--particle-density", "2500", "--hgt-k=1e300"],
          "allowed: --hgt-k below 153 at this r1"),
         (["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",

@@ -150,7 +150,7 @@ def discharge_rate(
     _validate.rate_or_refuse(
         "W", W,
         [(geometry.outlet_option, size, geometry.m + 0.5), ("particle_density", rho, 1),
-         ("g", g, 0.5), (None, phi * C * extent, 1)],
+         ("solids_fraction", phi, 1), ("g", g, 0.5), (None, C * extent, 1)],
     )  # fmt: skip
     return _validate.maybe_scalar(W)
 
@@ -208,6 +208,7 @@ def beverloo_rate(
         W = W * _extent(geometry, per_length)
     _validate.rate_or_refuse(
         "W", W, [(geometry.outlet_option, D, geometry.m + 0.5), ("particle_density", rho, 1),
-                 (None, phi * C * _extent(geometry, per_length), 1), ("g", g, 0.5)],
+                 ("solids_fraction", phi, 1), ("beverloo_c", C, 1),
+                 (None, _extent(geometry, per_length), 1), ("g", g, 0.5)],
     )  # fmt: skip
     return _validate.maybe_scalar(W)
