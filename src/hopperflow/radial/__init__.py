@@ -155,7 +155,7 @@ def _options(model: RadialModel, options: dict) -> dict:
     return model_options([model.name], options) if options else options
 
 
-def _warn_unbounded(K, geometry, r1) -> None:
+def _warn_unbounded(K, geometry, r1, model=None) -> None:
     """Below K = (1 + m)/m the smooth walls cannot carry the weight: V_hat grows without
     bound with r1 (Savage 1965; the K = 3/2 cone, K = 2 wedge limit of HGT)."""
     limit = (1 + geometry.m) / geometry.m
@@ -169,8 +169,9 @@ def _warn_unbounded(K, geometry, r1) -> None:
     else:
         where = f"K down to {float(K.min()):.4g} < {limit:g}"
         case = f"{int(low.sum())} of {K.size} cases"
+    which = "" if model is None else f" ({getattr(model, 'name', model)})"
     warnings.warn(
-        f"{where} at the outlet of the smooth {geometry.name}: the walls cannot carry the "
+        f"{where} at the outlet of the smooth {geometry.name}{which}: the walls cannot carry the "
         f"weight, so V_hat grows without bound with r1 ({case})",
         UnboundedFlowWarning,
         stacklevel=4,  # the caller of solve or end_values, past their decorator
@@ -505,7 +506,7 @@ def solve(
         "V_hat, K or sigma_rr", sol.V_hat + np.add.reduce(sol.K) + np.add.reduce(sol.sigma_rr)
     )
     if sol.K_bottom < (1 + geometry.m) / geometry.m:
-        _warn_unbounded(sol.K_bottom, geometry, r1v)
+        _warn_unbounded(sol.K_bottom, geometry, r1v, model)
     return sol
 
 
@@ -541,7 +542,7 @@ def end_values(mu, model: str = "nsd", r1=R1_DEFAULT, params=None, geometry=None
     out = {k: out[k] for k in order if k in out}
     for name, value in out.items():
         _validate.finite_result(name, value)
-    _warn_unbounded(out["K_bottom"], geometry, r1)
+    _warn_unbounded(out["K_bottom"], geometry, r1, model)
     return {k: _validate.maybe_scalar(np.array(v)) for k, v in out.items()}
 
 

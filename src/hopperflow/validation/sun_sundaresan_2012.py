@@ -320,7 +320,7 @@ def solutions(geometry=None, r1: float = R1_DEFAULT, phi=None, params=None, note
                     warnings.simplefilter("always", UnboundedFlowWarning)
                 out[mu][model] = solve(mu, model, r1=r1, phi=phi, params=params, geometry=geometry)
             for w in caught or ():
-                notes.append(f"mu = {mu:g}, {model}: {w.message}")
+                notes.append(f"mu = {mu:g}: {w.message}")  # the message names the model
     return out
 
 
