@@ -66,8 +66,8 @@ CONFIRMING_CUTS = 1
 #: converged attempts that took more than 10 iterations, the slowest (the trust region's)
 #: stood at 0.46 of its first residual at the tenth and converged at the 21st (the cone
 #: without NSD at mu = 1, Coulomb walls, eps = 0.00707); a tenth instead of a half would
-#: have stopped 5 of the 31, and the solve of that cone then stopped its eps continuation
-#: at 0.01 instead of 0.005.
+#: have stopped 5 of the 31 (that one among them: tried, the solve of that cone stopped
+#: its eps continuation at 0.01 instead of 0.005).
 STALL_ITERATIONS = 10
 STALL_FRACTION = 0.5
 #: The eta_min halvings a solve needs before it may stop short of its target (with the
