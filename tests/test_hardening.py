@@ -371,29 +371,27 @@ def test_only_rank_0_prints_under_mpiexec(monkeypatch, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
+_DISCHARGE = ["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1"]
+_CONTINUUM = ["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
+              "--particle-diameter", "0.001"]  # fmt: skip
+
+
 @pytest.mark.parametrize(
     "argv, said",
     [
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
-          "--particle-density", "2500", "--bulk-density=5e-324"],
+        ([*_DISCHARGE, "--particle-density", "2500", "--bulk-density=5e-324"],
          "--bulk-density (bulk density) = 4.94066e-324 kg/m^3 over --particle-density"),
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
-          "--bulk-density", "1500", "--solids-fraction=5e-324"],
+        ([*_DISCHARGE, "--bulk-density", "1500", "--solids-fraction=5e-324"],
          "gives a particle density beyond the largest number"),
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
-          "--particle-density", "2500", "--solids-fraction=5e-324"],
+        ([*_DISCHARGE, "--particle-density", "2500", "--solids-fraction=5e-324"],
          "allowed: --solids-fraction above"),  # it had advised the outlet
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
-          "--particle-density", "2500", "--beverloo-c=5e-324"],
+        ([*_DISCHARGE, "--particle-density", "2500", "--beverloo-c=5e-324"],
          "allowed: --beverloo-c above"),
-        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "0.1",
-          "--particle-density", "2500", "--hgt-k=1e300"],
+        ([*_DISCHARGE, "--particle-density", "2500", "--hgt-k=1e300"],
          "allowed: --hgt-k below 153 at this r1"),
-        (["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
-          "--particle-diameter", "0.001", "--mesh-size", "0"],
+        ([*_CONTINUUM, "--mesh-size", "0"],
          "--mesh-size (element size at the outlet) must be > 0 m"),
-        (["continuum", "--alpha", "30", "--outlet-diameter", "0.02", "--fill-height", "0.05",
-          "--particle-diameter", "0.001", "--surcharge", "-5"],
+        ([*_CONTINUUM, "--surcharge", "-5"],
          "--surcharge (normal stress on the top) must be >= 0 Pa"),
     ],
 )  # fmt: skip
