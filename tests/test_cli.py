@@ -395,3 +395,19 @@ def test_a_format_list_with_an_empty_entry_is_refused_as_every_comma_list_is():
     for bad in ("png,,pdf", "png,", "", "gif"):
         with pytest.raises(InputError, match="--format must be a comma list of"):
             formats(bad)
+
+
+@pytest.mark.parametrize(
+    "argv, said",
+    [
+        (["solve", "--mu", "-1e-3"], "must be >= 0; got -0.001"),
+        (["discharge", "--mu", "0.3", "--alpha", "30", "--outlet-diameter", "-inf",
+          "--particle-density", "2500"], "--outlet-diameter (outlet diameter) must be a finite"),
+        (["sweep", "--mu", "-0.1:1:3"], "--mu (particle friction coefficient) must be >= 0"),
+    ],
+)  # fmt: skip
+def test_a_negative_value_in_any_notation_is_a_value_the_option_refuses(capsys, argv, said):
+    # argparse took -1e-3, -inf and -0.1:1:3 for options: "expected one argument"
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert said in err and "expected one argument" not in err

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import warnings
 from collections.abc import Iterator
@@ -57,9 +58,17 @@ class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage dump) and exit code 2; options are
     spelled out (no abbreviations: ``--phi`` is not ``--phi-w``)."""
 
+    #: What argparse takes for a negative number (a value) rather than an option: its own
+    #: rule (-1, -.5) misses -1e-3, -inf and a list or range that starts negative
+    #: (-0.1:1:3), which then read as a missing value ("expected one argument") instead of
+    #: the value the option refuses with its reason (or takes). A "-" then a digit, as
+    #: Python 3.13's argparse has it, or -inf / -nan.
+    NEGATIVE_NUMBER = re.compile(r"^-(\.?\d|inf(inity)?$|nan$)", re.I)
+
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self.NEGATIVE_NUMBER
 
     def _print_message(self, message, file=None):
         """argparse's, but a failed write (``--help`` into a full disk) is an error, not
