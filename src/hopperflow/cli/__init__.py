@@ -210,12 +210,6 @@ def _whole_writes():
         wrapped.detach().detach()  # the raw stream stays open: it is still stdout's
 
 
-def _flush_stdout() -> None:
-    """Write out what the command printed, so that standard output's failure is the
-    command's (one line, exit status 2), not the interpreter's at exit."""
-    sys.stdout.flush()
-
-
 def _stdout_to_devnull() -> None:
     """Standard output pointed at devnull: what is still buffered goes nowhere, and the
     interpreter's final flush does not complain."""
@@ -231,9 +225,11 @@ def _guarded(argv) -> tuple[int, str | None]:
         try:
             code = _run(argv)
         except SystemExit:  # argparse's --help, --version and usage errors print first
-            _flush_stdout()
+            sys.stdout.flush()
             raise
-        _flush_stdout()
+        # what the command printed written out here: standard output's failure is then the
+        # command's (one line, exit status 2), not the interpreter's at exit
+        sys.stdout.flush()
         return code, None
     except KeyboardInterrupt as exc:
         return 130, "hopperflow: interrupted" + (f"; {exc}" if str(exc) else "")

@@ -622,6 +622,34 @@ def _largest_alpha_with_field(prob, rho_w, T, alpha, tol_deg: float = 0.01):
     return math.degrees(lo)
 
 
+def _axis_start(prob, alpha, rho_w, T, case) -> float:
+    """:func:`field`'s ``Y_thth(0)`` (:func:`_bracket`, :func:`_root`), or the one-line
+    refusal in the user's terms: no field at this half-angle (and the largest with one),
+    or none found this close to the wall-friction cap. ``case``: the geometry, tan(phi_w),
+    model and gravity, for the messages."""
+    geometry, tpw, model, gravity = case
+    lo, hi = _bracket(prob, alpha, rho_w, T)
+    if lo is None:
+        largest = _largest_alpha_with_field(prob, rho_w, T, alpha)
+        where = (
+            f"; the largest half-angle with one is {largest:.3g} deg"
+            if largest is not None
+            else "; none was found down to 0.5 deg"
+        )
+        raise InputError(
+            f"no radial stress field exists at alpha = {geometry.half_angle_deg:g} deg with "
+            f"tan(phi_w) = {tpw:g} ({model}, mu = {T.mu:g}, {gravity} gravity){where}"
+        )
+    try:
+        return _root(prob, alpha, rho_w, lo, hi)
+    except SolverError as exc:  # said in the user's terms: how close to the cap it is
+        raise SolverError(
+            f"no rough-wall stress field found at tan(phi_w) = {tpw:g}, within "
+            f"{100 * (1 - tpw / T.cap):.2g} % of its cap {T.cap:.6g} ({model}, mu = {T.mu:g}): "
+            f"{exc}; try a wall friction a little further below the cap"
+        ) from None
+
+
 def field(
     mu,
     alpha_deg,
@@ -655,26 +683,7 @@ def field(
     alpha = math.radians(geometry.half_angle_deg)
     prob = _Field(T, gravity, velocity=False)
     rho_w = -tpw
-    lo, hi = _bracket(prob, alpha, rho_w, T)
-    if lo is None:
-        largest = _largest_alpha_with_field(prob, rho_w, T, alpha)
-        where = (
-            f"; the largest half-angle with one is {largest:.3g} deg"
-            if largest is not None
-            else "; none was found down to 0.5 deg"
-        )
-        raise InputError(
-            f"no radial stress field exists at alpha = {geometry.half_angle_deg:g} deg with "
-            f"tan(phi_w) = {tpw:g} ({model}, mu = {T.mu:g}, {gravity} gravity){where}"
-        )
-    try:
-        y0 = _root(prob, alpha, rho_w, lo, hi)
-    except SolverError as exc:  # said in the user's terms: how close to the cap it is
-        raise SolverError(
-            f"no rough-wall stress field found at tan(phi_w) = {tpw:g}, within "
-            f"{100 * (1 - tpw / T.cap):.2g} % of its cap {T.cap:.6g} ({model}, mu = {T.mu:g}): "
-            f"{exc}; try a wall friction a little further below the cap"
-        ) from None
+    y0 = _axis_start(prob, alpha, rho_w, T, (geometry, tpw, model, gravity))
     n = int(n) | 1
     prob = _Field(T, gravity)
     shot = _shooting.shoot(prob.rhs, prob.start, np.array([y0]), alpha, dense=True, rtol=1e-12)
