@@ -513,7 +513,12 @@ class HopperSolver:
         rank: the check is collective, and every rank iterates in step), and, with
         ``stall``, once it stalls: still above half its first residual after
         :data:`STALL_ITERATIONS` iterations (where Newton converges at all it has done so
-        by then, in these problems; a stalled one only burns time)."""
+        by then, in these problems; a stalled one only burns time). Every Newton problem
+        passes here once, and gets its Jacobian without the structural zeros of DOLFINx's
+        pattern (:mod:`._sparsity`: the same iterates, each factorisation cheaper)."""
+        from ._sparsity import drop_structural_zeros
+
+        drop_structural_zeros(problem, self.comm)
         PETSc = self.PETSc
         first = {}
 
