@@ -1,6 +1,7 @@
-"""What the Jacobian's compact pattern saves: every continuum model solved with DOLFINx's
-own matrix pattern and with its structural zeros left out (hopperflow.continuum._sparsity),
-side by side in one run.
+"""What the Jacobian's compact pattern saves: every continuum model solved both ways.
+
+Each model is solved with DOLFINx's own matrix pattern and with its structural zeros left
+out (hopperflow.continuum._sparsity), side by side in one run.
 
     python benchmarks/bench_jacobian_pattern.py [--cases nsd,tall-nsd-cone] [--repeat 1]
 
@@ -40,16 +41,28 @@ CASES = {
 
 
 def solve_once(kwargs, compact: bool):
+    """The solver's own time and the result (or the failure's message) with a pattern."""
     from hopperflow.continuum import ContinuumInputs, _sparsity, solve
+    from hopperflow.errors import SolverError
 
     _sparsity.ENABLED = compact
+    t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the grain-scale and K warnings: not timed
             res = solve(ContinuumInputs(**kwargs), fields=False)
+    except SolverError as exc:  # a row that says so, not the end of the benchmark
+        return time.perf_counter() - t0, str(exc).splitlines()[0]
     finally:
         _sparsity.ENABLED = True
     return res.timings["solve_s"], res
+
+
+def cells(res) -> tuple:
+    """C and the status of a row's result (or its failure's message)."""
+    if isinstance(res, str):
+        return float("nan"), f"failed: {res}"
+    return (res.C if res.C is not None else float("nan")), res.status
 
 
 def main() -> None:
@@ -58,11 +71,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     a = ap.parse_args()
     names = [c for c in a.cases.split(",") if c]
-    unknown = sorted(set(names) - set(CASES))
-    if unknown or a.repeat < 1:
-        ap.error(f"unknown case {unknown[0]}" if unknown else "--repeat must be >= 1")
-    import mpi4py.MPI  # noqa: F401  (before DOLFINx: its MPI)
+    unknown = [c for c in names if c not in CASES]
+    if not names or unknown or a.repeat < 1:
+        ap.error(
+            f"unknown case(s) {', '.join(unknown)}; allowed: {', '.join(CASES)}" if unknown
+            else "--repeat must be >= 1" if names else "--cases names no case"
+        )  # fmt: skip
+    from mpi4py import MPI  # (before DOLFINx: its MPI)
 
+    if MPI.COMM_WORLD.size != 1:
+        ap.error("the benchmark times one rank: run it without mpiexec")
     t0 = time.perf_counter()
     for name in names:  # warm-up: the forms of every case compiled before any is timed
         solve_once(dict(CASES[name], mesh_size=0.0025), True)
@@ -79,11 +97,13 @@ def main() -> None:
           f"{'C (full)':>11}{'C (compact)':>13}{'|dC|/C':>9}  status")  # fmt: skip
     for name in names:
         tf, tc = (statistics.median(times[name][k]) for k in (False, True))
-        rf, rc = res[(name, False)], res[(name, True)]
-        dC = abs(rc.C / rf.C - 1) if rf.C and rc.C else float("nan")
-        status = rc.status if rc.status == rf.status else f"{rf.status} / {rc.status}"
-        print(f"{name:<17}{rc.dofs:>7}{tf:>10.2f}{tc:>13.2f}{tf / tc:>7.2f}"
-              f"{rf.C:>11.6f}{rc.C:>13.6f}{dC:>9.1e}  {status}")  # fmt: skip
+        (Cf, sf), (Cc, sc) = cells(res[(name, False)]), cells(res[(name, True)])
+        dofs = next((r.dofs for r in (res[(name, True)], res[(name, False)])
+                     if not isinstance(r, str)), 0)  # fmt: skip
+        dC = abs(Cc / Cf - 1) if Cf and Cc else float("nan")
+        status = sc if sc == sf else f"{sf} / {sc}"
+        print(f"{name:<17}{dofs:>7}{tf:>10.2f}{tc:>13.2f}{tf / tc:>7.2f}"
+              f"{Cf:>11.6f}{Cc:>13.6f}{dC:>9.1e}  {status}")  # fmt: skip
 
 
 if __name__ == "__main__":

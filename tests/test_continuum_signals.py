@@ -277,3 +277,25 @@ def test_a_signal_during_the_mesh_study_keeps_the_converged_solve(
     assert res.uncertainty["mesh_study"]["method"].startswith("two meshes")
     assert json.loads((out / "hopperflow.json").read_text())["complete"] is True
     _no_scratch(tmp_path, out)
+
+
+def test_a_problem_never_factorised_leaves_no_petsc_warning_on_stdout():
+    # a signal between a Newton problem's construction and its first factorisation left
+    # its MUMPS options unread, and PETSc's exit printed a warning about them on stdout
+    script = (
+        "from hopperflow.continuum._engine import modules\n"
+        "dolfinx, ufl, _, _, MPI, PETSc = modules()\n"
+        "from dolfinx.fem.petsc import NonlinearProblem\n"
+        "from dolfinx.mesh import create_unit_square\n"
+        "msh = create_unit_square(MPI.COMM_WORLD, 2, 2)\n"
+        "V = dolfinx.fem.functionspace(msh, ('Lagrange', 1))\n"
+        "u, v = dolfinx.fem.Function(V), ufl.TestFunction(V)\n"
+        "opts = {'ksp_type': 'preonly', 'pc_type': 'lu', 'pc_factor_mat_solver_type': 'mumps',\n"
+        "        'mat_mumps_icntl_14': 400}\n"
+        "NonlinearProblem(u**2 * v * ufl.dx, u, petsc_options_prefix='t_', petsc_options=opts)\n"
+        "print('built')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, check=False)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "built\n"

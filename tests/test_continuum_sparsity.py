@@ -62,9 +62,9 @@ def _solved(kwargs, monkeypatch):
     made = []
     real = _sparsity.drop_structural_zeros
 
-    def recording(problem, comm=None):
+    def recording(problem, form=None):
         made.append(problem)
-        return real(problem, comm)
+        return real(problem, form)
 
     monkeypatch.setattr(_sparsity, "drop_structural_zeros", recording)
     intr = Interrupts(MPI.COMM_WORLD)
@@ -123,15 +123,50 @@ def test_a_model_without_facet_integrals_keeps_dolfinxs_pattern(case, monkeypatc
 def test_the_pattern_leaves_the_solver_as_it_was(monkeypatch):
     from dolfinx.fem.petsc import create_matrix
 
-    solver, made = _solved(CASES["nsd, Coulomb wedge"], monkeypatch)
-    state = solver.w.x.array.copy()
-    consts = [np.array(c.value, copy=True) for c in made[0].J._cpp_object.constants]
+    _, made = _solved(CASES["nsd, Coulomb wedge"], monkeypatch)
+    cpp = made[0].J._cpp_object
+    consts = [np.array(c.value, copy=True) for c in cpp.constants]
+    coefs = [f.x.array.copy() for f in cpp.coefficients]
+    assert len(coefs) >= 1 and len(consts) >= 3  # the iterate; eps, eta_min, ...
     A = create_matrix(made[0].J)
-    _sparsity.nonzero_pattern(made[0].J, A, solver.comm)
+    _sparsity.nonzero_pattern(made[0].J, A)
     A.destroy()
-    assert np.array_equal(solver.w.x.array, state)
-    after = [np.array(c.value) for c in made[0].J._cpp_object.constants]
-    assert all(np.array_equal(a, b) for a, b in zip(after, consts, strict=True))
+    assert all(np.array_equal(c.value, v) for c, v in zip(cpp.constants, consts, strict=True))
+    assert all(np.array_equal(f.x.array, v) for f, v in zip(cpp.coefficients, coefs, strict=True))
+
+
+def test_a_form_with_branches_keeps_dolfinxs_pattern():
+    """The random states' argument needs forms without branches: a conditional (here in
+    an upwind flux across facets) is found, and its problem keeps DOLFINx's matrix."""
+    from dolfinx.fem.petsc import NonlinearProblem
+    from dolfinx.mesh import create_unit_square
+
+    msh = create_unit_square(MPI.COMM_WORLD, 4, 4)
+    V = dolfinx.fem.functionspace(msh, ("DG", 1))
+    a, psi = dolfinx.fem.Function(V), ufl.TestFunction(V)
+    n = ufl.FacetNormal(msh)
+    un = ufl.dot(ufl.as_vector([1.0, 0.5]), n("+"))
+    smooth = (a**2 * psi * ufl.dx + (ufl.sqrt(un**2 + 0.01) - un) * ufl.jump(a) * psi("+")
+              * ufl.dS)  # fmt: skip
+    branchy = smooth + ufl.conditional(ufl.gt(un, 0), un, 0) * ufl.jump(a) * psi("-") * ufl.dS
+    assert not _sparsity.has_branches(smooth) and _sparsity.has_branches(branchy)
+    assert _sparsity.has_branches(abs(a) * psi * ufl.dx)
+    assert _sparsity.has_branches(ufl.sign(a) * psi * ufl.dx)
+    for F, compacted in ((smooth, True), (branchy, False)):
+        prob = NonlinearProblem(F, a, petsc_options_prefix="test_sparsity_")
+        full = prob.A.getInfo()["nz_allocated"]
+        _sparsity.drop_structural_zeros(prob, form=F)
+        assert (prob.A.getInfo()["nz_allocated"] < full) is compacted
+    assert not _sparsity.has_branches(_fabric_residual())
+
+
+def _fabric_residual():
+    """The microstructural model's residual (the coarse Coulomb wedge's), unsolved."""
+    intr = Interrupts(MPI.COMM_WORLD)
+    with intr:
+        return make_solver(
+            ContinuumInputs(**CASES["nsd, Coulomb wedge"]), MPI.COMM_WORLD, None, intr
+        ).F
 
 
 def test_the_solve_is_the_same_with_either_pattern(monkeypatch):

@@ -7,7 +7,9 @@ and MPICH), an optional extra for Python >= 3.12: ``pip install "hopperflow[cont
 library); this module does so, once. PETSc installs its own handlers for SIGTERM and
 other signals when it starts (they print a banner and abort through MPI); they are
 removed and Python's handlers put back, so that a signal ends a solve the way it ends
-every hopperflow command. DOLFINx's problem classes free their PETSc objects in
+every hopperflow command. PETSc's warning at exit about options never read (a problem
+built, then a signal before its first factorisation) is switched off: it went to
+stdout. DOLFINx's problem classes free their PETSc objects in
 ``__del__`` assuming ``__init__`` finished; a problem a signal cut short in its
 construction (compiling its forms can take seconds) fails there with an AttributeError
 that Python would print as "Exception ignored in ..." after the command's one-line
@@ -87,6 +89,9 @@ def modules():
             f"the continuum extra is installed but does not load ({exc}); {install_hint()}"
         ) from None
     PETSc.Sys.popSignalHandler()
+    # a problem built but never factorised (a signal in between) leaves its MUMPS options
+    # unread, and PETSc's finalisation would print a warning about them on stdout
+    PETSc.Options().setValue("options_left", "0")
     python_signal_handlers()
     quiet_half_built_finalisers()
     return dolfinx, ufl, basix.ufl, gmsh, MPI, PETSc

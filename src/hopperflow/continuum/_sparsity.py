@@ -7,7 +7,7 @@ neighbouring cell. Most of those entries are zero whatever the state: the pressu
 itself and with the fabric, the fabric's three components with each other across a
 facet, the velocity of one cell with the velocity and pressure of its neighbour. In the
 microstructural model's tall cone at its default mesh (20 837 unknowns) the pattern
-holds 1 859 891 entries of which 704 000 can be nonzero; MUMPS factorises the stored
+holds 1 859 891 entries of which 703 988 can be nonzero; MUMPS factorises the stored
 pattern, explicit zeros included, so they cost time at every Newton iteration (there,
 0.26 s a factorisation against 0.10 s without them).
 
@@ -15,19 +15,23 @@ pattern, explicit zeros included, so they cost time at every Newton iteration (t
 nonzero only. They are found numerically, once a problem: its Jacobian is assembled at
 two random states, every coefficient and constant of the form drawn uniformly in
 [0.2, 0.8], and an entry is kept where either is nonzero (and on the diagonal, where
-Dirichlet rows put their one). Every entry is a smooth function of those inputs (the
-forms have no branch on the state: the upwinding, the positive part of the pressure and
-the rate norms are smoothed, and the one conditional, the hoop rate on the axis, is on
-the position), so an entry that is zero at a random point is zero everywhere with
-probability one; one that vanishes for some constants' values only (a smooth wall's
-zero friction, the fabric's transport switched off) is kept, because the constants are
-drawn too. Assembly goes into the smaller matrix directly, PETSc told to ignore
-insertions outside its pattern (``MAT_NEW_NONZERO_LOCATIONS`` false): those are the
-structural zeros. The iterates are the same to round-off (the test suite compares the
-two matrices at converged states entry by entry, and the solves' W). Forms with cell
-integrals only (mu(I), its nonlocal and dilatant variants) keep DOLFINx's pattern: their
-zeros are the pressure block's few, and finding them costs more than it saves (measured
-in ``benchmarks/bench_jacobian_pattern.py``, with the saving where it pays).
+Dirichlet rows put their one). Every entry is then an analytic function of those inputs
+(the upwinding and the positive part of the pressure are smoothed, and a rate norm
+without regularisation is analytic away from a zero rate, a set of measure zero), so an
+entry that is zero at a random point is zero everywhere with probability one; one that
+vanishes for some constants' values only (the fabric's transport switched off, a
+regularisation at zero) is kept, because the constants are drawn too. That argument
+needs forms without branches: a form holding a conditional, an absolute value, a
+maximum, a minimum or a sign (:func:`has_branches`) keeps DOLFINx's pattern. Assembly
+goes into the smaller matrix directly, PETSc told to ignore insertions outside its
+pattern (``MAT_NEW_NONZERO_LOCATIONS`` false): those are the structural zeros. The
+iterates are the same to round-off (the test suite compares the two matrices at
+converged states entry by entry, and the solves' W). Forms with cell integrals only
+(mu(I), its nonlocal and dilatant variants) keep DOLFINx's pattern too: their
+structural zeros are few or none (mu(I)'s default mesh: 145 869 of 149 291 entries can
+be nonzero; the dilatant form, whose mass balance holds the pressure, has none), and
+there is nothing to gain (``benchmarks/bench_jacobian_pattern.py`` times every model
+with both patterns).
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ DRAWS = 2
 DRAW_RANGE = (0.2, 0.8)
 
 
-def nonzero_pattern(form, A, comm=None) -> tuple[np.ndarray, np.ndarray]:
+def nonzero_pattern(form, A) -> tuple[np.ndarray, np.ndarray]:
     """The local rows' CSR pattern ``(row pointers, global columns)`` of the entries of
     ``form``'s matrix that are nonzero at :data:`DRAWS` random states (and the
     diagonal); ``A`` is a matrix of DOLFINx's pattern for it, overwritten. The form's
@@ -53,8 +57,7 @@ def nonzero_pattern(form, A, comm=None) -> tuple[np.ndarray, np.ndarray]:
     constants, coefficients = cpp.constants, cpp.coefficients
     kept_c = [np.array(c.value, copy=True) for c in constants]
     kept_f = [f.x.array.copy() for f in coefficients]
-    rank = 0 if comm is None else comm.rank
-    rng = np.random.default_rng([20111205, rank])
+    rng = np.random.default_rng(20111205)  # the constants the same on every rank
     lo, hi = DRAW_RANGE
     keep = None
     try:
@@ -81,21 +84,41 @@ def nonzero_pattern(form, A, comm=None) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate([[0], np.cumsum(counts)]), aj[keep]
 
 
-def drop_structural_zeros(problem, comm=None):
+def has_branches(form) -> bool:
+    """Whether the UFL ``form`` holds a conditional, an absolute value, a maximum, a
+    minimum or a sign (UFL's sign is a conditional): where an entry zero at a random
+    state may be nonzero at another."""
+    from ufl.classes import Abs, Conditional, MaxValue, MinValue
+    from ufl.corealg.traversal import unique_pre_traversal
+
+    kinds = (Abs, Conditional, MaxValue, MinValue)
+    return any(
+        isinstance(node, kinds)
+        for integral in form.integrals()
+        for node in unique_pre_traversal(integral.integrand())
+    )
+
+
+def drop_structural_zeros(problem, form=None):
     """Give a DOLFINx ``NonlinearProblem`` the Jacobian matrix of
-    :func:`nonzero_pattern` in place of its own (a no-op with :data:`ENABLED` false, or
-    where the problem has a preconditioner matrix); returns the problem."""
-    if not ENABLED or problem.P_mat is not None or not hasattr(problem, "_A"):
-        return problem  # (``_A``: DOLFINx 0.11's own matrix, replaced here)
+    :func:`nonzero_pattern` in place of its own; returns the problem. A no-op with
+    :data:`ENABLED` false, for a form with cell integrals only, where ``form`` (the
+    problem's UFL residual; without it nothing is dropped) :func:`has_branches`, and
+    where the problem has a preconditioner matrix or DOLFINx's problem class is not the
+    0.11 one this replaces the matrix of (``_A``)."""
+    if not ENABLED or form is None or not hasattr(problem, "_A") or problem.P_mat is not None:
+        return problem
     from dolfinx.fem import IntegralType
     from petsc4py import PETSc
 
     if IntegralType.interior_facet not in problem.J.integral_types:
-        return problem  # cell blocks only: too few zeros to pay for finding them
+        return problem  # cell blocks only: few zeros or none, nothing to gain
+    if has_branches(form):
+        return problem  # the random states' argument does not hold
 
     snes, A = problem.solver, problem.A
     func, args, kargs = snes.getJacobian()[2]
-    pi, pj = nonzero_pattern(problem.J, A, comm)
+    pi, pj = nonzero_pattern(problem.J, A)
     P = PETSc.Mat().create(comm=A.comm)
     P.setSizes(A.getSizes())
     P.setType(PETSc.Mat.Type.AIJ)

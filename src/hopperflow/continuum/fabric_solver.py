@@ -375,6 +375,7 @@ class FabricSolver(HopperSolver):
         st = self.stokes()
         sol.stages.append(st)
         self._report(st)
+        self.phase = "Newton's set-up (its forms and matrix pattern)"
         problem = self._newton("hopperflow_fabric_")
         em0 = P.eta_min_start
         try:

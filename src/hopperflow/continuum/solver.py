@@ -514,11 +514,14 @@ class HopperSolver:
         ``stall``, once it stalls: still above half its first residual after
         :data:`STALL_ITERATIONS` iterations (where Newton converges at all it has done so
         by then, in these problems; a stalled one only burns time). Every Newton problem
-        passes here once, and gets its Jacobian without the structural zeros of DOLFINx's
-        pattern (:mod:`._sparsity`: the same iterates, each factorisation cheaper)."""
+        passes here once; one with interior-facet integrals (the microstructural model's)
+        gets its Jacobian without the structural zeros of DOLFINx's pattern
+        (:mod:`._sparsity`: the same iterates, each factorisation cheaper), unless the
+        solver's residual has branches (every problem's residual is that one or is built
+        from the same terms: the Picard's frozen coefficients, the pseudo-time term)."""
         from ._sparsity import drop_structural_zeros
 
-        drop_structural_zeros(problem, self.comm)
+        drop_structural_zeros(problem, form=self.F)
         PETSc = self.PETSc
         first = {}
 
@@ -1086,6 +1089,7 @@ class HopperSolver:
         st = self.stokes()
         sol.stages.append(st)
         self._report(st)
+        self.phase = "Newton's set-up (its forms and matrix pattern)"
         problem = self._newton("hopperflow_")
         em0 = P.eta_min_start
         try:
