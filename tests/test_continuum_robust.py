@@ -189,35 +189,6 @@ def test_the_standard_cases_converge_at_a_coarse_mesh(case):
     assert np.isfinite(res.C) and 0.3 < res.C < 3.0
 
 
-def test_a_confirming_stage_larger_than_a_failed_piece_is_not_tried(tmp_path, monkeypatch):
-    # the stage to 0.01 made to converge only in pieces under a ratio of 1.2 in eps (its
-    # whole step, 3, halves, 1.73, and quarters, 1.32, fail; eighths, 1.15, converge):
-    # the confirming stage's whole step to 0.003 (3.3) and halves (1.8) are larger than
-    # the quarters that failed, so it is not tried and the continuation stops at 0.01
-    from hopperflow.continuum import solver as S
-
-    real, tried, at = S.HopperSolver._step, [], {"eps": None}
-
-    def small_steps_only(self, problem, kind, eps, eta_min, last_resort=True):
-        st = real(self, problem, kind, eps, eta_min, last_resort=False)
-        if kind == "eps" and eps < 0.029:
-            tried.append(eps)
-            st.converged = st.converged and at["eps"] / eps < 1.2
-        if kind == "eps" and st.converged:
-            at["eps"] = eps
-        return st
-
-    monkeypatch.setattr(S.HopperSolver, "_step", small_steps_only)
-    res = solve(ContinuumInputs(**COARSE), tmp_path / "stopped", fields=False)
-    assert res.converged and res.status == "converged, eps stopped at 0.01", res.status
-    assert min(tried) == pytest.approx(0.01)  # nothing below the stage that converged
-    assert len(tried) == 1 + 1 + 1 + 8  # the whole step, the first half and quarter, 8 eighths
-    note = next(n for n in res.notes if n.startswith("eps stopped at 0.01"))
-    assert "the stage after it was not tried" in note and "a ratio of 1.32 in eps" in note
-    stage = next(s for s in res.stages if s["kind"] == "eps" and s["eps"] == 0.01)
-    assert stage["converged"] and stage["pieces"] == 8
-
-
 def test_an_eps_stage_that_can_only_confirm_a_settled_W_stops_the_continuation(
     tmp_path, monkeypatch
 ):

@@ -60,15 +60,6 @@ STEP_CUTS = 3  # a failed continuation step is retried in 2, 4 and 8 pieces
 #: confirming stage's 3 minutes of 8 pieces, Picard and pseudo-transient continuation
 #: ended in failure all the same).
 CONFIRMING_CUTS = 1
-#: ... and of those pieces only the ones smaller (in the ratio of eps from a piece's start
-#: to its end) than the smallest piece that failed in the stage before are tried: a larger
-#: step further along the path, where the near-rigid zones have grown, is not expected to
-#: converge where a smaller one had just failed; with none left the continuation stops at
-#: the settled stage at once. Measured on the tall slot (as above): the stage 0.03 -> 0.01
-#: converged in eighths (a ratio of 1.15 a piece) after its quarters (1.32) had failed,
-#: and the confirming stage's whole step (2) and halves (1.41) then failed in about a
-#: fifth of the solve's time.
-CONFIRM_BELOW_FAILED = True
 #: A Newton attempt still above this fraction of its first residual after
 #: STALL_ITERATIONS iterations stops. Measured over every Newton attempt of the
 #: microstructural model's solves in the DEM runs' hopper (36 cases): of the 31
@@ -100,13 +91,11 @@ SMALL_STEP_RESIDUAL = 1e-7
 
 
 class NotConverged(SolverError):
-    """Newton failed at a continuation stage; ``stages`` holds the stages that did not
-    (``tried`` false: the stage was not tried, :data:`CONFIRM_BELOW_FAILED`)."""
+    """Newton failed at a continuation stage; ``stages`` holds the stages that did not."""
 
-    def __init__(self, message, stages, tried: bool = True):
+    def __init__(self, message, stages):
         super().__init__(message)
         self.stages = stages
-        self.tried = tried
 
 
 @dataclass
@@ -749,19 +738,6 @@ class HopperSolver:
         (start, target), (t0, begin) = span, since
         value, left, cuts, pieces = start, 1, 0, 0
         limit = CONFIRMING_CUTS if confirm else STEP_CUTS
-        failed = self.failed_ratio if confirm and CONFIRM_BELOW_FAILED else None
-        while failed and left <= 2**limit and (start / target) ** (1 / left) >= failed:
-            left, cuts = 2 * left, cuts + 1  # larger than a piece that failed: not tried
-        if left > 2**limit:
-            self._back_to(begin, eps_of(start), eta_of(start))
-            raise NotConverged(
-                f"Newton not tried at the {kind} stage {target:g}: its pieces, whole and "
-                f"halved, are larger than the stage before's smallest failed piece (a "
-                f"ratio of {failed:.3g} in {kind})",
-                stages,
-                tried=False,
-            )
-        self.failed_ratio = None
         while True:
             t = target if left == 1 else value * (target / value) ** (1 / left)
             slow = cuts >= limit and not confirm
@@ -774,9 +750,6 @@ class HopperSolver:
                     self._report(st)
                     return st
                 continue
-            ratio = value / t if t else None
-            if ratio and ratio > 1 and (self.failed_ratio is None or ratio < self.failed_ratio):
-                self.failed_ratio = ratio  # the smallest piece that failed (for the next)
             cuts += 1
             if cuts > limit:
                 st.seconds = time.perf_counter() - t0
@@ -840,9 +813,6 @@ class HopperSolver:
     #: the Coulomb wall law's regularisation is held here once it has had to stop (0: it
     #: follows eps)
     wall_eps_floor = 0.0
-    #: the smallest ratio (a piece's start over its end) of a piece that failed in the
-    #: last continuation stage, None where none failed (:data:`CONFIRM_BELOW_FAILED`)
-    failed_ratio = None
 
     def _regularise(self, eps: float) -> None:
         """eps at ``eps``, and the regularisations that follow it unless held (the
@@ -894,15 +864,11 @@ class HopperSolver:
                 self._regularise(e_prev)
                 sol.eps_converged = e_prev
                 change = 100 * abs(Ws[-1] / Ws[-2] - 1)
-                after = (
-                    "tried whole and in two pieces without the slow fallbacks, did not "
-                    "converge): " + str(exc).split(" (reached")[0]
-                    if exc.tried
-                    else "was not tried): " + str(exc)
-                )
                 sol.eps_stopped = (
                     f"eps stopped at {e_prev:g} (W changed by {change:.2g} % over the stage "
-                    f"before it, under rtol = {100 * P.rtol:g} %; the stage after it " + after
+                    f"before it, under rtol = {100 * P.rtol:g} %; the stage after it, tried "
+                    "whole and in two pieces without the slow fallbacks, did not converge): "
+                    + str(exc).split(" (reached")[0]
                 )
                 break
             Ws, e_prev, back = [*Ws, st.W], e, kept
