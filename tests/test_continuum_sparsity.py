@@ -62,9 +62,9 @@ def _solved(kwargs, monkeypatch):
     made = []
     real = _sparsity.drop_structural_zeros
 
-    def recording(problem, form=None):
+    def recording(problem, form=None, cache=None):
         made.append(problem)
-        return real(problem, form)
+        return real(problem, form, cache)
 
     monkeypatch.setattr(_sparsity, "drop_structural_zeros", recording)
     intr = Interrupts(MPI.COMM_WORLD)
@@ -110,6 +110,22 @@ def test_the_compact_jacobian_is_the_full_one_without_its_zeros(case, monkeypatc
         assert gap.nnz == 0, f"{case}: {gap.nnz} entries left out are not zero"
         # the fabric's facet blocks and the pressure's: most of DOLFINx's pattern
         assert compact.nnz < 0.5 * full.nnz
+
+
+def test_problems_of_the_same_jacobian_search_for_its_pattern_once(monkeypatch):
+    searched = []
+    real = _sparsity.nonzero_pattern
+
+    def counting(form, A):
+        searched.append(form.module.ffi.string(form.ufcx_form.signature).decode())
+        return real(form, A)
+
+    monkeypatch.setattr(_sparsity, "nonzero_pattern", counting)
+    solver, made = _solved(CASES["nsd, Coulomb wedge"], monkeypatch)
+    solver._trust_region()  # Newton's Jacobian again
+    assert len(made) >= 2 and len(searched) == len(set(searched)) < len(made)
+    patterns = [p.A.getValuesCSR()[:2] for p in made[:2]]
+    assert all(np.array_equal(a, b) for a, b in zip(*patterns, strict=True))
 
 
 @pytest.mark.parametrize("case", list(CELL_ONLY))

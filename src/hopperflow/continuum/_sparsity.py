@@ -99,9 +99,12 @@ def has_branches(form) -> bool:
     )
 
 
-def drop_structural_zeros(problem, form=None):
+def drop_structural_zeros(problem, form=None, cache=None):
     """Give a DOLFINx ``NonlinearProblem`` the Jacobian matrix of
-    :func:`nonzero_pattern` in place of its own; returns the problem. A no-op with
+    :func:`nonzero_pattern` in place of its own; returns the problem. ``cache`` (a dict
+    of one mesh's problems, e.g. a solver's) keeps each pattern by its compiled form's
+    signature, so that problems of the same Jacobian (Newton's and the trust region's)
+    search once. A no-op with
     :data:`ENABLED` false, for a form with cell integrals only, where ``form`` (the
     problem's UFL residual; without it nothing is dropped) :func:`has_branches`, and
     where the problem has a preconditioner matrix or DOLFINx's problem class is not the
@@ -118,7 +121,12 @@ def drop_structural_zeros(problem, form=None):
 
     snes, A = problem.solver, problem.A
     func, args, kargs = snes.getJacobian()[2]
-    pi, pj = nonzero_pattern(problem.J, A)
+    J = problem.J
+    key = J.module.ffi.string(J.ufcx_form.signature).decode()
+    found = cache.get(key) if cache is not None else None
+    pi, pj = found if found is not None else nonzero_pattern(J, A)
+    if cache is not None:
+        cache[key] = (pi, pj)
     P = PETSc.Mat().create(comm=A.comm)
     P.setSizes(A.getSizes())
     P.setType(PETSc.Mat.Type.AIJ)

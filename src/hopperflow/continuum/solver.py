@@ -521,7 +521,9 @@ class HopperSolver:
         from the same terms: the Picard's frozen coefficients, the pseudo-time term)."""
         from ._sparsity import drop_structural_zeros
 
-        drop_structural_zeros(problem, form=self.F)
+        if getattr(self, "_patterns", None) is None:
+            self._patterns = {}  # one per Jacobian form of this mesh (_sparsity)
+        drop_structural_zeros(problem, form=self.F, cache=self._patterns)
         PETSc = self.PETSc
         first = {}
 
