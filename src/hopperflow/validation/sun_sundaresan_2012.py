@@ -185,7 +185,12 @@ def _unimodal(y) -> bool:
 
 def qualitative_checks(sols: dict[float, dict[str, RadialSolution]]) -> list[Check]:
     """The qualitative findings of Sun & Sundaresan (2012), each evaluated on computed solutions."""
-    m = sols[MU_PAPER]
+    return [*_profile_checks(sols[MU_PAPER]), *_friction_checks(sols)]
+
+
+def _profile_checks(m: dict[str, RadialSolution]) -> list[Check]:
+    """The findings on the profiles at the paper's mu: K, A_rr and sigma_rr along the
+    flow, and the three models against each other."""
     nsd, no, hgt = m["nsd"], m["no-nsd"], m["hgt"]
     out = []
     out.append(
@@ -247,6 +252,12 @@ def qualitative_checks(sols: dict[float, dict[str, RadialSolution]]) -> list[Che
             f"vs {no.sigma_max:.3f}, K bottom {nsd.K_bottom:.3f} vs {no.K_bottom:.3f}",
         )
     )
+    return out
+
+
+def _friction_checks(sols: dict[float, dict[str, RadialSolution]]) -> list[Check]:
+    """The findings on the particle friction: the trends with mu and the NSD gap."""
+    out = []
     mus = sorted(sols)
     for label, attr, sign in (
         ("higher K", "K_bottom", 1),
